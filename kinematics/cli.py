@@ -1,0 +1,183 @@
+"""The ``kinematics`` command line: inspect files, export forward kinematics, solve IK.
+
+Every command exits 0 on success and 2 on bad input or arguments, printing
+``FILE:LINE: message`` (or the message) on stderr and never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .amc import read_amc
+from .asf import read_asf
+from .atomic import atomic_write
+from .cli_ik import register as register_ik
+from .errors import FormatError
+from .fk import forward_kinematics
+from .motion import CMU_FRAME_RATE
+from .skeleton import Skeleton
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI on ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:
+        return int(stop.code or 0)
+    try:
+        return args.run(args)
+    except FormatError as error:
+        print(error, file=sys.stderr)
+    except (ValueError, KeyError) as error:
+        message = error.args[0] if error.args else str(error)
+        print(f"kinematics {args.command}: error: {message}", file=sys.stderr)
+    except OSError as error:
+        print(f"kinematics {args.command}: error: {error}", file=sys.stderr)
+    return 2
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog="kinematics", description="Acclaim ASF/AMC motion capture: inspect, FK, IK."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    info = commands.add_parser("info", help="summarise a skeleton and optionally a motion")
+    info.add_argument("skeleton", type=Path, help="ASF file")
+    info.add_argument("motion", type=Path, nargs="?", help="AMC file")
+    add_frame_rate(info)
+    info.set_defaults(run=run_info)
+
+    fk = commands.add_parser("fk", help="write bone start/end positions of a motion")
+    fk.add_argument("skeleton", type=Path, help="ASF file")
+    fk.add_argument("motion", type=Path, help="AMC file")
+    fk.add_argument("-o", "--output", type=Path, required=True, help="output .npz (or .csv)")
+    fk.add_argument(
+        "--frames",
+        type=frame_slice,
+        default=slice(None),
+        metavar="START:STOP:STEP",
+        help="0-based frame indices in Python slice notation (default: all)",
+    )
+    fk.add_argument("--csv", action="store_true", help="write CSV instead of npz")
+    add_frame_rate(fk)
+    fk.set_defaults(run=run_fk)
+
+    register_ik(commands)
+    return parser
+
+
+def add_frame_rate(parser: argparse.ArgumentParser) -> None:
+    """Add the ``--frame-rate`` option (AMC files do not store their rate)."""
+    parser.add_argument(
+        "--frame-rate",
+        type=float,
+        default=CMU_FRAME_RATE,
+        help=f"frames per second of the motion (default {CMU_FRAME_RATE:g}, CMU)",
+    )
+
+
+def frame_slice(text: str) -> slice:
+    """Parse ``START:STOP:STEP`` (each part optional) into a slice."""
+    parts = text.split(":")
+    if len(parts) > 3:
+        raise argparse.ArgumentTypeError(f"expected START:STOP:STEP, got {text!r}")
+    try:
+        numbers = [int(p) if p.strip() else None for p in parts]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"frame range parts must be integers, got {text!r}"
+        ) from None
+    if len(numbers) == 1:
+        numbers = [numbers[0], None if numbers[0] is None else numbers[0] + 1]
+    if len(numbers) == 3 and numbers[2] == 0:
+        raise argparse.ArgumentTypeError("frame step must not be 0")
+    return slice(*numbers)
+
+
+def run_info(args: argparse.Namespace) -> int:
+    """Print bones, dofs, limits and (with a motion) frames, rate and duration."""
+    skeleton = read_asf(args.skeleton)
+    print(describe_skeleton(args.skeleton, skeleton))
+    if args.motion is not None:
+        motion = read_amc(args.motion, skeleton, frame_rate=args.frame_rate)
+        unit = "degrees" if motion.degrees else "radians"
+        last = motion.first_frame + motion.num_frames - 1
+        print(
+            f"\nmotion {args.motion}: {motion.num_frames} frames "
+            f"({motion.first_frame}..{last}) at {motion.frame_rate:g} Hz, "
+            f"{motion.duration:.3f} s, angles in {unit}"
+        )
+    return 0
+
+
+def describe_skeleton(path: Path, skeleton: Skeleton) -> str:
+    """A human-readable table of a skeleton's bones."""
+    unit = "deg" if skeleton.degrees else "rad"
+    lines = [
+        f"skeleton {path}: {skeleton.name or '(unnamed)'}, {skeleton.num_bones} bones, "
+        f"{skeleton.num_rotation_dofs} rotational dofs, length unit {skeleton.length_unit:g}, "
+        f"angles in {unit}",
+        f"{'bone':<12} {'parent':<12} {'length':>9}  {'dofs':<18} limits",
+    ]
+    limited = 0
+    for b, name in enumerate(skeleton.bone_names):
+        parent = skeleton.bone_names[skeleton.parent[b]] if b else "-"
+        limits = " ".join(f"({low:g} {high:g})" for low, high in skeleton.dof_limits[b])
+        limited += bool(skeleton.dof_limits[b])
+        dofs = " ".join(skeleton.dofs[b]) or "-"
+        lines.append(
+            f"{name:<12} {parent:<12} {skeleton.length[b]:>9.4f}  {dofs:<18} {limits or '-'}"
+        )
+    lines.append(f"{limited} of {skeleton.num_bones - 1} bones have limits")
+    return "\n".join(lines)
+
+
+def run_fk(args: argparse.Namespace) -> int:
+    """Write ``bones``, ``frames``, ``start``, ``end`` for the chosen frames."""
+    skeleton = read_asf(args.skeleton)
+    motion = read_amc(args.motion, skeleton, frame_rate=args.frame_rate)
+    indices = np.arange(motion.num_frames)[args.frames]
+    if indices.size == 0:
+        raise ValueError(f"--frames selects no frame of the {motion.num_frames} in {args.motion}")
+    pose = forward_kinematics(skeleton, motion)
+    frames = motion.first_frame + indices
+    start, end = pose.start[indices], pose.end[indices]
+    if args.csv or args.output.suffix.lower() == ".csv":
+        with atomic_write(args.output) as stream:
+            stream.write(fk_csv(skeleton.bone_names, frames, start, end))
+    else:
+        buffer = io.BytesIO()
+        np.savez(buffer, bones=np.array(skeleton.bone_names), frames=frames, start=start, end=end)
+        with atomic_write(args.output, binary=True) as stream:
+            stream.write(buffer.getvalue())
+    print(f"wrote {len(frames)} frames x {skeleton.num_bones} bones to {args.output}")
+    return 0
+
+
+def fk_csv(bones, frames: np.ndarray, start: np.ndarray, end: np.ndarray) -> str:
+    """CSV text with one row per frame and bone.
+
+    Parameters
+    ----------
+    bones : sequence of str, length B
+    frames : ndarray of int, shape (F,)
+    start, end : ndarray, shape (F, B, 3)
+    """
+    rows = ["frame,bone,start_x,start_y,start_z,end_x,end_y,end_z"]
+    for f, frame in enumerate(frames):
+        for b, bone in enumerate(bones):
+            values = ",".join(map(repr, [*start[f, b].tolist(), *end[f, b].tolist()]))
+            rows.append(f"{frame},{bone},{values}")
+    return "\n".join(rows) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())

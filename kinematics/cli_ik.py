@@ -1,0 +1,194 @@
+"""The ``ik`` and ``study`` subcommands of the ``kinematics`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from .amc import read_amc, write_amc
+from .asf import read_asf
+from .chain import Chain
+from .ik import FAILURE_POLICIES, solve_ik
+from .solvers import SOLVERS
+from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
+from .study_plot import draw_study
+
+LIMIT_MODES = {"on": True, "clamp": "clamp", "off": False}
+
+
+def register(subparsers) -> None:
+    """Add the ``ik`` and ``study`` subcommands to an argparse subparsers object."""
+    ik = subparsers.add_parser(
+        "ik",
+        help="bend chains so their effectors reach targets; write the posture as AMC",
+        description="Solve inverse kinematics for one frame, write the solved posture as a "
+        "one-frame AMC and print a JSON summary. Exit status 0 when converged, 1 when not.",
+    )
+    _add_common(ik)
+    ik.add_argument(
+        "--target",
+        action="append",
+        nargs=3,
+        type=float,
+        metavar=("X", "Y", "Z"),
+        required=True,
+        help="target point of the matching --chain's effector (file length units)",
+    )
+    ik.add_argument("--solver", choices=tuple(SOLVERS), default="pinv")
+    ik.add_argument("--step", type=float, default=0.1)
+    ik.add_argument("--epsilon", type=float, default=1e-3)
+    ik.add_argument("--max-iterations", type=int, default=1000)
+    ik.add_argument("--damping", type=float, default=1.0, help="dls lambda (file length units)")
+    ik.add_argument("--on-failure", choices=FAILURE_POLICIES, default="revert")
+    ik.add_argument("-o", "--output", required=True, help="AMC file to write")
+    ik.set_defaults(run=run_ik)
+
+    study = subparsers.add_parser(
+        "study",
+        help="measure solvers over seeded targets and a parameter grid",
+        description="Over seeded reachable and unreachable targets and a grid of solvers, steps, "
+        "epsilons and iteration limits, print a table and optionally write a PNG plot.",
+    )
+    _add_common(study)
+    study.add_argument("--solvers", type=_words, default=tuple(SOLVERS), help="comma-separated")
+    study.add_argument("--steps", type=_numbers, default=(0.05, 0.1, 0.2, 0.5, 1.0))
+    study.add_argument("--epsilons", type=_numbers, default=(1e-2, 1e-3, 1e-4))
+    study.add_argument("--max-iterations", type=_integers, default=(100, 1000))
+    study.add_argument("--reachable", type=int, default=10, help="number of reachable targets")
+    study.add_argument("--unreachable", type=int, default=4, help="number of unreachable targets")
+    study.add_argument("--spread", type=float, default=30.0, help="degrees per dof for targets")
+    study.add_argument("--seed", type=int, default=0)
+    study.add_argument("--damping", type=float, default=1.0)
+    study.add_argument("--plot", help="PNG file for the error and epsilon plots")
+    study.set_defaults(run=run_study_command)
+
+
+def _add_common(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("skeleton", help="ASF skeleton")
+    parser.add_argument("motion", help="AMC motion holding the start posture")
+    parser.add_argument("--frame", type=int, help="AMC frame number (default: the first frame)")
+    parser.add_argument(
+        "--chain", action="append", required=True, help="BASE:EFFECTOR, e.g. lowerback:rfingers"
+    )
+    parser.add_argument("--limits", choices=tuple(LIMIT_MODES), default="on")
+
+
+def run_ik(args: argparse.Namespace) -> int:
+    """The ``ik`` subcommand; returns 0 when converged, 1 when not."""
+    skeleton, posture, chains = _load(args)
+    if len(args.target) != len(chains):
+        raise ValueError(f"got {len(chains)} --chain but {len(args.target)} --target; give one each")
+    result = solve_ik(
+        skeleton,
+        posture,
+        list(zip(chains, np.array(args.target))),
+        solver=args.solver,
+        step=args.step,
+        epsilon=args.epsilon,
+        max_iterations=args.max_iterations,
+        limits=LIMIT_MODES[args.limits],
+        on_failure=args.on_failure,
+        damping=args.damping,
+    )
+    write_amc(args.output, skeleton, result.posture)
+    summary = {
+        "converged": result.converged,
+        "iterations": result.iterations,
+        "error": result.error,
+        "seconds": result.seconds,
+        "effectors": [
+            {
+                "chain": str(chain),
+                "target": [float(v) for v in target],
+                "position": [float(v) for v in position],
+                "distance": float(np.linalg.norm(np.subtract(target, position))),
+            }
+            for chain, target, position in zip(chains, args.target, result.effectors)
+        ],
+    }
+    print(json.dumps(summary))
+    return 0 if result.converged else 1
+
+
+def run_study_command(args: argparse.Namespace) -> int:
+    """The ``study`` subcommand; prints one table per chain, returns 0."""
+    skeleton, posture, chains = _load(args)
+    limits = LIMIT_MODES[args.limits]
+    for solver in args.solvers:
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown solver {solver!r}; solvers are {', '.join(SOLVERS)}")
+    for chain in chains:
+        targets, reachable = study_targets(
+            skeleton, posture, chain, args.reachable, args.unreachable, args.seed, args.spread
+        )
+        rows = run_study(
+            skeleton,
+            posture,
+            chain,
+            targets,
+            reachable,
+            solvers=args.solvers,
+            steps=args.steps,
+            epsilons=args.epsilons,
+            max_iterations=args.max_iterations,
+            limits=limits,
+            damping=args.damping,
+        )
+        print(f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets")
+        print(format_table(rows))
+        if args.plot:
+            path = args.plot if len(chains) == 1 else _numbered(args.plot, str(chain).replace(":", "-"))
+            curves = error_curves(
+                skeleton,
+                posture,
+                chain,
+                targets[0],
+                args.steps,
+                solver=args.solvers[0],
+                epsilon=min(args.epsilons),
+                max_iterations=max(args.max_iterations),
+                limits=limits,
+            )
+            step = min(args.steps, key=lambda s: abs(s - 0.1))
+            series = iterations_by_epsilon(rows, step, max(args.max_iterations))
+            title = f"{chain}: error per iteration ({args.solvers[0]}), iterations per epsilon (step {step:g})"
+            draw_study(path, curves, series, title)
+            print(f"wrote {path}")
+    return 0
+
+
+def _load(args: argparse.Namespace):
+    skeleton = read_asf(args.skeleton)
+    motion = read_amc(args.motion, skeleton)
+    frame = motion.first_frame if args.frame is None else args.frame
+    index = frame - motion.first_frame
+    if not 0 <= index < motion.num_frames:
+        last = motion.first_frame + motion.num_frames - 1
+        raise ValueError(f"frame {frame} is not in {args.motion} (frames {motion.first_frame}..{last})")
+    chains = [Chain.parse(skeleton, text) for text in args.chain]
+    return skeleton, motion.posture(index), chains
+
+
+def _numbered(path: str, suffix: str) -> str:
+    stem, dot, extension = path.rpartition(".")
+    return f"{stem}-{suffix}.{extension}" if dot else f"{path}-{suffix}"
+
+
+def _words(text: str) -> tuple[str, ...]:
+    return tuple(word.strip() for word in text.split(",") if word.strip())
+
+
+def _numbers(text: str) -> tuple[float, ...]:
+    try:
+        return tuple(float(word) for word in _words(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+
+
+def _integers(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(word) for word in _words(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None

@@ -1,0 +1,150 @@
+"""Motions (many frames) and postures (one frame) of a skeleton."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+CMU_FRAME_RATE = 120.0
+
+
+@dataclass(eq=False)
+class Posture:
+    """One frame of dof values, bones in the skeleton's order.
+
+    Attributes
+    ----------
+    angles : ndarray, shape (B, 3)
+        Rotational dof values about x, y, z (by axis), in degrees if
+        ``degrees`` else radians; 0 where a bone lacks that dof.
+    translation : ndarray, shape (B, 3)
+        Translational dofs in file length units; row 0 is the root position.
+    stretch : ndarray, shape (B,)
+        Values of the ``l`` dof (added to the bone length), file length units.
+    degrees : bool
+        Unit of ``angles``.
+    """
+
+    angles: np.ndarray
+    translation: np.ndarray
+    stretch: np.ndarray
+    degrees: bool = True
+
+    @property
+    def root_translation(self) -> np.ndarray:
+        """The root position, shape (3,), file length units."""
+        return self.translation[0]
+
+    def radians(self) -> np.ndarray:
+        """``angles`` in radians, shape (B, 3)."""
+        return np.radians(self.angles) if self.degrees else self.angles
+
+    def copy(self) -> Posture:
+        """A deep copy."""
+        return replace(
+            self,
+            angles=self.angles.copy(),
+            translation=self.translation.copy(),
+            stretch=self.stretch.copy(),
+        )
+
+    @classmethod
+    def rest(cls, skeleton, degrees: bool = True) -> Posture:
+        """The rest posture: every dof zero, the root at its rest position."""
+        count = skeleton.num_bones
+        translation = np.zeros((count, 3))
+        translation[0] = skeleton.root_position
+        return cls(np.zeros((count, 3)), translation, np.zeros(count), degrees)
+
+
+@dataclass(eq=False)
+class Motion:
+    """A sequence of frames of dof values, bones in the skeleton's order.
+
+    Attributes
+    ----------
+    angles : ndarray, shape (F, B, 3)
+        Rotational dof values about x, y, z (by axis), degrees if ``degrees``.
+    translation : ndarray, shape (F, B, 3)
+        Translational dofs in file length units; ``[:, 0]`` is the root path.
+    stretch : ndarray, shape (F, B)
+        Values of the ``l`` dof, file length units.
+    degrees : bool
+        Unit of ``angles``.
+    frame_rate : float
+        Frames per second (120 for CMU captures).
+    first_frame : int
+        Number of the first frame as written in the AMC (usually 1).
+    """
+
+    angles: np.ndarray
+    translation: np.ndarray
+    stretch: np.ndarray
+    degrees: bool = True
+    frame_rate: float = CMU_FRAME_RATE
+    first_frame: int = 1
+
+    @property
+    def num_frames(self) -> int:
+        """Number of frames F."""
+        return self.angles.shape[0]
+
+    @property
+    def duration(self) -> float:
+        """Length of the motion in seconds, ``num_frames / frame_rate``."""
+        return self.num_frames / self.frame_rate
+
+    @property
+    def root_translation(self) -> np.ndarray:
+        """The root path, shape (F, 3), file length units."""
+        return self.translation[:, 0]
+
+    def radians(self) -> np.ndarray:
+        """``angles`` in radians, shape (F, B, 3)."""
+        return np.radians(self.angles) if self.degrees else self.angles
+
+    def posture(self, frame: int) -> Posture:
+        """Frame ``frame`` (0-based index) as an independent :class:`Posture`."""
+        if not -self.num_frames <= frame < self.num_frames:
+            raise IndexError(f"frame {frame} out of range for {self.num_frames} frames")
+        return Posture(
+            self.angles[frame].copy(),
+            self.translation[frame].copy(),
+            self.stretch[frame].copy(),
+            self.degrees,
+        )
+
+    def set_posture(self, frame: int, posture: Posture) -> None:
+        """Overwrite frame ``frame`` with ``posture`` (converted to this unit)."""
+        angles = posture.angles
+        if posture.degrees != self.degrees:
+            angles = np.degrees(angles) if self.degrees else np.radians(angles)
+        self.angles[frame] = angles
+        self.translation[frame] = posture.translation
+        self.stretch[frame] = posture.stretch
+
+    def copy(self) -> Motion:
+        """A deep copy."""
+        return replace(
+            self,
+            angles=self.angles.copy(),
+            translation=self.translation.copy(),
+            stretch=self.stretch.copy(),
+        )
+
+    @classmethod
+    def from_postures(cls, postures, frame_rate: float = CMU_FRAME_RATE) -> Motion:
+        """Stack postures (all in the first one's unit) into a motion."""
+        postures = list(postures)
+        degrees = postures[0].degrees
+        motion = cls(
+            np.zeros((len(postures),) + postures[0].angles.shape),
+            np.stack([p.translation for p in postures]),
+            np.stack([p.stretch for p in postures]),
+            degrees,
+            frame_rate,
+        )
+        for i, posture in enumerate(postures):
+            motion.set_posture(i, posture)
+        return motion

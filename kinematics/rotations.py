@@ -1,0 +1,121 @@
+"""Rotation matrices about coordinate axes and their Euler compositions.
+
+Angles are in radians. Axes are indexed 0, 1, 2 for x, y, z. An *order* is a
+permutation of the three axis indices listing the rotations in the order they
+are applied, first applied first, so the order ``(0, 1, 2)`` (Acclaim ``XYZ``
+or ``rx ry rz``) composes to ``R = Rz @ Ry @ Rx``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+AXIS_LETTERS = "xyz"
+
+
+def order_from_letters(letters: str) -> tuple[int, int, int]:
+    """Parse an Acclaim axis order such as ``"XYZ"`` or ``"zyx"``.
+
+    Parameters
+    ----------
+    letters : str
+        Three distinct letters among x, y, z in either case.
+
+    Returns
+    -------
+    order : tuple of 3 int
+        Axis indices in the order the rotations are applied.
+    """
+    lowered = letters.lower()
+    if len(lowered) != 3 or sorted(lowered) != ["x", "y", "z"]:
+        raise ValueError(f"axis order must be a permutation of XYZ, got {letters!r}")
+    return tuple(AXIS_LETTERS.index(c) for c in lowered)
+
+
+def axis_rotation(axis: int, angle: np.ndarray | float) -> np.ndarray:
+    """Rotation matrices about one coordinate axis.
+
+    Parameters
+    ----------
+    axis : int
+        0, 1 or 2 for x, y, z.
+    angle : array_like, shape (...)
+        Angles in radians.
+
+    Returns
+    -------
+    rotation : ndarray, shape (..., 3, 3)
+    """
+    angle = np.asarray(angle, dtype=np.float64)
+    c, s = np.cos(angle), np.sin(angle)
+    rotation = np.zeros(angle.shape + (3, 3))
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    rotation[..., axis, axis] = 1.0
+    rotation[..., i, i] = c
+    rotation[..., j, j] = c
+    rotation[..., i, j] = -s
+    rotation[..., j, i] = s
+    return rotation
+
+
+def euler_to_matrix(angles: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """Compose Euler rotations, one order per item of the last batch axis.
+
+    Parameters
+    ----------
+    angles : array_like, shape (..., B, 3)
+        Rotation angle about x, y and z (indexed by axis, not by order), radians.
+    order : array_like of int, shape (B, 3) or (3,)
+        For each item, the axis indices in the order they are applied.
+
+    Returns
+    -------
+    rotation : ndarray, shape (..., B, 3, 3)
+        ``R[o2] @ R[o1] @ R[o0]`` for each item.
+    """
+    angles = np.asarray(angles, dtype=np.float64)
+    order = np.broadcast_to(np.asarray(order, dtype=np.intp), angles.shape[-2:])
+    items = np.arange(angles.shape[-2])
+    per_axis = np.stack([axis_rotation(a, angles[..., a]) for a in range(3)], axis=-3)
+    first = per_axis[..., items, order[:, 0], :, :]
+    second = per_axis[..., items, order[:, 1], :, :]
+    third = per_axis[..., items, order[:, 2], :, :]
+    return third @ second @ first
+
+
+def matrix_to_euler(rotation: np.ndarray, order: tuple[int, int, int]) -> np.ndarray:
+    """Recover Euler angles from rotation matrices (inverse of :func:`euler_to_matrix`).
+
+    Parameters
+    ----------
+    rotation : array_like, shape (..., 3, 3)
+    order : tuple of 3 int
+        Axis indices in the order they are applied.
+
+    Returns
+    -------
+    angles : ndarray, shape (..., 3)
+        Angles about x, y, z (indexed by axis) in radians; the middle angle
+        lies in [-pi/2, pi/2].
+
+    Notes
+    -----
+    For ``R = R_k(c) R_j(b) R_i(a)`` with (i, j, k) a permutation, the element
+    ``R[k, i] = -sign * sin(b)`` where sign is the parity of the permutation;
+    see Shoemake, "Euler angle conversion", Graphics Gems IV (1994).
+    """
+    rotation = np.asarray(rotation, dtype=np.float64)
+    i, j, k = order
+    sign = 1.0 if (j - i) % 3 == 1 else -1.0
+    middle = np.arcsin(np.clip(-sign * rotation[..., k, i], -1.0, 1.0))
+    first = np.arctan2(sign * rotation[..., k, j], rotation[..., k, k])
+    last = np.arctan2(sign * rotation[..., j, i], rotation[..., i, i])
+    gimbal = np.abs(rotation[..., k, i]) > 1.0 - 1e-12
+    first_g = np.arctan2(-sign * rotation[..., j, k], rotation[..., j, j])
+    first = np.where(gimbal, first_g, first)
+    last = np.where(gimbal, 0.0, last)
+    angles = np.empty(rotation.shape[:-2] + (3,))
+    angles[..., i] = first
+    angles[..., j] = middle
+    angles[..., k] = last
+    return angles

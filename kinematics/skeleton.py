@@ -1,0 +1,132 @@
+"""The skeleton: bones in topological order, as arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+ROTATION_DOFS = ("rx", "ry", "rz")
+TRANSLATION_DOFS = ("tx", "ty", "tz")
+ALL_DOFS = ROTATION_DOFS + TRANSLATION_DOFS + ("l",)
+
+
+@dataclass(eq=False)
+class Skeleton:
+    """An Acclaim skeleton with bones in topological order, root first.
+
+    Attributes
+    ----------
+    name : str
+        The ASF ``:name``.
+    bone_names : tuple of str, length B
+        Bone names, ``"root"`` first, every parent before its children.
+    parent : ndarray of int, shape (B,)
+        Index of each bone's parent; -1 for the root.
+    direction : ndarray, shape (B, 3)
+        Unit direction of each bone in the global frame at rest (zeros for the root).
+    length : ndarray, shape (B,)
+        Bone lengths in file length units (0 for the root).
+    axis : ndarray, shape (B, 3, 3)
+        Each bone's local frame C (from the ASF ``axis`` line; for the root
+        from ``orientation`` composed in the ``axis`` order).
+    dofs : tuple of tuple of str, length B
+        Each bone's dofs as listed in the ASF (lower case: rx ry rz tx ty tz l);
+        for the root the ``order`` line.
+    rotation_order : ndarray of int, shape (B, 3)
+        Axis indices of the rotational dofs in the order they are applied
+        (listed ones first; absent axes, whose angle is always 0, after them).
+    dof_mask : ndarray of bool, shape (B, 3)
+        Which rotation axes (x, y, z) each bone has as a dof.
+    limits : ndarray, shape (B, 3, 2)
+        Lower and upper limit of each rotational dof in radians, by axis;
+        -inf/inf where the ASF gives none or the axis is not a dof.
+    dof_limits : tuple of tuple of (float, float), length B
+        Limits as written in the ASF, one pair per listed dof, in file units.
+    root_position : ndarray, shape (3,)
+        The root's rest position in file length units.
+    length_unit : float
+        The ASF ``length`` unit (file units per inch-like unit; kept for writing).
+    mass_unit : float
+    degrees : bool
+        Whether the ASF gave angles (axis, limits) in degrees.
+    version : str
+    documentation : str
+    """
+
+    name: str
+    bone_names: tuple[str, ...]
+    parent: np.ndarray
+    direction: np.ndarray
+    length: np.ndarray
+    axis: np.ndarray
+    dofs: tuple[tuple[str, ...], ...]
+    rotation_order: np.ndarray
+    dof_mask: np.ndarray
+    limits: np.ndarray
+    dof_limits: tuple[tuple[tuple[float, float], ...], ...]
+    root_position: np.ndarray
+    length_unit: float = 1.0
+    mass_unit: float = 1.0
+    degrees: bool = True
+    version: str = "1.10"
+    documentation: str = ""
+    _index: dict[str, int] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._index = {name: i for i, name in enumerate(self.bone_names)}
+
+    @property
+    def num_bones(self) -> int:
+        """Number of bones B, the root included."""
+        return len(self.bone_names)
+
+    @property
+    def num_rotation_dofs(self) -> int:
+        """Number of rotational dofs over all bones."""
+        return int(self.dof_mask.sum())
+
+    def bone_index(self, name: str) -> int:
+        """Index of the bone called ``name``; ``KeyError`` naming it if unknown."""
+        try:
+            return self._index[name]
+        except KeyError:
+            raise KeyError(f"unknown bone {name!r}") from None
+
+    def children(self, bone: int) -> list[int]:
+        """Indices of the direct children of bone index ``bone``."""
+        return [int(i) for i in np.flatnonzero(self.parent == bone)]
+
+    def ancestors(self, bone: int) -> list[int]:
+        """Indices from ``bone`` up to the root, ``bone`` first."""
+        path = [bone]
+        while self.parent[path[-1]] >= 0:
+            path.append(int(self.parent[path[-1]]))
+        return path
+
+    @cached_property
+    def levels(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Bones grouped by depth below the root, with their parents.
+
+        Returns
+        -------
+        levels : list of (bones, parents)
+            For depth 1, 2, ...: index arrays of the bones at that depth and
+            of their parents, so a level can be processed in one batch.
+        """
+        depth = np.zeros(self.num_bones, dtype=np.intp)
+        for bone in range(1, self.num_bones):
+            depth[bone] = depth[self.parent[bone]] + 1
+        return [
+            (np.flatnonzero(depth == d), self.parent[depth == d])
+            for d in range(1, int(depth.max(initial=0)) + 1)
+        ]
+
+    @cached_property
+    def ancestry(self) -> np.ndarray:
+        """Ancestry matrix A, shape (B, B): ``A[b, a] = 1`` if a is b or above it."""
+        matrix = np.zeros((self.num_bones, self.num_bones))
+        for bone in range(self.num_bones):
+            matrix[bone, self.ancestors(bone)] = 1.0
+        return matrix
