@@ -209,10 +209,12 @@ def wave(skeleton) -> Motion:
     raise_arm = np.clip(t / 0.4, 0, 1)
     motion = empty_motion(skeleton, frames)
     relaxed_arms(skeleton, motion)
-    set_angles(skeleton, motion, "rhumerus", rx=20 * raise_arm, rz=75 - 140 * raise_arm)
+    # Raise the arm to the side, twist it so the elbow bends upwards, wave the forearm.
     set_angles(
-        skeleton, motion, "rradius", rx=20 + raise_arm * (55 + 25 * np.sin(2 * np.pi * 1.5 * t))
+        skeleton, motion, "rhumerus", rx=10 * raise_arm, ry=90 * raise_arm, rz=75 - 85 * raise_arm
     )
+    wave_angle = 70 + 20 * np.sin(2 * np.pi * 1.5 * t)
+    set_angles(skeleton, motion, "rradius", rx=20 + raise_arm * wave_angle)
     set_angles(skeleton, motion, "rhand", rz=raise_arm * 15 * np.sin(2 * np.pi * 1.5 * t + 0.5))
     set_angles(skeleton, motion, "head", ry=-12 * raise_arm, rx=-5.0)
     set_angles(skeleton, motion, "lowerback", rz=3 * raise_arm)

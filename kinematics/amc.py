@@ -6,18 +6,20 @@ the frame number and one line per bone: the bone name and the values of its
 dofs in the order of the bone's ASF ``dof`` line (the root's ``order`` line).
 
 Reading takes a fast path for the regular layout every capture tool writes
-(the same bones in the same order in every frame): each bone's lines are
-joined and handed to numpy's C number parser at once. Anything irregular (bones
-in varying order, comments between frames, or any error) goes to a careful
-line-by-line reader, which also produces the located error messages.
+(the same bones in the same order in every frame): a compiled scanner reads
+all frames in one pass. Anything irregular (bones in varying order, comments
+between frames, or any error) goes to a careful line-by-line reader, which
+also produces the located error messages.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 
+from .amc_scan import POWERS_OF_TEN, scan_frames
 from .atomic import atomic_write_text
 from .errors import FormatError
 from .motion import CMU_FRAME_RATE, Motion, Posture
@@ -49,14 +51,15 @@ def read_amc(path: str | Path, skeleton: Skeleton, frame_rate: float = CMU_FRAME
     """
     if not frame_rate > 0:
         raise ValueError(f"frame_rate must be positive, got {frame_rate}")
-    lines = read_text(path).splitlines()
-    degrees, body_start = _read_header(path, lines)
+    text = read_text(path)
+    first_number = _FRAME_LINE.search(text)
+    body_offset = first_number.start() if first_number else len(text)
+    degrees, body_start = _read_header(path, text[:body_offset].split("\n"), bool(first_number))
     layout = _Layout(skeleton)
-    values = _fast_values(lines, body_start, layout)
-    if values is None:
-        first_frame, values = _careful_values(path, lines, body_start, layout)
-    else:
-        first_frame = int(lines[body_start])
+    found = _fast_values(text[body_offset:], layout)
+    if found is None:
+        found = _careful_values(path, text.split("\n"), body_start, layout)
+    first_frame, values = found
     return layout.motion(values, degrees, frame_rate, first_frame)
 
 
@@ -85,6 +88,10 @@ def write_amc(path: str | Path, skeleton: Skeleton, motion: Motion | Posture) ->
         for name, columns in zip(layout.names, layout.columns, strict=True):
             out.append(" ".join([name, *map(repr, row[columns].tolist())]))
     atomic_write_text(path, "\n".join(out) + "\n")
+
+
+# A line holding only a frame number: where the header ends.
+_FRAME_LINE = re.compile(r"^[ \t]*\d+[ \t]*\r?$", re.MULTILINE)
 
 
 class _Layout:
@@ -148,7 +155,12 @@ class _Layout:
         return table
 
 
-def _read_header(path, lines: list[str]) -> tuple[bool, int]:
+def _read_header(path, lines: list[str], has_frames: bool) -> tuple[bool, int]:
+    """The angle unit and the index of the first frame-number line.
+
+    ``lines`` is the text before the first line holding only a frame number,
+    split at LF, so its last (empty) item stands for that line.
+    """
     degrees = True
     for index, line in enumerate(lines):
         text = line.split("#", 1)[0].strip()
@@ -168,60 +180,51 @@ def _read_header(path, lines: list[str]) -> tuple[bool, int]:
         if not text.isdigit():
             raise FormatError(path, index + 1, f"expected a frame number, got {text.split()[0]!r}")
         return degrees, index
-    raise FormatError(path, None, "file has no frames")
+    if not has_frames:
+        raise FormatError(path, None, "file has no frames")
+    return degrees, len(lines) - 1
 
 
-def _fast_values(lines: list[str], start: int, layout: _Layout) -> np.ndarray | None:
-    """All frames' values, shape (F, width), or None if the layout is irregular.
+def _fast_values(body: str, layout: _Layout) -> tuple[int, np.ndarray] | None:
+    """First frame number and all frames' values, shape (F, width); None if irregular.
 
-    The lines of all bones with the same dof count (one line per frame and
-    bone, at a fixed stride) go to numpy's C table reader at once, which
-    rejects a line with a wrong value count; names are then checked in bulk.
+    ``body`` starts at the first frame-number line. That frame's bone lines
+    fix the layout every frame must repeat; the compiled scanner of
+    :mod:`kinematics.amc_scan` then reads all frames.
     """
     first = []
-    for line in lines[start + 1 :]:
+    for line in body.split("\n", len(layout.names) + 2)[1:]:
         name = line.split(None, 1)[0] if line.strip() else ""
         if not name or not name[0].isalpha():
             break
         first.append(name)
     if sorted(first) != sorted(layout.names):
         return None
-    stride = len(first) + 1
-    end = len(lines)
-    while end > start and not lines[end - 1].strip():
-        end -= 1
-    if (end - start) % stride:
+    raw = body.encode()
+    data = np.frombuffer(raw, dtype=np.uint8)
+    encoded = [name.encode() for name in first]
+    frames_max = raw.count(b"\n") // (len(first) + 1) + 1
+    values = np.empty((frames_max, layout.width))
+    numbers = np.empty(frames_max, dtype=np.int64)
+    fallback = np.empty((frames_max * layout.width, 3), dtype=np.int64)
+    frames, pending = scan_frames(
+        data,
+        np.frombuffer(b"".join(encoded), dtype=np.uint8),
+        np.cumsum([0] + [len(name) for name in encoded]),
+        np.array([layout.count[name] for name in first]),
+        np.array([layout.offset[name] for name in first]),
+        values,
+        numbers,
+        fallback,
+        POWERS_OF_TEN,
+    )
+    if frames <= 0 or not np.array_equal(numbers[:frames], numbers[0] + np.arange(frames)):
         return None
-    frames = (end - start) // stride
-    try:
-        numbers = np.array(lines[start:end:stride], dtype=np.int64)
-    except ValueError:
-        return None
-    if not np.array_equal(numbers, numbers[0] + np.arange(frames)):
-        return None
-    groups: dict[int, list[tuple[str, list[str]]]] = {}
-    for position, name in enumerate(first, start=1):
-        column = lines[start + position : end : stride]
-        groups.setdefault(layout.count[name], []).append((name, column))
-    values = np.empty((frames, layout.width))
-    for count, members in groups.items():
-        # One table per dof count: a name column, then exactly ``count`` numbers.
-        # A longer name in the file is cut to ``width`` characters and so differs.
-        width = 1 + max(len(name) for name, _ in members)
-        row = np.dtype([("name", f"U{width}"), ("values", np.float64, (count,))])
-        table = [line for _, column in members for line in column]
-        try:
-            parsed = np.loadtxt(table, dtype=row, comments=None, ndmin=1)
-        except ValueError:
-            return None
-        names = np.repeat([name for name, _ in members], frames)
-        numbers = parsed["values"].reshape(len(table), count)
-        if not np.array_equal(parsed["name"], names) or not np.isfinite(numbers).all():
-            return None
-        for k, (name, _) in enumerate(members):
-            offset = layout.offset[name]
-            values[:, offset : offset + count] = numbers[k * frames : (k + 1) * frames]
-    return values
+    flat = values.reshape(-1)
+    for begin, stop, index in fallback[:pending].tolist():
+        flat[index] = float(data[begin:stop].tobytes())
+    values = values[:frames]
+    return (int(numbers[0]), values) if np.isfinite(values).all() else None
 
 
 def _careful_values(path, lines: list[str], start: int, layout: _Layout) -> tuple[int, np.ndarray]:

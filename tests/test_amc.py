@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kinematics import Posture, read_amc, read_asf, write_amc
-from kinematics.amc import _careful_values, _fast_values, _Layout, _read_header
+from kinematics.amc import _careful_values, _fast_values, _Layout
 
 
 def assert_same_motion(a, b):
@@ -51,13 +51,15 @@ def test_single_frame_file(mocap):
 
 def test_fast_and_careful_readers_agree(mocap):
     skeleton = read_asf(mocap / "01.asf")
-    lines = (mocap / "01_01.amc").read_text().splitlines()
-    _, start = _read_header("01_01.amc", lines)
+    text = (mocap / "01_01.amc").read_text()
+    lines = text.split("\n")
+    start = lines.index("1")
     layout = _Layout(skeleton)
-    fast = _fast_values(lines, start, layout)
+    fast = _fast_values("\n".join(lines[start:]), layout)
     assert fast is not None
-    _, careful = _careful_values("01_01.amc", lines, start, layout)
-    np.testing.assert_array_equal(fast, careful)
+    careful = _careful_values("01_01.amc", lines, start, layout)
+    assert fast[0] == careful[0] == 1
+    np.testing.assert_array_equal(fast[1], careful[1])
 
 
 def test_bones_in_any_order_and_comments(mocap, tmp_path):
