@@ -36,12 +36,17 @@ def register(subparsers) -> None:
         required=True,
         help="target point of the matching --chain's effector (file length units)",
     )
-    ik.add_argument("--solver", choices=tuple(SOLVERS), default="pinv")
-    ik.add_argument("--step", type=float, default=0.1)
-    ik.add_argument("--epsilon", type=float, default=1e-3)
-    ik.add_argument("--max-iterations", type=int, default=1000)
-    ik.add_argument("--damping", type=float, default=1.0, help="dls lambda (file length units)")
-    ik.add_argument("--on-failure", choices=FAILURE_POLICIES, default="revert")
+    ik.add_argument("--solver", choices=tuple(SOLVERS), default="pinv", help="default: pinv")
+    ik.add_argument("--step", type=float, default=0.1, help="fraction of each update (0.1)")
+    ik.add_argument("--epsilon", type=float, default=1e-3, help="convergence distance (1e-3)")
+    ik.add_argument("--max-iterations", type=int, default=1000, help="default: 1000")
+    ik.add_argument("--damping", type=float, default=0.25, help="dls lambda (file length units)")
+    ik.add_argument(
+        "--on-failure",
+        choices=FAILURE_POLICIES,
+        default="revert",
+        help="when not converged: write the input posture (revert) or the closest pose (keep)",
+    )
     ik.add_argument("-o", "--output", required=True, help="AMC file to write")
     ik.set_defaults(run=run_ik)
 
@@ -60,7 +65,7 @@ def register(subparsers) -> None:
     study.add_argument("--unreachable", type=int, default=4, help="number of unreachable targets")
     study.add_argument("--spread", type=float, default=30.0, help="degrees per dof for targets")
     study.add_argument("--seed", type=int, default=0)
-    study.add_argument("--damping", type=float, default=1.0)
+    study.add_argument("--damping", type=float, default=0.25)
     study.add_argument("--plot", help="PNG file for the error and epsilon plots")
     study.set_defaults(run=run_study_command)
 
@@ -72,18 +77,25 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--chain", action="append", required=True, help="BASE:EFFECTOR, e.g. lowerback:rfingers"
     )
-    parser.add_argument("--limits", choices=tuple(LIMIT_MODES), default="on")
+    parser.add_argument(
+        "--limits",
+        choices=tuple(LIMIT_MODES),
+        default="on",
+        help="joint limits: clamp-and-resolve (on), plain clamp, or off",
+    )
 
 
 def run_ik(args: argparse.Namespace) -> int:
     """The ``ik`` subcommand; returns 0 when converged, 1 when not."""
     skeleton, posture, chains = _load(args)
     if len(args.target) != len(chains):
-        raise ValueError(f"got {len(chains)} --chain but {len(args.target)} --target; give one each")
+        raise ValueError(
+            f"got {len(chains)} --chain but {len(args.target)} --target; give one each"
+        )
     result = solve_ik(
         skeleton,
         posture,
-        list(zip(chains, np.array(args.target))),
+        list(zip(chains, np.array(args.target), strict=True)),
         solver=args.solver,
         step=args.step,
         epsilon=args.epsilon,
@@ -105,7 +117,7 @@ def run_ik(args: argparse.Namespace) -> int:
                 "position": [float(v) for v in position],
                 "distance": float(np.linalg.norm(np.subtract(target, position))),
             }
-            for chain, target, position in zip(chains, args.target, result.effectors)
+            for chain, target, position in zip(chains, args.target, result.effectors, strict=True)
         ],
     }
     print(json.dumps(summary))
@@ -136,10 +148,16 @@ def run_study_command(args: argparse.Namespace) -> int:
             limits=limits,
             damping=args.damping,
         )
-        print(f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets")
+        print(
+            f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets"
+        )
         print(format_table(rows))
         if args.plot:
-            path = args.plot if len(chains) == 1 else _numbered(args.plot, str(chain).replace(":", "-"))
+            path = (
+                args.plot
+                if len(chains) == 1
+                else _numbered(args.plot, str(chain).replace(":", "-"))
+            )
             curves = error_curves(
                 skeleton,
                 posture,
@@ -153,7 +171,10 @@ def run_study_command(args: argparse.Namespace) -> int:
             )
             step = min(args.steps, key=lambda s: abs(s - 0.1))
             series = iterations_by_epsilon(rows, step, max(args.max_iterations))
-            title = f"{chain}: error per iteration ({args.solvers[0]}), iterations per epsilon (step {step:g})"
+            title = (
+                f"{chain}: error per iteration ({args.solvers[0]}), "
+                f"iterations per epsilon (step {step:g})"
+            )
             draw_study(path, curves, series, title)
             print(f"wrote {path}")
     return 0
@@ -166,7 +187,9 @@ def _load(args: argparse.Namespace):
     index = frame - motion.first_frame
     if not 0 <= index < motion.num_frames:
         last = motion.first_frame + motion.num_frames - 1
-        raise ValueError(f"frame {frame} is not in {args.motion} (frames {motion.first_frame}..{last})")
+        raise ValueError(
+            f"frame {frame} is not in {args.motion} (frames {motion.first_frame}..{last})"
+        )
     chains = [Chain.parse(skeleton, text) for text in args.chain]
     return skeleton, motion.posture(index), chains
 
@@ -184,11 +207,15 @@ def _numbers(text: str) -> tuple[float, ...]:
     try:
         return tuple(float(word) for word in _words(text))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, got {text!r}"
+        ) from None
 
 
 def _integers(text: str) -> tuple[int, ...]:
     try:
         return tuple(int(word) for word in _words(text))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated integers, got {text!r}"
+        ) from None

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fk_kernel import pose_frames
+from .fk_kernel import pose_frame, pose_frames
 from .motion import Motion, Posture
 from .skeleton import Skeleton
 
@@ -98,19 +98,26 @@ def forward_kinematics_arrays(
     start = np.empty(lead + (count, 3))
     end = np.empty(lead + (count, 3))
     rotation = np.empty(lead + (count, 3, 3))
-    pose_frames(
-        angles.reshape(-1, count, 3),
-        float(angle_scale),
-        np.ascontiguousarray(translation, dtype=np.float64).reshape(-1, count, 3),
-        np.ascontiguousarray(stretch, dtype=np.float64).reshape(-1, count),
+    frames = angles.reshape(-1, count, 3)
+    moves = np.ascontiguousarray(translation, dtype=np.float64).reshape(-1, count, 3)
+    stretches = np.ascontiguousarray(stretch, dtype=np.float64).reshape(-1, count)
+    bones = (
         skeleton.axis,
         skeleton.rotation_order,
         skeleton.dof_mask,
         skeleton.parent,
         skeleton.direction,
         skeleton.length,
+    )
+    outputs = (
         start.reshape(-1, count, 3),
         end.reshape(-1, count, 3),
         rotation.reshape(-1, count, 3, 3),
     )
+    scale = float(angle_scale)
+    if frames.shape[0] == 1:
+        # One frame runs serially: waking the worker threads costs more than it saves.
+        pose_frame(frames[0], scale, moves[0], stretches[0], *bones, *(out[0] for out in outputs))
+    else:
+        pose_frames(frames, scale, moves, stretches, *bones, *outputs)
     return Pose(start, end, rotation)

@@ -1,0 +1,162 @@
+"""Kinematic chains: the bones inverse kinematics may move to bring an effector to a target."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .rotations import AXIS_LETTERS
+from .skeleton import Skeleton
+
+
+@dataclass(frozen=True, eq=False)
+class Chain:
+    """The bones on the path from ``base`` down to ``effector`` of a skeleton.
+
+    The end point of the effector bone is the point that IK brings to the
+    target. Every rotational dof of every bone on the path (``base`` and
+    ``effector`` included) may move; bones without rotational dofs take part
+    in the geometry but add no Jacobian columns.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    base : str
+        The last bone (nearest the root) IK may move, e.g. ``"lowerback"``.
+    effector : str
+        The bone whose end point touches the target, e.g. ``"rfingers"``.
+
+    Attributes
+    ----------
+    base, effector : str
+        The names given.
+    bones : ndarray of int, shape (N,)
+        Skeleton indices of the chain's bones, ``base`` first, ``effector`` last.
+    effector_index : int
+        Skeleton index of the effector bone.
+    dof_bone, dof_axis : ndarray of int, shape (D,)
+        The chain's rotational dofs (Jacobian columns): bone index and axis
+        (0, 1, 2 for x, y, z), bones from ``base`` down, each bone's dofs in
+        the order they are applied.
+    dof_limits : ndarray, shape (D, 2)
+        Lower and upper limit of each dof in radians (-inf/inf for none).
+    support : ndarray of int, shape (K,)
+        The effector and all its ancestors, ascending: the bones forward
+        kinematics must pose to place the effector.
+    sweep_order : ndarray of int, shape (D,)
+        Dof positions from the effector towards the base, each bone's dofs
+        first-applied first (the order cyclic coordinate descent visits them).
+    bone_names : tuple of str
+        The skeleton's bone names, to check a chain is used with its skeleton.
+
+    Raises
+    ------
+    ValueError
+        When a name is not a bone of ``skeleton`` or ``base`` is not
+        ``effector`` or one of its ancestors.
+    """
+
+    skeleton: Skeleton = field(repr=False)
+    base: str
+    effector: str
+    bones: np.ndarray = field(init=False, repr=False)
+    effector_index: int = field(init=False, repr=False)
+    dof_bone: np.ndarray = field(init=False, repr=False)
+    dof_axis: np.ndarray = field(init=False, repr=False)
+    dof_limits: np.ndarray = field(init=False, repr=False)
+    support: np.ndarray = field(init=False, repr=False)
+    sweep_order: np.ndarray = field(init=False, repr=False)
+    bone_names: tuple[str, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        base = _check_bone(self.skeleton, self.base, "base")
+        effector = _check_bone(self.skeleton, self.effector, "effector")
+        path = self.skeleton.ancestors(effector)
+        if base not in path:
+            raise ValueError(
+                f"chain base {self.base!r} is not an ancestor of effector {self.effector!r} "
+                f"(its ancestors are {', '.join(self.skeleton.bone_names[i] for i in path[1:])})"
+            )
+        bones = np.array(path[: path.index(base) + 1][::-1], dtype=np.intp)
+        dof_bone, dof_axis = chain_dofs(self.skeleton, bones)
+        set_field = object.__setattr__
+        set_field(self, "bones", bones)
+        set_field(self, "effector_index", effector)
+        set_field(self, "dof_bone", dof_bone)
+        set_field(self, "dof_axis", dof_axis)
+        set_field(
+            self, "dof_limits", np.ascontiguousarray(self.skeleton.limits[dof_bone, dof_axis])
+        )
+        set_field(self, "support", np.array(sorted(path), dtype=np.intp))
+        set_field(self, "sweep_order", sweep_order(dof_bone))
+        set_field(self, "bone_names", self.skeleton.bone_names)
+
+    @property
+    def num_dofs(self) -> int:
+        """Number of rotational dofs D (Jacobian columns)."""
+        return len(self.dof_bone)
+
+    @property
+    def dof_names(self) -> list[str]:
+        """The dofs as ``"bone.rx"`` strings, in column order."""
+        names = self.skeleton.bone_names
+        return [
+            f"{names[b]}.r{AXIS_LETTERS[a]}"
+            for b, a in zip(self.dof_bone, self.dof_axis, strict=True)
+        ]
+
+    def __str__(self) -> str:
+        return f"{self.base}:{self.effector}"
+
+    @classmethod
+    def parse(cls, skeleton: Skeleton, text: str) -> Chain:
+        """A chain from ``"BASE:EFFECTOR"`` text (the command line's form)."""
+        base, colon, effector = text.partition(":")
+        if not colon or not base or not effector:
+            raise ValueError(f"a chain is written BASE:EFFECTOR, got {text!r}")
+        return cls(skeleton, base.strip(), effector.strip())
+
+
+def chain_dofs(skeleton: Skeleton, bones: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rotational dofs of some bones, bone by bone, each in application order.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    bones : ndarray of int, shape (N,)
+        Bone indices in the order their dofs should be listed.
+
+    Returns
+    -------
+    dof_bone, dof_axis : ndarray of int, shape (D,)
+    """
+    order = skeleton.rotation_order[bones]
+    listed = skeleton.dof_mask[bones[:, None], order]
+    dof_bone = np.broadcast_to(bones[:, None], order.shape)[listed]
+    return dof_bone.astype(np.intp), order[listed].astype(np.intp)
+
+
+def sweep_order(dof_bone: np.ndarray) -> np.ndarray:
+    """Positions of dofs listed by :func:`chain_dofs`, bones last-listed first, each in order.
+
+    Parameters
+    ----------
+    dof_bone : ndarray of int, shape (D,)
+        Bone of each dof, ascending.
+
+    Returns
+    -------
+    order : ndarray of int, shape (D,)
+    """
+    return np.lexsort((np.arange(len(dof_bone)), -dof_bone)).astype(np.intp)
+
+
+def _check_bone(skeleton: Skeleton, name: str, role: str) -> int:
+    """Index of bone ``name``; ``ValueError`` naming the role when unknown."""
+    try:
+        return skeleton.bone_index(name)
+    except KeyError:
+        raise ValueError(
+            f"unknown {role} bone {name!r}; bones are {', '.join(skeleton.bone_names)}"
+        ) from None

@@ -1,0 +1,234 @@
+"""The exact positional Jacobian of effector points with respect to Euler dofs.
+
+For a bone b with parent p, dof frame ``G_p · C_b · M_b`` and ``M_b`` composed
+from elementary rotations in the ``dof`` order (``M = Rz · Ry · Rx`` for
+``rx ry rz``), the world axis of a dof is the axis *at the moment the rotation
+is applied*::
+
+    a_z = G_p · C_b · e_z,   a_y = G_p · C_b · Rz · e_y,   a_x = G_p · C_b · Rz · Ry · e_x
+
+and the column of an effector point p is ``a_k x (p - r_b)`` with ``r_b`` the
+start of bone b (Buss 2004, section 2: "Introduction to inverse kinematics
+with Jacobian transpose, pseudoinverse and damped least squares methods").
+Changing that dof by an angle is exactly a world rotation about ``a_k``
+through ``r_b`` of everything below it, which cyclic coordinate descent uses.
+
+The kernels are compiled with numba and cached on disk.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .chain import Chain
+from .fk_kernel import bone_frame, rotate_columns
+from .motion import Posture
+from .skeleton import Skeleton
+
+
+@numba.njit(cache=True)
+def pose_bones(
+    angles,
+    translation,
+    stretch,
+    axis,
+    order,
+    dof_mask,
+    parent,
+    direction,
+    length,
+    bones,
+    start,
+    end,
+    rotation,
+) -> None:
+    """Forward kinematics of some bones only, angles in radians.
+
+    Same maths as :func:`kinematics.fk_kernel.pose_frame`, restricted to
+    ``bones``: an index array of shape (K,), ascending and closed under
+    taking parents (every bone's ancestors are in it). Entries of ``start``,
+    ``end`` and ``rotation`` (shapes (B, 3), (B, 3), (B, 3, 3)) of other bones
+    are left as they are.
+    """
+    frame = np.empty((3, 3))
+    for b in bones:
+        p = parent[b]
+        bone_frame(rotation, axis, order, dof_mask, angles, 1.0, b, p, frame)
+        for i in range(3):
+            for j in range(3):
+                rotation[b, i, j] = (
+                    frame[i, 0] * axis[b, j, 0]
+                    + frame[i, 1] * axis[b, j, 1]
+                    + frame[i, 2] * axis[b, j, 2]
+                )
+        if p < 0:
+            for i in range(3):
+                start[b, i] = translation[b, i]
+                end[b, i] = translation[b, i]
+            continue
+        bone_length = length[b] + stretch[b]
+        for i in range(3):
+            shift = 0.0
+            for j in range(3):
+                if translation[b, j] != 0.0:
+                    shift += (
+                        rotation[p, i, 0] * axis[b, 0, j]
+                        + rotation[p, i, 1] * axis[b, 1, j]
+                        + rotation[p, i, 2] * axis[b, 2, j]
+                    ) * translation[b, j]
+            start[b, i] = end[p, i] + shift
+            end[b, i] = start[b, i] + bone_length * (
+                rotation[b, i, 0] * direction[b, 0]
+                + rotation[b, i, 1] * direction[b, 1]
+                + rotation[b, i, 2] * direction[b, 2]
+            )
+
+
+@numba.njit(cache=True)
+def dof_axes(
+    angles, axis, order, dof_mask, parent, rotation, start, dof_bone, dof_axis, axes, pivots
+) -> None:
+    """World axis and pivot of every dof, from a posed skeleton.
+
+    Parameters
+    ----------
+    angles : ndarray, shape (B, 3)
+        Radians, by axis.
+    axis, order, dof_mask, parent
+        The skeleton's arrays.
+    rotation : ndarray, shape (B, 3, 3)
+        World rotations G from forward kinematics of ``angles``.
+    start : ndarray, shape (B, 3)
+        Bone start points from the same forward kinematics.
+    dof_bone, dof_axis : ndarray of int, shape (D,)
+        The dofs; the dofs of one bone must be adjacent.
+    axes : ndarray, shape (D, 3)
+        Output unit world axes ``a_k``.
+    pivots : ndarray, shape (D, 3)
+        Output pivots ``r_b`` (start of the dof's bone).
+    """
+    frame = np.empty((3, 3))
+    k = 0
+    count = dof_bone.shape[0]
+    while k < count:
+        b = dof_bone[k]
+        p = parent[b]
+        # frame = G_p · C_b, then the elementary rotations last-applied first:
+        # the axis of each is a column of the frame just before it is applied.
+        for i in range(3):
+            for j in range(3):
+                if p < 0:
+                    frame[i, j] = axis[b, i, j]
+                else:
+                    frame[i, j] = (
+                        rotation[p, i, 0] * axis[b, 0, j]
+                        + rotation[p, i, 1] * axis[b, 1, j]
+                        + rotation[p, i, 2] * axis[b, 2, j]
+                    )
+        last = k
+        while last < count and dof_bone[last] == b:
+            last += 1
+        for step in range(2, -1, -1):
+            a = order[b, step]
+            if not dof_mask[b, a]:
+                continue
+            for d in range(k, last):
+                if dof_axis[d] == a:
+                    for i in range(3):
+                        axes[d, i] = frame[i, a]
+                        pivots[d, i] = start[b, i]
+            rotate_columns(frame, a, angles[b, a])
+        k = last
+
+
+@numba.njit(cache=True)
+def stack_jacobian(axes, pivots, points, reach, jacobian) -> None:
+    """The stacked positional Jacobian of several effector points.
+
+    Parameters
+    ----------
+    axes, pivots : ndarray, shape (D, 3)
+        From :func:`dof_axes`.
+    points : ndarray, shape (T, 3)
+        Effector points p_t.
+    reach : ndarray of bool, shape (T, D)
+        Whether dof k moves point t (its bone is the effector or above it).
+    jacobian : ndarray, shape (3 T, D)
+        Output; rows ``3t:3t+3`` are ``a_k x (p_t - r_k)`` where ``reach``, else 0.
+    """
+    for t in range(points.shape[0]):
+        for k in range(axes.shape[0]):
+            if reach[t, k]:
+                dx = points[t, 0] - pivots[k, 0]
+                dy = points[t, 1] - pivots[k, 1]
+                dz = points[t, 2] - pivots[k, 2]
+                jacobian[3 * t, k] = axes[k, 1] * dz - axes[k, 2] * dy
+                jacobian[3 * t + 1, k] = axes[k, 2] * dx - axes[k, 0] * dz
+                jacobian[3 * t + 2, k] = axes[k, 0] * dy - axes[k, 1] * dx
+            else:
+                jacobian[3 * t, k] = 0.0
+                jacobian[3 * t + 1, k] = 0.0
+                jacobian[3 * t + 2, k] = 0.0
+
+
+def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.ndarray:
+    """The exact Jacobian of a chain's effector point at a posture.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    posture : Posture
+    chain : Chain
+
+    Returns
+    -------
+    jacobian : ndarray, shape (3, D)
+        Derivative of the effector's end point (file length units) with
+        respect to the chain's dofs in radians, columns in ``chain.dof_bone``
+        order.
+    """
+    count = skeleton.num_bones
+    angles = np.asarray(posture.angles, dtype=np.float64) * (
+        np.pi / 180.0 if posture.degrees else 1.0
+    )
+    start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
+    pose_bones(
+        angles,
+        np.ascontiguousarray(posture.translation, dtype=np.float64),
+        np.ascontiguousarray(posture.stretch, dtype=np.float64),
+        skeleton.axis,
+        skeleton.rotation_order,
+        skeleton.dof_mask,
+        skeleton.parent,
+        skeleton.direction,
+        skeleton.length,
+        np.arange(count),
+        start,
+        end,
+        rotation,
+    )
+    count = chain.num_dofs
+    axes, pivots = np.empty((count, 3)), np.empty((count, 3))
+    dof_axes(
+        angles,
+        skeleton.axis,
+        skeleton.rotation_order,
+        skeleton.dof_mask,
+        skeleton.parent,
+        rotation,
+        start,
+        chain.dof_bone,
+        chain.dof_axis,
+        axes,
+        pivots,
+    )
+    jacobian = np.empty((3, count))
+    stack_jacobian(
+        axes,
+        pivots,
+        end[chain.effector_index][None],
+        np.ones((1, count), dtype=np.bool_),
+        jacobian,
+    )
+    return jacobian
