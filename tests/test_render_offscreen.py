@@ -1,0 +1,183 @@
+"""Offscreen (EGL) render tests of the viewer's scene renderer.
+
+They need the CMU sample data (``KINEMATICS_SAMPLE_DATA`` or ``../shared/mocap``
+next to the project) and an EGL-capable OpenGL (Mesa llvmpipe is enough).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from viewer.frame import frame_camera
+from viewer.headless import OffscreenView, create_offscreen_context
+from viewer.scene import load_files
+from viewer.state import ViewerState
+
+REPO = Path(__file__).resolve().parents[1]
+SAMPLE_DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", REPO.parent / "shared" / "mocap"))
+SIZE = (320, 240)
+WARMTH = 30  # red minus blue, 8-bit: the skeleton is orange, sky and floor are cool greys
+
+
+def sample(name: str) -> Path:
+    path = SAMPLE_DATA / name
+    if not path.is_file():
+        pytest.skip(f"sample data {path} not found (set KINEMATICS_SAMPLE_DATA)")
+    return path
+
+
+@pytest.fixture(scope="module")
+def view():
+    try:
+        ctx = create_offscreen_context()
+    except Exception as error:  # no EGL driver on this machine
+        pytest.skip(f"no offscreen OpenGL context: {error}")
+    view = OffscreenView(SIZE, ctx)
+    yield view
+    view.release()
+
+
+@pytest.fixture
+def state() -> ViewerState:
+    state = ViewerState()
+    scene = load_files([sample("skeleton.asf"), sample("walk.amc")], None)
+    state.open(scene, "test")
+    state.playback.playing = False
+    frame_camera(state)
+    return state
+
+
+def warm(pixels: np.ndarray) -> np.ndarray:
+    """Which pixels (..., 3) have the skeleton's orange tint."""
+    pixels = pixels.astype(int)
+    return pixels[..., 0] - pixels[..., 2] > WARMTH
+
+
+def test_image_is_not_blank(view, state):
+    image = view.render(state)
+    assert image.shape == (SIZE[1], SIZE[0], 3)
+    assert image.dtype == np.uint8
+    assert image.std() > 10
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 100
+
+
+def test_joints_show_skeleton_colour_and_far_pixels_do_not(view, state):
+    image = view.render(state)
+    start, end = state.scene.display_pose(state.posture())
+    names = ["root", "head", "lhand", "rhand", "lfoot", "rfoot", "lradius", "rtibia"]
+    bones = [state.scene.skeleton.bone_index(n) for n in names]
+    pixels = state.camera.project(end[bones], SIZE)
+    for name, (x, y) in zip(names, np.round(pixels).astype(int), strict=True):
+        assert 2 <= x < SIZE[0] - 2 and 2 <= y < SIZE[1] - 2, f"{name} projects off screen"
+        patch = image[y - 2 : y + 3, x - 2 : x + 3]
+        assert warm(patch).any(), f"no skeleton colour at the {name} joint ({x}, {y})"
+    skeleton_mask = warm(image)
+    assert 0.002 < skeleton_mask.mean() < 0.3
+    for x, y in [(2, 2), (SIZE[0] - 3, 2), (2, SIZE[1] - 3), (SIZE[0] - 3, SIZE[1] - 3)]:
+        assert not warm(image[y, x]), f"skeleton colour far from the skeleton at ({x}, {y})"
+
+
+def test_sky_gradient_and_floor(view, state):
+    image = view.render(state).astype(int)
+    top, horizon_band = image[1].mean(axis=0), image[SIZE[1] // 3].mean(axis=0)
+    assert top[2] > top[0] + 20, "the sky is blue at the top"
+    assert horizon_band.sum() > top.sum(), "the sky gets lighter towards the horizon"
+
+
+def test_two_frames_differ(view, state):
+    first = view.render(state).astype(int)
+    state.playback.seek(80, state.num_frames())
+    later = view.render(state).astype(int)
+    changed = np.abs(first - later).sum(axis=-1) > 30
+    assert changed.mean() > 0.005
+
+
+def test_same_frame_renders_the_same(view, state):
+    assert np.array_equal(view.render(state), view.render(state))
+
+
+def test_shadow_darkens_the_floor(view, state):
+    lit = view.render(state).astype(int)
+    state.display.shadows = False
+    unshadowed = view.render(state).astype(int)
+    darker = (unshadowed - lit).sum(axis=-1) > 45
+    assert darker.mean() > 0.002, "switching shadows off brightens some floor pixels"
+
+
+def test_resize(view, state):
+    view.resize((200, 150))
+    try:
+        image = view.render(state)
+        assert image.shape == (150, 200, 3)
+        assert warm(image).any()
+    finally:
+        view.resize(SIZE)
+    assert view.render(state).shape == (SIZE[1], SIZE[0], 3)
+
+
+def test_rest_posture_without_motion(view):
+    state = ViewerState()
+    state.open(load_files([sample("01.asf")], None), "test")
+    frame_camera(state)
+    assert state.num_frames() == 0
+    assert warm(view.render(state)).mean() > 0.002
+
+
+def test_headless_command_writes_png(tmp_path):
+    out = tmp_path / "shot.png"
+    args = ["--headless", "--screenshot", str(out), "--size", "160x120", "--frame", "5"]
+    args += [str(sample("skeleton.asf")), str(sample("walk.amc"))]
+    result = subprocess.run(
+        [sys.executable, "-m", "viewer", *args], cwd=REPO, capture_output=True, text=True
+    )
+    if "egl" in result.stderr.lower() and result.returncode:
+        pytest.skip(f"no EGL: {result.stderr[-300:]}")
+    assert result.returncode == 0, result.stderr
+    image = np.asarray(Image.open(out).convert("RGB"))
+    assert image.shape == (120, 160, 3)
+    assert warm(image).any()
+
+
+def test_headless_command_reports_bad_file(tmp_path):
+    bad = tmp_path / "bad.asf"
+    bad.write_text(":version 1.10\n:units\n  mass 1\n:root\n  order TX TY TZ RX RY RZ\n  junk\n")
+    out = tmp_path / "shot.png"
+    result = subprocess.run(
+        [sys.executable, "-m", "viewer", "--headless", "--screenshot", str(out), str(bad)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 2
+    assert f"{bad}:" in result.stderr
+    assert not out.exists()
+
+
+def test_headless_command_uses_bundled_assets_by_default(tmp_path):
+    if not (REPO / "assets" / "skeleton.asf").is_file():
+        pytest.skip("the project's assets/ are not generated yet")
+    out = tmp_path / "default.png"
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "viewer",
+            "--headless",
+            "--screenshot",
+            str(out),
+            "--size",
+            "160x120",
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+    )
+    assert result.returncode == 0, result.stderr
+    assert warm(np.asarray(Image.open(out).convert("RGB"))).any()

@@ -1,0 +1,1 @@
+"""Interactive viewer for Acclaim ASF/AMC motion capture (window, rendering, UI)."""

@@ -1,0 +1,160 @@
+"""Dear ImGui panels: plain functions drawing from and writing to the state.
+
+No widget objects live between frames. What a panel cannot do by editing the
+state (open a dialog, save a screenshot, aim the camera) it asks for through
+the :class:`Requests` it returns.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from imgui_bundle import imgui
+
+from .state import MAX_SPEED, MIN_SPEED, ViewerState
+
+PANEL_WIDTH = 340
+VISIBLE_MOTIONS = 4
+ERROR_COLOR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
+MUTED_COLOR = imgui.ImVec4(0.7, 0.75, 0.8, 1.0)
+
+
+@dataclass
+class Requests:
+    """Things the UI asked for this frame that the window carries out.
+
+    Attributes
+    ----------
+    open_dialog : bool
+        Show the native file dialog.
+    screenshot : bool
+        Save the window's image to PNG.
+    frame_camera : bool
+        Aim the camera at the character.
+    reset_camera : bool
+        Default viewing angles, framing the character.
+    quit : bool
+        Close the window.
+    covered_width : float
+        How far from the window's left edge the panel reaches, in screen
+        points (0 when it is collapsed or not docked at the left), so the
+        window can centre the scene in the area left free.
+    """
+
+    open_dialog: bool = False
+    screenshot: bool = False
+    frame_camera: bool = False
+    reset_camera: bool = False
+    quit: bool = False
+    covered_width: float = 0.0
+
+
+def draw_panels(state: ViewerState) -> Requests:
+    """Draw the side panel for this frame; returns what it asks the window to do."""
+    requests = Requests()
+    scale = imgui.get_style().font_scale_dpi
+    imgui.set_next_window_pos(imgui.ImVec2(10, 10), imgui.Cond_.first_use_ever)
+    imgui.set_next_window_size_constraints(
+        imgui.ImVec2(PANEL_WIDTH * scale, 0), imgui.ImVec2(PANEL_WIDTH * scale, 1e6)
+    )
+    expanded, _ = imgui.begin("Kinematics viewer", None, imgui.WindowFlags_.always_auto_resize)
+    if expanded:
+        files_panel(state, requests)
+        playback_panel(state)
+        view_panel(state, requests)
+        stats_line(state)
+        left, width = imgui.get_window_pos().x, imgui.get_window_size().x
+        if left < imgui.get_io().display_size.x / 4:
+            requests.covered_width = left + width
+    imgui.end()
+    return requests
+
+
+def files_panel(state: ViewerState, requests: Requests) -> None:
+    """Skeleton name, the motion list, the open button and the status line."""
+    if not imgui.collapsing_header("Files", imgui.TreeNodeFlags_.default_open):
+        return
+    if imgui.button("Open ASF / AMC..."):
+        requests.open_dialog = True
+    imgui.same_line()
+    imgui.text_colored(MUTED_COLOR, "or drop files here")
+    scene = state.scene
+    imgui.text(
+        f"Skeleton: {scene.name} ({scene.skeleton.num_bones} bones)" if scene else "Skeleton: none"
+    )
+    rows = min(len(scene.motions), VISIBLE_MOTIONS) if scene else 0
+    height = (
+        rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2
+    )
+    if rows and imgui.begin_list_box("##motions", imgui.ImVec2(-1, height)):
+        for index, loaded in enumerate(scene.motions):
+            label = f"{loaded.name}  ({loaded.motion.num_frames} frames)##{index}"
+            if imgui.selectable(label, index == state.selected)[0]:
+                state.select(index)
+        imgui.end_list_box()
+    if state.message:
+        color = ERROR_COLOR if state.message_is_error else MUTED_COLOR
+        imgui.push_style_color(imgui.Col_.text, color)
+        imgui.text_wrapped(state.message)
+        imgui.pop_style_color()
+
+
+def playback_panel(state: ViewerState) -> None:
+    """Play/pause, stepping, the frame slider, speed and loop."""
+    if not imgui.collapsing_header("Playback", imgui.TreeNodeFlags_.default_open):
+        return
+    playback, count = state.playback, state.num_frames()
+    if imgui.button("|<"):
+        playback.seek(0, count)
+    imgui.same_line()
+    if imgui.button("<"):
+        playback.step(-1, count)
+    imgui.same_line()
+    if imgui.button("Pause" if playback.playing else "Play", imgui.ImVec2(60, 0)):
+        playback.playing = not playback.playing
+    imgui.same_line()
+    if imgui.button(">"):
+        playback.step(1, count)
+    imgui.same_line()
+    if imgui.button(">|"):
+        playback.seek(count - 1, count)
+    changed, frame = imgui.slider_int("Frame", playback.frame, 0, max(count - 1, 0))
+    if changed:
+        playback.seek(frame, count)
+    imgui.text(
+        f"frame {playback.frame + 1} / {count}   t = {state.time():.2f} s"
+        f"   ({state.frame_rate():g} fps)"
+    )
+    changed, speed = imgui.slider_float(
+        "Speed", playback.speed, MIN_SPEED, MAX_SPEED, "%.2fx", imgui.SliderFlags_.logarithmic
+    )
+    if changed:
+        playback.speed = speed
+    playback.loop = imgui.checkbox("Loop", playback.loop)[1]
+
+
+def view_panel(state: ViewerState, requests: Requests) -> None:
+    """Display toggles and camera buttons."""
+    if not imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
+        return
+    display = state.display
+    display.joints = imgui.checkbox("Joints", display.joints)[1]
+    imgui.same_line()
+    display.shadows = imgui.checkbox("Shadows", display.shadows)[1]
+    imgui.same_line()
+    display.grid = imgui.checkbox("Grid", display.grid)[1]
+    display.follow_root = imgui.checkbox("Follow root", display.follow_root)[1]
+    requests.frame_camera = imgui.button("Frame (F)")
+    imgui.same_line()
+    requests.reset_camera = imgui.button("Reset view")
+    imgui.same_line()
+    requests.screenshot = imgui.button("Screenshot (F12)")
+    imgui.push_style_color(imgui.Col_.text, MUTED_COLOR)
+    imgui.text_wrapped("Drag: orbit. Shift-drag or middle-drag: pan. Wheel: zoom. Space: play.")
+    imgui.pop_style_color()
+
+
+def stats_line(state: ViewerState) -> None:
+    """The frame-time readout."""
+    imgui.separator()
+    imgui.text(f"{state.stats.frame_ms:5.1f} ms   {state.stats.fps:5.0f} fps")

@@ -1,0 +1,208 @@
+"""Everything the user interface edits, in one plain object without GL.
+
+The render loop reads it and the panels and input handlers write it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from kinematics import Posture
+
+from .camera import OrbitCamera
+from .scene import LoadedMotion, Scene
+
+MIN_SPEED = 0.1
+MAX_SPEED = 4.0
+FPS_SMOOTHING = 0.1
+
+
+@dataclass
+class Playback:
+    """A playback clock counted in (fractional) frames of the motion.
+
+    Attributes
+    ----------
+    position : float
+        Current place in frames from the first frame (0-based).
+    playing : bool
+    speed : float
+        Playback rate relative to the motion's own frame rate, 0.1 to 4.
+    loop : bool
+        Wrap around at the end instead of stopping.
+    """
+
+    position: float = 0.0
+    playing: bool = True
+    speed: float = 1.0
+    loop: bool = True
+
+    @property
+    def frame(self) -> int:
+        """The frame shown now (0-based)."""
+        return int(self.position)
+
+    def advance(self, seconds: float, frame_rate: float, num_frames: int) -> None:
+        """Move the clock on by ``seconds`` of real time if playing.
+
+        Parameters
+        ----------
+        seconds : float
+            Real time since the previous frame.
+        frame_rate : float
+            The motion's frames per second.
+        num_frames : int
+            Length of the motion.
+        """
+        if not self.playing or num_frames < 1:
+            return
+        self.position += seconds * frame_rate * self.speed
+        if self.position >= num_frames:
+            if self.loop:
+                self.position %= num_frames
+            else:
+                self.position = num_frames - 1
+                self.playing = False
+
+    def seek(self, frame: int, num_frames: int) -> None:
+        """Jump to frame ``frame`` (clamped to the motion)."""
+        self.position = float(min(max(frame, 0), max(num_frames - 1, 0)))
+
+    def step(self, frames: int, num_frames: int) -> None:
+        """Pause and move by whole ``frames`` (negative steps back), wrapping if looping."""
+        self.playing = False
+        target = self.frame + frames
+        if self.loop and num_frames:
+            target %= num_frames
+        self.seek(target, num_frames)
+
+
+@dataclass
+class DisplayOptions:
+    """What is drawn and how the camera behaves.
+
+    Attributes
+    ----------
+    joints : bool
+        Spheres at the joints.
+    shadows : bool
+        The character's shadow.
+    grid : bool
+        Grid lines on the floor.
+    follow_root : bool
+        The camera target moves with the root.
+    """
+
+    joints: bool = True
+    shadows: bool = True
+    grid: bool = True
+    follow_root: bool = True
+
+
+@dataclass
+class FrameStats:
+    """Frame-time readout, exponentially smoothed.
+
+    Attributes
+    ----------
+    frame_ms : float
+        Wall time between rendered frames, milliseconds.
+    fps : float
+        Frames per second, ``1000 / frame_ms``.
+    """
+
+    frame_ms: float = 0.0
+    fps: float = 0.0
+
+    def record(self, seconds: float) -> None:
+        """Fold the duration of the last frame into the readout."""
+        if seconds <= 0.0:
+            return
+        ms = seconds * 1000.0
+        self.frame_ms = (
+            ms if self.frame_ms == 0.0 else self.frame_ms + FPS_SMOOTHING * (ms - self.frame_ms)
+        )
+        self.fps = 1000.0 / self.frame_ms
+
+
+@dataclass
+class ViewerState:
+    """The viewer's whole editable state.
+
+    Attributes
+    ----------
+    scene : Scene or None
+        What is loaded; ``None`` when nothing could be opened.
+    selected : int
+        Index into ``scene.motions`` of the motion played.
+    playback : Playback
+    display : DisplayOptions
+    camera : OrbitCamera
+    message : str
+        The last status line; for a failed open, its ``FILE:LINE: message``.
+    message_is_error : bool
+    stats : FrameStats
+    rendered_frames : int
+        Number of frames drawn since start.
+    """
+
+    scene: Scene | None = None
+    selected: int = 0
+    playback: Playback = field(default_factory=Playback)
+    display: DisplayOptions = field(default_factory=DisplayOptions)
+    camera: OrbitCamera = field(default_factory=OrbitCamera)
+    message: str = ""
+    message_is_error: bool = False
+    stats: FrameStats = field(default_factory=FrameStats)
+    rendered_frames: int = 0
+
+    def motion(self) -> LoadedMotion | None:
+        """The selected motion, or ``None`` without any."""
+        if self.scene is None or not self.scene.motions:
+            return None
+        return self.scene.motions[min(self.selected, len(self.scene.motions) - 1)]
+
+    def num_frames(self) -> int:
+        """Frames in the selected motion (0 without one)."""
+        loaded = self.motion()
+        return loaded.motion.num_frames if loaded else 0
+
+    def frame_rate(self) -> float:
+        """Frames per second of the selected motion (120 without one)."""
+        loaded = self.motion()
+        return loaded.motion.frame_rate if loaded else 120.0
+
+    def posture(self) -> Posture | None:
+        """The posture of the frame shown now, the rest posture without motions."""
+        if self.scene is None:
+            return None
+        loaded = self.motion()
+        if loaded is None:
+            return Posture.rest(self.scene.skeleton)
+        return loaded.motion.posture(min(self.playback.frame, loaded.motion.num_frames - 1))
+
+    def floor_height(self) -> float:
+        """Floor y of the selected motion (or the rest posture), metres."""
+        loaded = self.motion()
+        if loaded is not None:
+            return loaded.floor_height
+        return self.scene.rest_floor_height if self.scene else 0.0
+
+    def select(self, index: int) -> None:
+        """Play motion ``index`` from its start."""
+        self.selected = index
+        self.playback.seek(0, self.num_frames())
+
+    def report(self, message: str, error: bool = False) -> None:
+        """Set the status line."""
+        self.message, self.message_is_error = message, error
+
+    def open(self, scene: Scene, message: str) -> None:
+        """Switch to a newly loaded scene, selecting its last motion."""
+        self.scene = scene
+        self.select(max(len(scene.motions) - 1, 0))
+        self.report(message)
+
+    def time(self) -> float:
+        """Time of the shown frame in seconds from the motion's start."""
+        return self.playback.frame / self.frame_rate()

@@ -1,0 +1,248 @@
+"""The interactive window: GLFW, moderngl on its context, Dear ImGui, the frame loop.
+
+One frame: poll input -> advance the playback clock -> the shown frame's
+posture -> forward kinematics -> write instance buffers -> draw the scene ->
+draw ImGui -> swap.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import sys
+from pathlib import Path
+
+# imgui_bundle must be imported before glfw so that both use imgui_bundle's libglfw.
+from imgui_bundle import imgui
+from imgui_bundle import portable_file_dialogs as pfd
+
+# isort: split
+import glfw
+import moderngl
+import numpy as np
+
+from .frame import current_pose, frame_camera, upload_pose
+from .headless import save_png
+from .input import handle_keyboard, handle_mouse
+from .panels import Requests, draw_panels
+from .paths import shader_directory
+from .renderer import Renderer
+from .scene import load_files
+from .state import ViewerState
+from .trace import TraceWriter, frame_record
+
+TITLE = "Kinematics viewer"
+GLSL_VERSION = "#version 330"
+FILE_FILTERS = ["Acclaim skeleton and motion", "*.asf *.amc *.ASF *.AMC", "All files", "*"]
+LINUX_DIALOG_TOOLS = ("zenity", "kdialog", "matedialog", "qarma")
+MAX_CENTER_SHIFT = 0.5  # never push the character further right than this (NDC)
+
+
+def file_dialog_available() -> bool:
+    """Whether portable-file-dialogs can show a dialog (on Linux it runs zenity or kdialog)."""
+    return not sys.platform.startswith("linux") or any(map(shutil.which, LINUX_DIALOG_TOOLS))
+
+
+def open_files(state: ViewerState, paths: list[str | Path]) -> bool:
+    """Open files (from a drop or the dialog) into ``state``.
+
+    On failure the status line shows the error (``FILE:LINE: message`` for
+    bad input) and the current scene stays loaded.
+
+    Returns
+    -------
+    opened : bool
+    """
+    try:
+        scene = load_files(list(paths), state.scene)
+    except (OSError, ValueError) as error:  # FormatError is a ValueError
+        state.report(str(error), error=True)
+        return False
+    state.open(scene, "opened " + ", ".join(Path(p).name for p in paths))
+    return True
+
+
+def next_screenshot_path(directory: Path) -> Path:
+    """The first unused ``kinematics-NNNN.png`` in ``directory``."""
+    number = 1
+    while (directory / f"kinematics-{number:04d}.png").exists():
+        number += 1
+    return directory / f"kinematics-{number:04d}.png"
+
+
+class ViewerWindow:
+    """A GLFW window showing ``state``, with ImGui panels.
+
+    Parameters
+    ----------
+    state : ViewerState
+        What to show; the window edits it.
+    size : tuple of int
+        Initial window size in screen points.
+    trace_path : Path, optional
+        Where to write the per-frame JSON trace.
+    screenshot_path : Path, optional
+        Where F12 saves; numbered files in the working directory by default.
+    samples : int, optional
+        MSAA samples per pixel; the renderer's default if omitted.
+    """
+
+    def __init__(
+        self,
+        state: ViewerState,
+        size: tuple[int, int],
+        trace_path: Path | None = None,
+        screenshot_path: Path | None = None,
+        samples: int | None = None,
+    ):
+        self.state = state
+        self.screenshot_path = screenshot_path
+        self._dropped: list[str] = []
+        self._dialog: pfd.open_file | None = None
+        self._followed_root: np.ndarray | None = None
+        if not glfw.init():
+            raise RuntimeError("cannot open a window (no display?)")
+        glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+        glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+        glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+        glfw.window_hint(glfw.OPENGL_FORWARD_COMPAT, True)
+        glfw.window_hint(glfw.SCALE_TO_MONITOR, True)
+        self.window = glfw.create_window(size[0], size[1], TITLE, None, None)
+        if not self.window:
+            glfw.terminate()
+            raise RuntimeError("could not create an OpenGL 3.3 core window")
+        glfw.make_context_current(self.window)
+        glfw.swap_interval(1)
+        glfw.set_drop_callback(self.window, self.on_drop)
+        self.ctx = moderngl.create_context(require=330)
+
+        imgui.create_context()
+        io = imgui.get_io()
+        io.set_ini_filename("")
+        imgui.style_colors_dark()
+        scale = max(glfw.get_window_content_scale(self.window))
+        style = imgui.get_style()
+        style.scale_all_sizes(scale)
+        style.font_scale_dpi = scale
+        style.window_rounding = 6.0
+        address = ctypes.cast(self.window, ctypes.c_void_p).value
+        imgui.backends.glfw_init_for_opengl(address, True)
+        imgui.backends.opengl3_init(GLSL_VERSION)
+
+        self.renderer = Renderer(self.ctx, shader_directory(), self.framebuffer_size(), samples)
+        self.trace = TraceWriter(trace_path) if trace_path else None
+        frame_camera(state)
+
+    def framebuffer_size(self) -> tuple[int, int]:
+        """Drawable size in pixels (larger than the window size on high-DPI screens)."""
+        return glfw.get_framebuffer_size(self.window)
+
+    def on_drop(self, _window, paths: list[str]) -> None:
+        """GLFW drop callback: queue ``paths`` to be opened in the next frame."""
+        self._dropped.extend(paths)
+
+    def run(self) -> int:
+        """Run the frame loop until the window closes; returns the exit code."""
+        previous = glfw.get_time()
+        try:
+            while not glfw.window_should_close(self.window):
+                now = glfw.get_time()
+                self.state.stats.record(now - previous)
+                self.frame(now - previous)
+                previous = now
+        finally:
+            self.close()
+        return 0
+
+    def frame(self, seconds: float) -> None:
+        """Handle input and draw one frame, ``seconds`` after the previous one."""
+        state = self.state
+        glfw.poll_events()
+        imgui.backends.opengl3_new_frame()
+        imgui.backends.glfw_new_frame()
+        imgui.new_frame()
+        requests = Requests()
+        handle_keyboard(state, requests)
+        handle_mouse(state, glfw.get_window_size(self.window))
+        self._take_files()
+
+        state.playback.advance(seconds, state.frame_rate(), state.num_frames())
+        pose = current_pose(state)
+        self._follow_root(pose)
+        upload_pose(self.renderer, state, pose)
+
+        width, height = self.framebuffer_size()
+        if width > 0 and height > 0:
+            self.renderer.resize((width, height))
+            self.renderer.render(state.camera, self.ctx.screen, state.display)
+        panel_requests = draw_panels(state)
+        imgui.render()
+        imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
+        self._carry_out(requests, pose)
+        self._carry_out(panel_requests, pose)
+        self._centre_beside_panel(panel_requests.covered_width)
+        state.rendered_frames += 1
+        if self.trace:
+            self.trace.write(frame_record(state))
+        glfw.swap_buffers(self.window)
+
+    def _take_files(self) -> None:
+        """Open what was dropped or picked in the dialog since the last frame."""
+        paths, self._dropped = self._dropped, []
+        if self._dialog is not None and self._dialog.ready(0):
+            paths, self._dialog = paths + self._dialog.result(), None
+        if paths and open_files(self.state, paths):
+            frame_camera(self.state)
+            self._followed_root = None
+
+    def _follow_root(self, pose: tuple[np.ndarray, np.ndarray] | None) -> None:
+        """Move the camera target along with the root's ground position."""
+        root = None if pose is None else pose[1][0] * np.array([1.0, 0.0, 1.0])
+        if self.state.display.follow_root and root is not None and self._followed_root is not None:
+            self.state.camera.target = self.state.camera.target + root - self._followed_root
+        self._followed_root = root
+
+    def _carry_out(self, requests: Requests, pose: tuple[np.ndarray, np.ndarray] | None) -> None:
+        """Do what the panels or shortcut keys asked for."""
+        if requests.open_dialog and not file_dialog_available():
+            self.state.report(
+                "no file dialog here (install zenity or kdialog); drop files on the window",
+                error=True,
+            )
+        elif requests.open_dialog and self._dialog is None:
+            self._dialog = pfd.open_file(
+                "Open skeleton or motions", str(Path.cwd()), FILE_FILTERS, pfd.opt.multiselect
+            )
+        if pose is not None and requests.frame_camera:
+            self.state.camera.frame(pose[1])
+        if pose is not None and requests.reset_camera:
+            self.state.camera.reset(pose[1])
+        if requests.screenshot:
+            self.save_screenshot()
+        if requests.quit:
+            glfw.set_window_should_close(self.window, True)
+
+    def _centre_beside_panel(self, covered_width: float) -> None:
+        """Shift the image so the camera target sits mid-way in the area the panel leaves."""
+        window_width = max(glfw.get_window_size(self.window)[0], 1)
+        self.state.camera.center_shift = min(covered_width / window_width, MAX_CENTER_SHIFT)
+
+    def save_screenshot(self) -> Path:
+        """Save what the window shows now (scene and panels) as PNG."""
+        width, height = self.framebuffer_size()
+        pixels = np.frombuffer(
+            self.ctx.screen.read(viewport=(0, 0, width, height), components=3), dtype=np.uint8
+        )
+        path = self.screenshot_path or next_screenshot_path(Path.cwd())
+        save_png(pixels.reshape(height, width, 3)[::-1], path)
+        self.state.report(f"saved {path}")
+        return path
+
+    def close(self) -> None:
+        """Shut down ImGui, the trace and the window."""
+        if self.trace:
+            self.trace.close()
+        imgui.backends.opengl3_shutdown()
+        imgui.backends.glfw_shutdown()
+        imgui.destroy_context()
+        glfw.terminate()
