@@ -12,6 +12,10 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@echo "compiling the numba kernels once (cached on disk)..."
+	$(BIN)/kinematics fk assets/skeleton.asf assets/walk.amc -o $(VENV)/smoke.npz > /dev/null
+	$(BIN)/kinematics ik assets/skeleton.asf assets/rest.amc --chain lhumerus:lhand \
+		--target 0 0 0 --max-iterations 1 -o $(VENV)/smoke.amc > /dev/null; test $$? -le 1
 	touch $(STAMP)
 
 run: install

@@ -96,6 +96,11 @@ def plain_fk(skeleton, frames: list[dict[str, list[float]]]) -> np.ndarray:
     return out
 
 
+def row(label: str, value: float, unit: str, note: str) -> None:
+    """Print one aligned line of the report."""
+    print(f"  {label:<28} {value:9.2f} {unit:<3} {note}")
+
+
 def warm_up_seconds() -> dict[str, float]:
     """Import time and first calls in a fresh process (compiled code loaded from cache)."""
     code = (
@@ -123,27 +128,41 @@ def main() -> None:
     ours = forward_kinematics(skeleton, motion).end[:50]
     assert np.allclose(reference[:, 1:], ours[:, 1:], atol=1e-9), "baseline disagrees"
 
-    print(f"data: {amc.name}, {motion.num_frames} frames, {amc.stat().st_size / 1e6:.1f} MB")
+    size = amc.stat().st_size / 1e6
+    print(f"data: {amc.name}, {motion.num_frames} frames, {size:.1f} MB; medians of repeated runs")
     plain_read = median_ms(lambda: plain_read_amc(amc), 7)
     fast_read = median_ms(lambda: read_amc(amc, skeleton), 21)
-    print("\nAMC read (median)")
-    print(f"  plain line-by-line Python   {plain_read:8.1f} ms   (AMCParser: ~{AMCPARSER_READ_MS:g} ms elsewhere)")
-    print(f"  kinematics.read_amc         {fast_read:8.1f} ms   {plain_read / fast_read:5.1f}x faster (goal >= 5x)")
+    print("\nAMC read")
+    row(
+        "plain line-by-line Python",
+        plain_read,
+        "ms",
+        f"AMCParser ~{AMCPARSER_READ_MS:g} ms elsewhere",
+    )
+    row(
+        "kinematics.read_amc", fast_read, "ms", f"{plain_read / fast_read:.1f}x faster (goal >= 5x)"
+    )
 
     plain_all = median_ms(lambda: plain_fk(skeleton, frames), 3)
     fast_all = median_ms(lambda: forward_kinematics(skeleton, motion), 21)
     posture = motion.posture(100)
     single_us = 1e3 * median_ms(lambda: forward_kinematics(skeleton, posture), 2001)
-    print("\nFK of all frames (median)")
-    print(f"  per-frame Python loop       {plain_all:8.1f} ms   ({1e3 * plain_all / motion.num_frames:.0f} us/frame)")
-    print(f"  kinematics, all frames      {fast_all:8.2f} ms   {plain_all / fast_all:5.0f}x faster (goal >= 100x)")
-    print(f"  C++/Eigen course framework  {CPP_FK_ALL_FRAMES_MS:8.2f} ms   kinematics is {CPP_FK_ALL_FRAMES_MS / fast_all:.1f}x its speed (goal: under 5 ms)")
-    print(f"  one posture                 {single_us:8.1f} us")
+    print("\nFK of all frames")
+    per_frame = 1e3 * plain_all / motion.num_frames
+    row("per-frame Python loop", plain_all, "ms", f"{per_frame:.0f} us per frame")
+    row(
+        "kinematics, all frames",
+        fast_all,
+        "ms",
+        f"{plain_all / fast_all:.0f}x faster (goal >= 100x)",
+    )
+    row("C++/Eigen course framework", CPP_FK_ALL_FRAMES_MS, "ms", "as given; goal: under it")
+    row("kinematics, one posture", single_us, "us", "")
 
     warm = warm_up_seconds()
     print("\nfresh process (compiled kernels loaded from the on-disk cache)")
     for name, seconds in warm.items():
-        print(f"  {name:<12} {1e3 * seconds:8.1f} ms")
+        row(name, 1e3 * seconds, "ms", "")
 
 
 if __name__ == "__main__":

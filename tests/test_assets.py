@@ -15,7 +15,11 @@ def skeleton(assets):
 
 
 def test_generator_reproduces_the_committed_files(assets, tmp_path):
-    subprocess.run([sys.executable, str(assets / "make_assets.py"), str(tmp_path)], check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, str(assets / "make_assets.py"), str(tmp_path)],
+        check=True,
+        capture_output=True,
+    )
     for name in ("skeleton.asf", "walk.amc", "wave.amc", "rest.amc"):
         assert (tmp_path / name).read_bytes() == (assets / name).read_bytes(), name
 
@@ -24,7 +28,9 @@ def test_generator_reproduces_the_committed_files(assets, tmp_path):
 def test_motions_respect_limits_and_floor(assets, skeleton, name):
     motion = read_amc(assets / f"{name}.amc", skeleton)
     limits = np.degrees(skeleton.limits)
-    assert ((motion.angles >= limits[..., 0] - 1e-9) & (motion.angles <= limits[..., 1] + 1e-9)).all()
+    assert (
+        (motion.angles >= limits[..., 0] - 1e-9) & (motion.angles <= limits[..., 1] + 1e-9)
+    ).all()
     lowest = forward_kinematics(skeleton, motion).end[..., 1].min(axis=-1)
     np.testing.assert_allclose(lowest, 0.0, atol=1e-9)
 
@@ -33,7 +39,10 @@ def test_plausible_human(skeleton):
     height_cm = 2.54 / 0.45 * (skeleton.ancestry @ (skeleton.direction * skeleton.length[:, None]))
     head, toe = skeleton.bone_index("head"), skeleton.bone_index("ltoes")
     assert 150 < height_cm[head, 1] - height_cm[toe, 1] < 190
-    assert skeleton.length[skeleton.bone_index("lfemur")] == skeleton.length[skeleton.bone_index("rfemur")]
+    assert (
+        skeleton.length[skeleton.bone_index("lfemur")]
+        == skeleton.length[skeleton.bone_index("rfemur")]
+    )
 
 
 def test_walk_moves_forward_and_alternates_legs(assets, skeleton):

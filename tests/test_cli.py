@@ -16,13 +16,29 @@ def test_info_skeleton_and_motion(mocap, capsys):
 
 
 def test_info_frame_rate_option(assets, capsys):
-    assert main(["info", str(assets / "skeleton.asf"), str(assets / "walk.amc"), "--frame-rate", "60"]) == 0
+    assert (
+        main(["info", str(assets / "skeleton.asf"), str(assets / "walk.amc"), "--frame-rate", "60"])
+        == 0
+    )
     assert "360 frames (1..360) at 60 Hz, 6.000 s" in capsys.readouterr().out
 
 
 def test_fk_npz(mocap, tmp_path):
     out = tmp_path / "fk.npz"
-    assert main(["fk", str(mocap / "skeleton.asf"), str(mocap / "walk.amc"), "-o", str(out), "--frames", "10:20:3"]) == 0
+    assert (
+        main(
+            [
+                "fk",
+                str(mocap / "skeleton.asf"),
+                str(mocap / "walk.amc"),
+                "-o",
+                str(out),
+                "--frames",
+                "10:20:3",
+            ]
+        )
+        == 0
+    )
     skeleton = read_asf(mocap / "skeleton.asf")
     pose = forward_kinematics(skeleton, read_amc(mocap / "walk.amc", skeleton))
     with np.load(out) as data:
@@ -35,7 +51,12 @@ def test_fk_npz(mocap, tmp_path):
 
 def test_fk_csv(assets, tmp_path):
     out = tmp_path / "fk.csv"
-    assert main(["fk", str(assets / "skeleton.asf"), str(assets / "rest.amc"), "-o", str(out), "--csv"]) == 0
+    assert (
+        main(
+            ["fk", str(assets / "skeleton.asf"), str(assets / "rest.amc"), "-o", str(out), "--csv"]
+        )
+        == 0
+    )
     rows = out.read_text().splitlines()
     assert rows[0] == "frame,bone,start_x,start_y,start_z,end_x,end_y,end_z"
     assert len(rows) == 1 + 31

@@ -10,16 +10,26 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_non_editable_install_finds_data(tmp_path):
     target = tmp_path / "site"
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--target", str(target), str(ROOT)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--target",
+            str(target),
+            str(ROOT),
+        ],
         check=True,
         capture_output=True,
     )
     data = target / "kinematics_data"
     for name in ("assets/skeleton.asf", "assets/walk.amc", "assets/wave.amc", "assets/rest.amc"):
         assert (data / name).is_file(), name
-    assert sorted(p.name for p in (data / "shaders").iterdir() if p.suffix in (".vert", ".frag")) == sorted(
-        p.name for p in (ROOT / "shaders").iterdir() if p.suffix in (".vert", ".frag")
-    )
+    assert sorted(
+        p.name for p in (data / "shaders").iterdir() if p.suffix in (".vert", ".frag")
+    ) == sorted(p.name for p in (ROOT / "shaders").iterdir() if p.suffix in (".vert", ".frag"))
     code = (
         "import viewer.paths as p, kinematics.cli as c; "
         "print(p.data_directory('assets')); print(p.shader_directory()); "
