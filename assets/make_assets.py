@@ -24,6 +24,7 @@ sys.path.insert(0, str(HERE.parent))
 
 from kinematics import Motion, forward_kinematics, read_asf, write_amc  # noqa: E402
 from kinematics.atomic import atomic_write_text  # noqa: E402
+from kinematics.rotations import axis_rotation, matrix_to_euler  # noqa: E402
 
 HEIGHT_CM = 172.0
 UNIT_CM = 2.54 / 0.45
@@ -162,9 +163,20 @@ def set_angles(skeleton, motion: Motion, bone: str, **angles) -> None:
 
 
 def relaxed_arms(skeleton, motion: Motion, swing=0.0, elbow=20.0) -> None:
-    """Arms hanging by the sides, swinging ``swing`` degrees (left forward when > 0)."""
-    set_angles(skeleton, motion, "lhumerus", rx=swing, rz=-75.0)
-    set_angles(skeleton, motion, "rhumerus", rx=-swing, rz=75.0)
+    """Arms hanging by the sides, swinging ``swing`` degrees (left forward when > 0).
+
+    Each upper arm is lowered 75 degrees from the T-pose about the body's
+    front axis, then swung about the sideways axis; the humerus dofs that
+    give that world rotation G are the Euler angles of ``C^T G C``.
+    """
+    swing = np.broadcast_to(np.radians(swing), (motion.num_frames,))
+    for side, sign in (("l", 1.0), ("r", -1.0)):
+        bone = skeleton.bone_index(f"{side}humerus")
+        lowered = axis_rotation(2, sign * np.radians(-75.0))
+        world = axis_rotation(0, -sign * swing) @ lowered
+        frame = skeleton.axis[bone]
+        angles = matrix_to_euler(frame.T @ world @ frame, tuple(skeleton.rotation_order[bone]))
+        motion.angles[:, bone] = np.degrees(angles)
     set_angles(skeleton, motion, "lradius", rx=elbow + np.maximum(swing, 0) * 0.8)
     set_angles(skeleton, motion, "rradius", rx=elbow + np.maximum(-swing, 0) * 0.8)
 
