@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fk_kernel import pose_frame, pose_frames
+from .fk_kernel import pose_bones, pose_frames
 from .motion import Motion, Posture
 from .skeleton import Skeleton
 
@@ -117,7 +117,10 @@ def forward_kinematics_arrays(
     scale = float(angle_scale)
     if frames.shape[0] == 1:
         # One frame runs serially: waking the worker threads costs more than it saves.
-        pose_frame(frames[0], scale, moves[0], stretches[0], *bones, *(out[0] for out in outputs))
+        every = np.arange(count)
+        pose_bones(
+            frames[0], scale, moves[0], stretches[0], *bones, every, *(o[0] for o in outputs)
+        )
     else:
         pose_frames(frames, scale, moves, stretches, *bones, *outputs)
     return Pose(start, end, rotation)

@@ -45,7 +45,7 @@ def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame
 
 
 @numba.njit(cache=True)
-def pose_frame(
+def pose_bones(
     angles,
     angle_scale,
     translation,
@@ -56,6 +56,7 @@ def pose_frame(
     parent,
     direction,
     length,
+    bones,
     start,
     end,
     rotation,
@@ -82,13 +83,16 @@ def pose_frame(
         Parent indices (-1 for the root), parents before children.
     direction : ndarray, shape (B, 3)
     length : ndarray, shape (B,)
+    bones : ndarray of int, shape (K,)
+        The bones to pose, ascending and closed under taking parents (all
+        bones for a whole skeleton; a chain and its ancestors for IK).
     start, end : ndarray, shape (B, 3)
-        Outputs, file length units.
+        Outputs, file length units; rows of other bones are left as they are.
     rotation : ndarray, shape (B, 3, 3)
         Output world rotations G_b.
     """
     frame = np.empty((3, 3))
-    for b in range(angles.shape[0]):
+    for b in bones:
         p = parent[b]
         bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame)
         for i in range(3):
@@ -139,12 +143,13 @@ def pose_frames(
     end,
     rotation,
 ) -> None:
-    """:func:`pose_frame` for every frame, frames split over the cores.
+    """:func:`pose_bones` of all bones for every frame, frames split over the cores.
 
     Arrays gain a leading frame axis (F, ...) except the skeleton's.
     """
+    bones = np.arange(angles.shape[1])
     for f in numba.prange(angles.shape[0]):
-        pose_frame(
+        pose_bones(
             angles[f],
             angle_scale,
             translation[f],
@@ -155,6 +160,7 @@ def pose_frames(
             parent,
             direction,
             length,
+            bones,
             start[f],
             end[f],
             rotation[f],

@@ -39,7 +39,8 @@ import numba
 import numpy as np
 
 from .chain import Chain, chain_dofs, sweep_order
-from .jacobian import dof_axes, pose_bones, stack_jacobian
+from .fk_kernel import pose_bones
+from .jacobian import dof_axes, stack_jacobian
 from .motion import Posture
 from .skeleton import Skeleton
 from .solvers import CCD, SOLVERS, ccd_sweep, jacobian_update
@@ -271,8 +272,8 @@ def solve_kernel(
         angles[dof_bone[k], dof_axis[k]] = theta[k]
         best_theta[k] = theta[k]
 
-    error = _pose_error(
-        angles,
+    # Everything _pose_error needs besides the angles, bundled once.
+    posing = (
         translation,
         stretch,
         axis,
@@ -289,6 +290,7 @@ def solve_kernel(
         rotation,
         points,
     )
+    error = _pose_error(angles, *posing)
     errors[0] = error
     best = error
     iterations = 0
@@ -331,24 +333,7 @@ def solve_kernel(
         for k in range(dofs):
             angles[dof_bone[k], dof_axis[k]] = theta[k]
         iterations += 1
-        error = _pose_error(
-            angles,
-            translation,
-            stretch,
-            axis,
-            order,
-            dof_mask,
-            parent,
-            direction,
-            length,
-            active,
-            effectors,
-            targets,
-            start,
-            end,
-            rotation,
-            points,
-        )
+        error = _pose_error(angles, *posing)
         errors[iterations] = error
         if error < best - KEEP_MARGIN * epsilon:
             best = error
@@ -359,24 +344,7 @@ def solve_kernel(
     elif keep_best:
         for k in range(dofs):
             angles[dof_bone[k], dof_axis[k]] = best_theta[k]
-        _pose_error(
-            angles,
-            translation,
-            stretch,
-            axis,
-            order,
-            dof_mask,
-            parent,
-            direction,
-            length,
-            active,
-            effectors,
-            targets,
-            start,
-            end,
-            rotation,
-            points,
-        )
+        _pose_error(angles, *posing)
     return iterations, converged, errors[: iterations + 1].copy(), best, points
 
 
@@ -402,6 +370,7 @@ def _pose_error(
     """Pose the active bones, copy the effector points, return the worst distance."""
     pose_bones(
         angles,
+        1.0,
         translation,
         stretch,
         axis,
@@ -521,7 +490,8 @@ def effector_points(
     count = skeleton.num_bones
     start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
     pose_bones(
-        np.asarray(posture.angles, dtype=np.float64) * scale,
+        np.asarray(posture.angles, dtype=np.float64),
+        scale,
         np.ascontiguousarray(posture.translation, dtype=np.float64),
         np.ascontiguousarray(posture.stretch, dtype=np.float64),
         skeleton.axis,

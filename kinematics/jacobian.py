@@ -22,67 +22,10 @@ import numba
 import numpy as np
 
 from .chain import Chain
-from .fk_kernel import bone_frame, rotate_columns
+from .fk import forward_kinematics
+from .fk_kernel import rotate_columns
 from .motion import Posture
 from .skeleton import Skeleton
-
-
-@numba.njit(cache=True)
-def pose_bones(
-    angles,
-    translation,
-    stretch,
-    axis,
-    order,
-    dof_mask,
-    parent,
-    direction,
-    length,
-    bones,
-    start,
-    end,
-    rotation,
-) -> None:
-    """Forward kinematics of some bones only, angles in radians.
-
-    Same maths as :func:`kinematics.fk_kernel.pose_frame`, restricted to
-    ``bones``: an index array of shape (K,), ascending and closed under
-    taking parents (every bone's ancestors are in it). Entries of ``start``,
-    ``end`` and ``rotation`` (shapes (B, 3), (B, 3), (B, 3, 3)) of other bones
-    are left as they are.
-    """
-    frame = np.empty((3, 3))
-    for b in bones:
-        p = parent[b]
-        bone_frame(rotation, axis, order, dof_mask, angles, 1.0, b, p, frame)
-        for i in range(3):
-            for j in range(3):
-                rotation[b, i, j] = (
-                    frame[i, 0] * axis[b, j, 0]
-                    + frame[i, 1] * axis[b, j, 1]
-                    + frame[i, 2] * axis[b, j, 2]
-                )
-        if p < 0:
-            for i in range(3):
-                start[b, i] = translation[b, i]
-                end[b, i] = translation[b, i]
-            continue
-        bone_length = length[b] + stretch[b]
-        for i in range(3):
-            shift = 0.0
-            for j in range(3):
-                if translation[b, j] != 0.0:
-                    shift += (
-                        rotation[p, i, 0] * axis[b, 0, j]
-                        + rotation[p, i, 1] * axis[b, 1, j]
-                        + rotation[p, i, 2] * axis[b, 2, j]
-                    ) * translation[b, j]
-            start[b, i] = end[p, i] + shift
-            end[b, i] = start[b, i] + bone_length * (
-                rotation[b, i, 0] * direction[b, 0]
-                + rotation[b, i, 1] * direction[b, 1]
-                + rotation[b, i, 2] * direction[b, 2]
-            )
 
 
 @numba.njit(cache=True)
@@ -188,36 +131,17 @@ def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.nda
         respect to the chain's dofs in radians, columns in ``chain.dof_bone``
         order.
     """
-    count = skeleton.num_bones
-    angles = np.asarray(posture.angles, dtype=np.float64) * (
-        np.pi / 180.0 if posture.degrees else 1.0
-    )
-    start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
-    pose_bones(
-        angles,
-        np.ascontiguousarray(posture.translation, dtype=np.float64),
-        np.ascontiguousarray(posture.stretch, dtype=np.float64),
-        skeleton.axis,
-        skeleton.rotation_order,
-        skeleton.dof_mask,
-        skeleton.parent,
-        skeleton.direction,
-        skeleton.length,
-        np.arange(count),
-        start,
-        end,
-        rotation,
-    )
+    pose = forward_kinematics(skeleton, posture)
     count = chain.num_dofs
     axes, pivots = np.empty((count, 3)), np.empty((count, 3))
     dof_axes(
-        angles,
+        np.ascontiguousarray(posture.radians(), dtype=np.float64),
         skeleton.axis,
         skeleton.rotation_order,
         skeleton.dof_mask,
         skeleton.parent,
-        rotation,
-        start,
+        pose.rotation,
+        pose.start,
         chain.dof_bone,
         chain.dof_axis,
         axes,
@@ -227,7 +151,7 @@ def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.nda
     stack_jacobian(
         axes,
         pivots,
-        end[chain.effector_index][None],
+        pose.end[chain.effector_index][None],
         np.ones((1, count), dtype=np.bool_),
         jacobian,
     )

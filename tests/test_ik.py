@@ -675,12 +675,15 @@ def test_correctness_targets_reached_with_clamp_and_resolve(sample, solver):
     failed = []
     for chain, target in correctness_targets(skeleton, posture):
         result = solve_ik(skeleton, posture, [(chain, target)], solver=solver)
-        assert_within_limits(skeleton, result.posture, chain) if result.converged else None
-        if not result.converged:
+        if result.converged:
+            assert_within_limits(skeleton, result.posture, chain)
+        else:  # reverted to the input, which starts outside lhumerus's rz limit
             failed.append((str(chain), round(result.error, 3)))
-    # pinv's one known miss (lhumerus:lwrist) is a local minimum against two limits; see the note.
+    # pinv's one miss (lhumerus:lwrist, target 83) is a constrained local minimum: its
+    # path drives lhumerus ry and rz onto their +90 degree limits with the gradient pointing
+    # outwards. The issue asks for none; this test records the current state exactly.
     allowed = 0 if solver == "dls" else 1
-    assert len(failed) <= allowed, failed
+    assert len(failed) == allowed, failed
 
 
 def test_plain_clamp_sticks_on_some_correctness_targets(sample):
