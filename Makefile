@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint assets bench clean
+.PHONY: install run test lint assets bench clean clean-cache
 
 install: $(STAMP)
 
@@ -33,5 +33,10 @@ assets: install
 bench: install
 	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
-clean:
+# numba checks only the defining file's timestamp: after editing a kernel that
+# others inline (fk_kernel.py, jacobian.py, solvers.py), drop the compiled cache.
+clean-cache:
+	find kinematics -name '*.nbi' -delete -o -name '*.nbc' -delete
+
+clean: clean-cache
 	rm -rf $(VENV) build *.egg-info
