@@ -6,6 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
+from .ik_session import FAILURE_POLICIES, SOLVERS
 from .paths import default_files
 from .scene import load_files
 from .state import ViewerState
@@ -24,11 +27,25 @@ def parse_size(text: str) -> tuple[int, int]:
     return width, height
 
 
+def parse_point(text: str) -> list[float]:
+    """Parse ``X,Y,Z`` such as ``7.1,15.4,6.4``."""
+    try:
+        point = [float(v) for v in text.split(",")]
+    except ValueError:
+        point = []
+    if len(point) != 3:
+        raise argparse.ArgumentTypeError(f"a point is written X,Y,Z, got {text!r}")
+    return point
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The command line interface."""
     parser = argparse.ArgumentParser(
         prog="kinematics-viewer",
-        description="Play Acclaim ASF/AMC motion capture with forward kinematics.",
+        description=(
+            "Play Acclaim ASF/AMC motion capture with forward kinematics and bend chains "
+            "with inverse kinematics by dragging their targets."
+        ),
     )
     parser.add_argument(
         "files",
@@ -46,7 +63,55 @@ def build_parser() -> argparse.ArgumentParser:
         "--msaa", type=int, help="MSAA samples (default: 4 on a GPU, 0 on a software renderer)"
     )
     parser.add_argument("--trace", type=Path, help="write one JSON line per rendered frame")
+    ik = parser.add_argument_group("inverse kinematics")
+    ik.add_argument(
+        "--chain",
+        action="append",
+        default=[],
+        metavar="BASE:EFFECTOR",
+        help="start with an IK chain, its target on the effector (repeatable)",
+    )
+    ik.add_argument(
+        "--target",
+        type=parse_point,
+        action="append",
+        default=[],
+        metavar="X,Y,Z",
+        help="initial target of the n-th --chain, file length units (repeatable)",
+    )
+    ik.add_argument("--solver", choices=SOLVERS, default="pinv")
+    ik.add_argument("--step", type=float, default=0.1)
+    ik.add_argument("--epsilon", type=float, default=1e-3, help="file length units")
+    ik.add_argument("--max-iterations", type=int, default=1000)
+    ik.add_argument("--on-failure", choices=FAILURE_POLICIES, default="revert")
+    ik.add_argument("--paused", action="store_true", help="start with playback paused")
     return parser
+
+
+def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
+    """Set up the IK session from ``--chain``, ``--target`` and the solver options.
+
+    Raises
+    ------
+    ValueError
+        For a bad chain, more targets than chains or a parameter out of range.
+    """
+    if len(args.target) > len(args.chain):
+        raise ValueError(f"{len(args.target)} --target for {len(args.chain)} --chain")
+    for value, name in ((args.step, "step"), (args.epsilon, "epsilon")):
+        if value <= 0:
+            raise ValueError(f"--{name} must be positive, got {value}")
+    if args.max_iterations < 1:
+        raise ValueError(f"--max-iterations must be at least 1, got {args.max_iterations}")
+    params = state.ik.parameters
+    params.solver, params.step, params.epsilon = args.solver, args.step, args.epsilon
+    params.max_iterations, params.on_failure = args.max_iterations, args.on_failure
+    if args.chain and state.scene is None:
+        raise ValueError("--chain needs a skeleton")
+    for index, text in enumerate(args.chain):
+        target = state.ik.add(state.scene.skeleton, text, state.posture())
+        if index < len(args.target):
+            target.position = np.array(args.target[index], dtype=float)
 
 
 def initial_state(files: list[Path], frame: int) -> ViewerState:
@@ -76,9 +141,11 @@ def main(argv: list[str] | None = None) -> int:
         parser.error("--headless needs --screenshot OUT.png")
     try:
         state = initial_state(args.files, args.frame)
+        add_chains(state, args)
     except (OSError, ValueError) as error:  # FormatError is a ValueError
         print(f"kinematics-viewer: {error}", file=sys.stderr)
         return 2
+    state.playback.playing = state.playback.playing and not args.paused
     if args.headless:
         from .headless import screenshot
 

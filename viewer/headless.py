@@ -12,7 +12,7 @@ import moderngl
 import numpy as np
 from PIL import Image
 
-from .frame import current_pose, frame_camera, upload_pose
+from .frame import current_pose, frame_camera, update_ik, upload_pose
 from .paths import shader_directory
 from .renderer import DEFAULT_SAMPLES, Renderer
 from .state import ViewerState
@@ -101,6 +101,7 @@ def screenshot(
     samples : int, optional
         MSAA samples per pixel; 4 if omitted (one image: quality over speed).
     """
+    update_ik(state)
     frame_camera(state)
     view = OffscreenView(size, samples=DEFAULT_SAMPLES if samples is None else samples)
     try:

@@ -1,14 +1,17 @@
-"""Keyboard shortcuts and mouse camera control, read from Dear ImGui's input state.
+"""Keyboard shortcuts, dragging IK targets and mouse camera control, from ImGui's input state.
 
 Input that ImGui wants (typing in a widget, dragging a slider, the mouse over a
-panel) is left to it.
+panel) is left to it. A left press on an IK target drags the target instead of
+turning the camera.
 """
 
 from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from .frame import PICK_RADIUS, target_points
 from .panels import Requests
+from .picking import cursor_ray, drag_point, pick_sphere
 from .state import ViewerState
 
 
@@ -40,18 +43,20 @@ def handle_keyboard(state: ViewerState, requests: Requests) -> None:
         requests.quit = True
 
 
-def handle_mouse(state: ViewerState, size: tuple[float, float]) -> None:
-    """Orbit, pan and zoom the camera from this frame's mouse input.
+def handle_mouse(state: ViewerState, size: tuple[float, float], gizmo_busy: bool = False) -> None:
+    """Drag IK targets, or orbit, pan and zoom the camera, from this frame's mouse input.
 
     Parameters
     ----------
     state : ViewerState
-        Its camera is moved.
+        Its IK targets or its camera are moved.
     size : tuple of float
         Window width and height in the mouse's coordinates (screen points).
+    gizmo_busy : bool
+        The target gizmo has the mouse: leave it alone.
     """
     io = imgui.get_io()
-    if io.want_capture_mouse:
+    if gizmo_busy or handle_target_drag(state, size) or io.want_capture_mouse:
         return
     camera = state.camera
     dx, dy = io.mouse_delta.x, io.mouse_delta.y
@@ -66,3 +71,69 @@ def handle_mouse(state: ViewerState, size: tuple[float, float]) -> None:
         camera.pan(dx, dy, size[1])
     if io.mouse_wheel != 0.0:
         camera.zoom(io.mouse_wheel, (io.mouse_pos.x, io.mouse_pos.y), size)
+
+
+def over_panel() -> bool:
+    """Whether the cursor is on an ImGui panel or a widget is being used.
+
+    Unlike ``io.want_capture_mouse`` this ignores the gizmo's claim on the mouse.
+    """
+    return imgui.is_window_hovered(imgui.HoveredFlags_.any_window) or imgui.is_any_item_active()
+
+
+def hover_target(state: ViewerState, size: tuple[float, float]) -> None:
+    """Find the IK target sphere under the cursor (``state.ik.hovered``); call first each frame.
+
+    Parameters
+    ----------
+    state : ViewerState
+    size : tuple of float
+        Window width and height in the mouse's coordinates (screen points).
+    """
+    ik = state.ik
+    if ik.dragging is not None:
+        return
+    ik.hovered = None
+    usable = state.scene is not None and ik.active() and imgui.is_mouse_pos_valid()
+    if not usable or min(size) <= 0 or over_panel():
+        return
+    io = imgui.get_io()
+    origin, direction = cursor_ray(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size)
+    ik.hovered = pick_sphere(origin, direction, target_points(state), PICK_RADIUS)
+
+
+def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
+    """Grab the hovered IK target with the left button, move it, release it.
+
+    While dragging, the target moves in the plane through it that faces the
+    camera, to where the ray through the cursor meets that plane.
+
+    Parameters
+    ----------
+    state : ViewerState
+        Its IK session's ``dragging``, ``selected`` and the dragged target's
+        position are updated.
+    size : tuple of float
+        Window width and height in the mouse's coordinates (screen points).
+
+    Returns
+    -------
+    taken : bool
+        Whether the mouse acted on a target this frame (the camera must not move).
+    """
+    ik, io = state.ik, imgui.get_io()
+    if ik.dragging is not None:
+        usable = state.scene is not None and ik.dragging < len(ik.targets)
+        usable = usable and imgui.is_mouse_pos_valid() and min(size) > 0
+        if not usable or not imgui.is_mouse_down(imgui.MouseButton_.left):
+            ik.dragging = None
+            return True
+        through = target_points(state)[ik.dragging]
+        point = drag_point(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size, through)
+        if point is not None:
+            ik.targets[ik.dragging].position = point / state.scene.scale
+        return True
+    if ik.hovered is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
+        ik.dragging = ik.selected = ik.hovered
+        return True
+    return False

@@ -7,7 +7,7 @@ the :class:`Requests` it returns.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from imgui_bundle import imgui
 
@@ -39,6 +39,16 @@ class Requests:
         How far from the window's left edge the panel reaches, in screen
         points (0 when it is collapsed or not docked at the left), so the
         window can centre the scene in the area left free.
+    covered_right : float
+        How far from the window's right edge the IK panel reaches, in screen
+        points (0 when it is not docked at the right).
+    save_motion : bool
+        Save the selected motion as AMC.
+    answer : {"save", "discard", "cancel"} or None
+        The reply to the unsaved-changes prompt.
+    widgets : dict of str to list of float
+        Rectangles ``[x, y, width, height]`` of named widgets, window points
+        (for the trace, so scripts can click them).
     """
 
     open_dialog: bool = False
@@ -47,6 +57,10 @@ class Requests:
     reset_camera: bool = False
     quit: bool = False
     covered_width: float = 0.0
+    covered_right: float = 0.0
+    save_motion: bool = False
+    answer: str | None = None
+    widgets: dict[str, list[float]] = field(default_factory=dict)
 
 
 def draw_panels(state: ViewerState) -> Requests:

@@ -3,7 +3,8 @@
 Programs, buffers and vertex arrays are made once in the constructor. Per
 frame, :meth:`Renderer.update_pose` writes the instance buffers and
 :meth:`Renderer.render` issues a fixed list of draw calls: one instanced draw
-for all bones and one for all joints (twice: shadow map and colour pass), the
+for all bones and one for all joints (twice: shadow map and colour pass), one
+for the marker spheres (IK targets and effectors, colour pass only), the
 floor, and last the background where nothing else was drawn.
 """
 
@@ -23,6 +24,7 @@ if TYPE_CHECKING:
     from .state import DisplayOptions
 
 MAX_BONES = 256
+MAX_MARKERS = 32
 SHADOW_MAP_SIZE = 1024
 DEFAULT_SAMPLES = 4
 SOFTWARE_RASTERIZERS = ("llvmpipe", "softpipe", "swrast", "swiftshader")
@@ -106,6 +108,8 @@ class Renderer:
         self._joint_data = np.zeros((MAX_BONES, JOINT_FLOATS), dtype="f4")
         self.bone_instances = ctx.buffer(reserve=self._bone_data.nbytes, dynamic=True)
         self.joint_instances = ctx.buffer(reserve=self._joint_data.nbytes, dynamic=True)
+        self._marker_data = np.zeros((MAX_MARKERS, JOINT_FLOATS), dtype="f4")
+        self.marker_instances = ctx.buffer(reserve=self._marker_data.nbytes, dynamic=True)
         cylinder_vbo = ctx.buffer(cylinder_vertices.tobytes())
         cylinder_ibo = ctx.buffer(cylinder_indices.tobytes())
         sphere_vbo = ctx.buffer(sphere_vertices.tobytes())
@@ -119,6 +123,7 @@ class Renderer:
             "in_color",
         )
         joint_layout = (self.joint_instances, "3f 1f 3f/i", "in_center", "in_radius", "in_color")
+        marker_layout = (self.marker_instances, "3f 1f 3f/i", "in_center", "in_radius", "in_color")
 
         def mesh_vao(prog, vbo, ibo, instances):
             content = [(vbo, "3f 3f", "in_position", "in_normal"), instances]
@@ -126,6 +131,7 @@ class Renderer:
 
         self.bone_vao = mesh_vao(self.bone_program, cylinder_vbo, cylinder_ibo, bone_layout)
         self.joint_vao = mesh_vao(self.joint_program, sphere_vbo, sphere_ibo, joint_layout)
+        self.marker_vao = mesh_vao(self.joint_program, sphere_vbo, sphere_ibo, marker_layout)
         self.bone_depth_vao = mesh_vao(
             self.bone_depth_program, cylinder_vbo, cylinder_ibo, bone_layout
         )
@@ -144,6 +150,7 @@ class Renderer:
         self.shadow_fbo = ctx.framebuffer(depth_attachment=self.shadow_map)
 
         self.bone_count = 0
+        self.marker_count = 0
         self.floor_height = 0.0
         self._bounds = np.array([[-1.0, 0.0, -1.0], [1.0, 2.0, 1.0]])
         self.size = (0, 0)
@@ -171,6 +178,7 @@ class Renderer:
         bone_radius: np.ndarray,
         joint_radius: np.ndarray,
         floor_height: float,
+        bone_color: np.ndarray | None = None,
     ) -> None:
         """Write this frame's bones and joints into the instance buffers.
 
@@ -185,13 +193,15 @@ class Renderer:
             Radius of the sphere at each bone's end, metres.
         floor_height : float
             y of the floor plane, metres.
+        bone_color : ndarray, shape (B, 3), optional
+            Linear RGB per bone; ``BONE_COLOR`` for all by default.
         """
         count = min(len(start), MAX_BONES)
         bones, joints = self._bone_data[:count], self._joint_data[:count]
         bones[:, 0:3] = start[:count]
         bones[:, 3:6] = end[:count]
         bones[:, 6] = bone_radius[:count]
-        bones[:, 7:10] = BONE_COLOR
+        bones[:, 7:10] = BONE_COLOR if bone_color is None else bone_color[:count]
         joints[:, 0:3] = end[:count]
         joints[:, 3] = joint_radius[:count]
         joints[:, 4:7] = JOINT_COLOR
@@ -201,6 +211,26 @@ class Renderer:
         self.floor_height = floor_height
         if count:
             self._bounds = np.array([end[:count].min(axis=0), end[:count].max(axis=0)])
+
+    def update_markers(self, centre: np.ndarray, radius: np.ndarray, color: np.ndarray) -> None:
+        """Write the marker spheres (IK targets, effectors) drawn on top of the skeleton.
+
+        Parameters
+        ----------
+        centre : ndarray, shape (N, 3)
+            Sphere centres, metres; markers past ``MAX_MARKERS`` are not drawn.
+        radius : ndarray, shape (N,)
+            Metres.
+        color : ndarray, shape (N, 3)
+            Linear RGB.
+        """
+        count = min(len(centre), MAX_MARKERS)
+        markers = self._marker_data[:count]
+        markers[:, 0:3] = centre[:count]
+        markers[:, 3] = radius[:count]
+        markers[:, 4:7] = color[:count]
+        self.marker_instances.write(markers.tobytes())
+        self.marker_count = count
 
     def light_view_projection(self) -> np.ndarray:
         """World to light clip space fitted around the skeleton and its shadow, (4, 4)."""
@@ -266,6 +296,8 @@ class Renderer:
             self.bone_vao.render(instances=count)
             if options.joints:
                 self.joint_vao.render(instances=count)
+        if self.marker_count:
+            self.marker_vao.render(instances=self.marker_count)
 
         ctx.enable_only(moderngl.DEPTH_TEST)
         centre = (self._bounds[0] + self._bounds[1]) / 2.0

@@ -38,11 +38,14 @@ class LoadedMotion:
     motion : Motion
     floor_height : float
         Floor y in metres: under the lowest joint of the first frame.
+    modified : bool
+        IK was baked into ``motion`` and it was not saved since.
     """
 
     name: str
     motion: Motion
     floor_height: float
+    modified: bool = False
 
 
 @dataclass(eq=False)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from kinematics import Posture
 
 from .camera import OrbitCamera
+from .ik_session import IKSession
 from .scene import LoadedMotion, Scene
 
 MIN_SPEED = 0.1
@@ -126,6 +127,22 @@ class FrameStats:
 
 
 @dataclass
+class UnsavedPrompt:
+    """A question waiting for the user: what to do with unsaved (baked) motions.
+
+    Attributes
+    ----------
+    action : {"quit", "open"}
+        What the user asked for when the prompt came up.
+    paths : list of str
+        Files to open once answered (``action="open"``).
+    """
+
+    action: str
+    paths: list[str] = field(default_factory=list)
+
+
+@dataclass
 class ViewerState:
     """The viewer's whole editable state.
 
@@ -144,6 +161,10 @@ class ViewerState:
     stats : FrameStats
     rendered_frames : int
         Number of frames drawn since start.
+    ik : IKSession
+        Chains, targets, solver parameters and the running solution.
+    prompt : UnsavedPrompt or None
+        The unsaved-changes question shown now, if any.
     """
 
     scene: Scene | None = None
@@ -155,6 +176,8 @@ class ViewerState:
     message_is_error: bool = False
     stats: FrameStats = field(default_factory=FrameStats)
     rendered_frames: int = 0
+    ik: IKSession = field(default_factory=IKSession)
+    prompt: UnsavedPrompt | None = None
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""
@@ -181,6 +204,18 @@ class ViewerState:
             return Posture.rest(self.scene.skeleton)
         return loaded.motion.posture(min(self.playback.frame, loaded.motion.num_frames - 1))
 
+    def shown_posture(self) -> Posture | None:
+        """What is drawn: the IK solution while IK is active, else :meth:`posture`."""
+        if self.ik.active() and self.ik.solution is not None:
+            return self.ik.solution
+        return self.posture()
+
+    def unsaved(self) -> list[str]:
+        """Names of the motions with baked changes not yet saved."""
+        if self.scene is None:
+            return []
+        return [loaded.name for loaded in self.scene.motions if loaded.modified]
+
     def floor_height(self) -> float:
         """Floor y of the selected motion (or the rest posture), metres."""
         loaded = self.motion()
@@ -198,7 +233,12 @@ class ViewerState:
         self.message, self.message_is_error = message, error
 
     def open(self, scene: Scene, message: str) -> None:
-        """Switch to a newly loaded scene, selecting its last motion."""
+        """Switch to a newly loaded scene, selecting its last motion.
+
+        IK targets are kept while the skeleton stays; another skeleton drops them.
+        """
+        if self.scene is None or scene.skeleton is not self.scene.skeleton:
+            self.ik.clear()
         self.scene = scene
         self.select(max(len(scene.motions) - 1, 0))
         self.report(message)

@@ -6,22 +6,55 @@ import json
 from pathlib import Path
 from typing import TextIO
 
+import numpy as np
+
+from kinematics import Posture
+
+from .frame import target_points
+from .ik_session import IKTarget, chain_angles
 from .state import ViewerState
 
+DIGITS = 5
 
-def frame_record(state: ViewerState) -> dict:
+
+def frame_record(
+    state: ViewerState,
+    size: tuple[float, float] | None = None,
+    widgets: dict[str, list[float]] | None = None,
+) -> dict:
     """What the trace records about the frame just rendered.
+
+    Parameters
+    ----------
+    state : ViewerState
+    size : tuple of float, optional
+        Window width and height in screen points, for ``target_screen``.
+    widgets : dict, optional
+        Rectangles ``[x, y, width, height]`` (window points, origin top left)
+        of panel widgets by name, as the panels report them.
 
     Returns
     -------
     record : dict
         ``rendered`` (count of frames drawn), ``frame`` (motion frame, 0-based),
         ``time`` (s), ``fps``, ``frame_ms``, ``playing``, ``speed``, ``loop``,
-        ``motion`` (name or None), ``message`` and ``camera`` (``target`` in
-        metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres).
+        ``motion`` (name or None), ``message``, ``camera`` (``target`` in
+        metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
+        ``center_shift``),
+        ``dragging`` (bool), ``hovered``, ``selected`` and ``dragged``
+        (target indices or None), ``ik`` (``enabled``, the solver parameters
+        passed to the latest solve and the last iterating solve's ``errors``), ``targets``
+        (see :func:`target_record`), ``unsaved`` (motion names), ``prompt``
+        (the pending unsaved-changes question or None) and ``widgets``.
     """
     loaded = state.motion()
     camera = state.camera
+    ik = state.ik
+    screen = np.zeros((len(ik.targets), 2))
+    if size is not None and size[0] > 0 and size[1] > 0 and ik.targets:
+        screen = camera.project(target_points(state), size)
+    posture = state.shown_posture()
+    last = ik.last
     return {
         "rendered": state.rendered_frames,
         "frame": state.playback.frame,
@@ -38,7 +71,65 @@ def frame_record(state: ViewerState) -> dict:
             "yaw": round(float(camera.yaw), 4),
             "pitch": round(float(camera.pitch), 4),
             "distance": round(float(camera.distance), 4),
+            "center_shift": round(float(camera.center_shift), 6),
         },
+        "dragging": ik.dragging is not None,
+        "dragged": ik.dragging,
+        "hovered": ik.hovered,
+        "selected": ik.selected,
+        "ik": {
+            "enabled": ik.enabled,
+            **(ik.used or ik.parameters.solve_arguments()),
+            "errors": [] if last is None else [round(float(e), DIGITS) for e in last.errors],
+        },
+        "targets": [
+            target_record(target, pixels, posture, ik.parameters.epsilon)
+            for target, pixels in zip(ik.targets, screen, strict=True)
+        ],
+        "unsaved": state.unsaved(),
+        "prompt": None if state.prompt is None else state.prompt.action,
+        "widgets": widgets or {},
+    }
+
+
+def target_record(
+    target: IKTarget, screen: np.ndarray, posture: Posture | None, epsilon: float
+) -> dict:
+    """One target in the trace.
+
+    Parameters
+    ----------
+    target : IKTarget
+    screen : ndarray, shape (2,)
+        The target's window position, points.
+    posture : Posture or None
+        The shown posture.
+    epsilon : float
+        Convergence distance, file units.
+
+    Returns
+    -------
+    record : dict
+        ``chain`` (``BASE:EFFECTOR``), ``target`` and ``effector`` (file
+        units; effector None before the first solve), ``target_screen``
+        (window points, origin top left), ``converged`` (this effector within
+        epsilon), ``solve_converged`` (the whole solve), ``iterations``,
+        ``error`` (this effector's distance, file units), ``seconds`` and
+        ``angles`` (the chain's dof values in the shown posture).
+    """
+    result, effector = target.result, target.effector()
+    error = target.error()
+    return {
+        "chain": target.name,
+        "target": [round(float(v), DIGITS) for v in target.position],
+        "target_screen": [round(float(v), 2) for v in screen],
+        "effector": None if effector is None else [round(float(v), DIGITS) for v in effector],
+        "converged": None if error is None else bool(error < epsilon),
+        "solve_converged": None if result is None else bool(result.converged),
+        "iterations": None if result is None else result.iterations,
+        "error": None if error is None else float(error),
+        "seconds": None if result is None else result.seconds,
+        "angles": [] if posture is None else chain_angles(target, posture),
     }
 
 

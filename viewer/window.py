@@ -1,8 +1,9 @@
 """The interactive window: GLFW, moderngl on its context, Dear ImGui, the frame loop.
 
-One frame: poll input -> advance the playback clock -> the shown frame's
-posture -> forward kinematics -> write instance buffers -> draw the scene ->
-draw ImGui -> swap.
+One frame: poll input (mouse drags of IK targets first) -> advance the
+playback clock -> the shown frame's posture -> IK from the previous solution
+when targets are active -> forward kinematics -> write instance buffers ->
+draw the scene -> draw ImGui -> swap.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import sys
 from pathlib import Path
 
 # imgui_bundle must be imported before glfw so that both use imgui_bundle's libglfw.
-from imgui_bundle import imgui
+from imgui_bundle import imgui, implot
 from imgui_bundle import portable_file_dialogs as pfd
 
 # isort: split
@@ -21,14 +22,17 @@ import glfw
 import moderngl
 import numpy as np
 
-from .frame import current_pose, frame_camera, upload_pose
+from .frame import current_pose, frame_camera, update_ik, upload_pose
+from .gizmo import gizmo, target_gizmo
 from .headless import save_png
-from .input import handle_keyboard, handle_mouse
+from .ik_panel import draw_ik_panel, unsaved_prompt
+from .input import handle_keyboard, handle_mouse, hover_target
+from .motion_edit import save_motion, save_unsaved
 from .panels import Requests, draw_panels
 from .paths import shader_directory
 from .renderer import Renderer
 from .scene import load_files
-from .state import ViewerState
+from .state import UnsavedPrompt, ViewerState
 from .trace import TraceWriter, frame_record
 
 TITLE = "Kinematics viewer"
@@ -114,9 +118,11 @@ class ViewerWindow:
         glfw.make_context_current(self.window)
         glfw.swap_interval(1)
         glfw.set_drop_callback(self.window, self.on_drop)
+        glfw.set_window_close_callback(self.window, self.on_close)
         self.ctx = moderngl.create_context(require=330)
 
         imgui.create_context()
+        implot.create_context()
         io = imgui.get_io()
         io.set_ini_filename("")
         imgui.style_colors_dark()
@@ -161,12 +167,16 @@ class ViewerWindow:
         imgui.backends.opengl3_new_frame()
         imgui.backends.glfw_new_frame()
         imgui.new_frame()
+        gizmo.begin_frame()
         requests = Requests()
         handle_keyboard(state, requests)
-        handle_mouse(state, glfw.get_window_size(self.window))
+        window_size = glfw.get_window_size(self.window)
+        hover_target(state, window_size)
+        handle_mouse(state, window_size, target_gizmo(state, window_size))
         self._take_files()
 
         state.playback.advance(seconds, state.frame_rate(), state.num_frames())
+        update_ik(state)
         pose = current_pose(state)
         self._follow_root(pose)
         upload_pose(self.renderer, state, pose)
@@ -176,14 +186,16 @@ class ViewerWindow:
             self.renderer.resize((width, height))
             self.renderer.render(state.camera, self.ctx.screen, state.display)
         panel_requests = draw_panels(state)
+        draw_ik_panel(state, panel_requests)
+        unsaved_prompt(state, panel_requests)
         imgui.render()
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
         self._carry_out(requests, pose)
         self._carry_out(panel_requests, pose)
-        self._centre_beside_panel(panel_requests.covered_width)
+        self._centre_beside_panel(panel_requests.covered_width, panel_requests.covered_right)
         state.rendered_frames += 1
         if self.trace:
-            self.trace.write(frame_record(state))
+            self.trace.write(frame_record(state, window_size, panel_requests.widgets))
         glfw.swap_buffers(self.window)
 
     def _take_files(self) -> None:
@@ -191,9 +203,37 @@ class ViewerWindow:
         paths, self._dropped = self._dropped, []
         if self._dialog is not None and self._dialog.ready(0):
             paths, self._dialog = paths + self._dialog.result(), None
-        if paths and open_files(self.state, paths):
+        if paths and self.state.unsaved():
+            self.state.prompt = UnsavedPrompt("open", list(paths))
+        elif paths:
+            self._open(paths)
+
+    def _open(self, paths: list[str]) -> None:
+        """Open ``paths`` now and aim the camera at what was opened."""
+        if open_files(self.state, paths):
             frame_camera(self.state)
             self._followed_root = None
+
+    def on_close(self, window) -> None:
+        """GLFW close callback: ask first when baked changes are unsaved."""
+        if self.state.unsaved():
+            glfw.set_window_should_close(window, False)
+            self.state.prompt = UnsavedPrompt("quit")
+
+    def _answer(self, answer: str) -> None:
+        """Carry out the reply to the unsaved-changes prompt."""
+        state = self.state
+        prompt, state.prompt = state.prompt, None
+        if prompt is None or answer == "cancel":
+            return
+        if answer == "save" and not save_unsaved(state):
+            return
+        for loaded in state.scene.motions:
+            loaded.modified = False
+        if prompt.action == "quit":
+            glfw.set_window_should_close(self.window, True)
+        else:
+            self._open(prompt.paths)
 
     def _follow_root(self, pose: tuple[np.ndarray, np.ndarray] | None) -> None:
         """Move the camera target along with the root's ground position."""
@@ -219,13 +259,20 @@ class ViewerWindow:
             self.state.camera.reset(pose[1])
         if requests.screenshot:
             self.save_screenshot()
-        if requests.quit:
+        if requests.save_motion and self.state.motion() is not None:
+            save_motion(self.state, self.state.motion())
+        if requests.answer:
+            self._answer(requests.answer)
+        if requests.quit and self.state.unsaved():
+            self.state.prompt = UnsavedPrompt("quit")
+        elif requests.quit:
             glfw.set_window_should_close(self.window, True)
 
-    def _centre_beside_panel(self, covered_width: float) -> None:
-        """Shift the image so the camera target sits mid-way in the area the panel leaves."""
+    def _centre_beside_panel(self, covered_left: float, covered_right: float) -> None:
+        """Shift the image so the camera target sits mid-way in the area the panels leave."""
         window_width = max(glfw.get_window_size(self.window)[0], 1)
-        self.state.camera.center_shift = min(covered_width / window_width, MAX_CENTER_SHIFT)
+        shift = (covered_left - covered_right) / window_width
+        self.state.camera.center_shift = min(max(shift, -MAX_CENTER_SHIFT), MAX_CENTER_SHIFT)
 
     def save_screenshot(self) -> Path:
         """Save what the window shows now (scene and panels) as PNG."""
@@ -244,5 +291,6 @@ class ViewerWindow:
             self.trace.close()
         imgui.backends.opengl3_shutdown()
         imgui.backends.glfw_shutdown()
+        implot.destroy_context()
         imgui.destroy_context()
         glfw.terminate()

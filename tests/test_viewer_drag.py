@@ -1,0 +1,403 @@
+"""Dragging IK targets in the real window under Xvfb, driven by xdotool, checked in the trace.
+
+The viewer runs as a subprocess with ``--chain lhumerus:lhand --trace FILE`` on
+the project's own skeleton and rest posture; every check reads the per-frame
+trace (target screen position, effector, convergence, solver parameters,
+widget rectangles). Skips without Xvfb and xdotool.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+from test_viewer_window import PATIENCE, display, read_trace, wait_for, xdotool
+
+from kinematics import Chain, forward_kinematics, read_amc, read_asf
+from viewer.camera import OrbitCamera
+from viewer.figure import display_scale
+
+__all__ = ["display"]  # the Xvfb fixture, shared with the window tests
+
+REPO = Path(__file__).resolve().parents[1]
+ASSETS = REPO / "assets"
+TITLE = "Kinematics viewer"
+SIZE = (1280, 800)
+CHAIN = "lhumerus:lhand"
+EPSILON = 1e-3
+ROUNDING = 2e-5  # the trace rounds positions to 5 decimals
+GIZMO_GRIP = 45  # pixels from the gizmo's centre along an axis: on its arrow, off the sphere
+
+
+def start_viewer(
+    display: str, tmp_path: Path, *args: str, motion: str = "rest.amc", chain: str = CHAIN
+) -> tuple[subprocess.Popen, Path, str]:
+    """Start the viewer with ``chain`` on ``motion`` (add ``--paused`` to ``args`` to hold it).
+
+    Returns the process, the trace path and the window id once the panels
+    are laid out and the target stays put on screen.
+    """
+    trace = tmp_path / "trace.jsonl"
+    command = [sys.executable, "-m", "viewer", "--trace", str(trace)]
+    command += ["--screenshot", str(tmp_path / "drag.png"), "--size", f"{SIZE[0]}x{SIZE[1]}"]
+    command += ["--chain", chain, *args, str(ASSETS / "skeleton.asf"), str(ASSETS / motion)]
+    process = subprocess.Popen(
+        command,
+        cwd=tmp_path,
+        env={**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    wait_for(lambda: process.poll() is not None or settled(read_trace(trace)), "a steady layout")
+    assert process.poll() is None, process.stderr.read()
+    window = wait_for(lambda: xdotool(display, "search", "--name", TITLE), "the window").split()[0]
+    xdotool(display, "windowfocus", "--sync", window)
+    return process, trace, window
+
+
+def settled(records: list[dict]) -> bool:
+    """Whether the last frames show the first target solved at one place on screen."""
+    if len(records) < 5 or records[-1]["targets"][0]["converged"] is None:
+        return False
+    places = [r["targets"][0]["target_screen"] for r in records[-3:]]
+    return all(place == places[0] for place in places)
+
+
+@pytest.fixture
+def viewer_process():
+    """Kills the viewer a test started if it is still running at the end."""
+    started: list[subprocess.Popen] = []
+    yield started
+    for process in started:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+def latest(trace: Path) -> dict:
+    return read_trace(trace)[-1]
+
+
+def after_frames(trace: Path, condition, what: str) -> dict:
+    """The first record, from the next frame on, that satisfies ``condition``."""
+    count = len(read_trace(trace))
+
+    def found():
+        records = read_trace(trace)[count:]
+        return next((r for r in records if condition(r)), None)
+
+    return wait_for(found, what)
+
+
+def near(record: dict, cursor: tuple[float, float], tolerance: float = 1.5) -> bool:
+    screen = np.array(record["targets"][0]["target_screen"])
+    return bool(np.linalg.norm(screen - np.array(cursor)) <= tolerance)
+
+
+def steady_widget(trace: Path, name: str) -> list[float]:
+    """The rectangle of widget ``name`` once it stayed the same for three frames.
+
+    A new popup is measured in its first frame and placed in a later one.
+    """
+
+    def steady():
+        rects = [r["widgets"].get(name) for r in read_trace(trace)[-3:]]
+        return rects[0] if rects[0] and rects.count(rects[0]) == 3 else None
+
+    return wait_for(steady, f"the {name} widget to settle")
+
+
+def centre(rect: list[float]) -> tuple[int, int]:
+    return round(rect[0] + rect[2] / 2), round(rect[1] + rect[3] / 2)
+
+
+def click(display: str, window: str, rect: list[float]) -> None:
+    x, y = centre(rect)
+    xdotool(display, "mousemove", "--window", window, str(x), str(y))
+    xdotool(display, "click", "1")
+
+
+def rest_effector() -> np.ndarray:
+    skeleton = read_asf(ASSETS / "skeleton.asf")
+    posture = read_amc(ASSETS / "rest.amc", skeleton).posture(0)
+    effector = Chain.parse(skeleton, CHAIN).effector_index
+    return forward_kinematics(skeleton, posture).end[effector]
+
+
+def grab(display: str, window: str, trace: Path) -> tuple[float, float]:
+    """Put the cursor on the target, wait for the hover highlight, press the left button."""
+    x, y = latest(trace)["targets"][0]["target_screen"]
+    xdotool(display, "mousemove", "--window", window, str(round(x)), str(round(y)))
+    after_frames(trace, lambda r: r["hovered"] == 0, "the target to be hovered")
+    xdotool(display, "mousedown", "1")
+    after_frames(trace, lambda r: r["dragging"], "the drag to start")
+    return round(x), round(y)
+
+
+def move(display: str, window: str, trace: Path, cursor: tuple[int, int], what: str) -> dict:
+    xdotool(display, "mousemove", "--window", window, str(cursor[0]), str(cursor[1]))
+    return after_frames(trace, lambda r: near(r, cursor), what)
+
+
+def test_drag_moves_the_target_and_the_chain_follows(display, tmp_path, viewer_process):
+    process, trace, window = start_viewer(display, tmp_path, "--paused")
+    viewer_process.append(process)
+    before = latest(trace)
+    start = before["targets"][0]
+    x, y = grab(display, window, trace)
+    cursor = (x, y)
+    for step in range(1, 7):
+        cursor = (x - 8 * step, y - 10 * step)
+        record = move(display, window, trace, cursor, f"the target to follow step {step}")
+        assert record["dragging"] and record["camera"] == before["camera"], "the camera stays"
+    xdotool(display, "key", "F12")
+    shot = wait_for(lambda: "saved" in latest(trace)["message"], "the screenshot during the drag")
+    assert shot
+    reached = after_frames(
+        trace, lambda r: near(r, cursor) and r["targets"][0]["converged"], "the effector to reach"
+    )
+    xdotool(display, "mouseup", "1")
+    released = after_frames(trace, lambda r: not r["dragging"], "the drag to end")
+
+    target = reached["targets"][0]
+    assert target["chain"] == CHAIN
+    assert target["error"] < EPSILON and target["solve_converged"]
+    assert np.linalg.norm(np.subtract(target["effector"], target["target"])) < EPSILON + ROUNDING
+    assert np.linalg.norm(np.subtract(target["target"], start["target"])) > 1.0, "target moved"
+    assert not np.allclose(target["angles"], start["angles"]), "the posture changed"
+    assert released["camera"] == before["camera"]
+    assert released["targets"][0]["target"] == target["target"], "release leaves the target"
+    image = np.asarray(Image.open(tmp_path / "drag.png").convert("RGB")).astype(int)
+    assert image.shape[:2] == (SIZE[1], SIZE[0])
+    px, py = (round(v) for v in target["target_screen"])
+    patch = image[py - 6 : py + 7, px - 6 : px + 7]
+    assert (patch[..., 2] > patch[..., 0] + 25).mean() > 0.3, "a blue sphere at the target"
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+
+def test_unreachable_drag_reports_it_and_revert_keeps_the_posture(
+    display, tmp_path, viewer_process
+):
+    process, trace, window = start_viewer(display, tmp_path, "--paused", "--on-failure", "revert")
+    viewer_process.append(process)
+    x, y = grab(display, window, trace)
+    held = after_frames(trace, lambda r: r["targets"][0]["converged"], "the grabbed target solved")
+    start = held["targets"][0]  # grabbing may nudge the target by the cursor's rounding
+    for offset in (300, 360):
+        cursor = (x + offset, y)
+        xdotool(display, "mousemove", "--window", window, str(cursor[0]), str(cursor[1]))
+        record = after_frames(
+            trace,
+            lambda r, cursor=cursor: near(r, cursor) and r["targets"][0]["iterations"],
+            f"a solve with the target {offset} px away",
+        )
+        target = record["targets"][0]
+        assert target["converged"] is False and target["solve_converged"] is False
+        assert target["error"] > 1.0
+        assert target["iterations"] == record["ik"]["max_iterations"]
+        assert target["angles"] == start["angles"], "revert leaves the posture as it was"
+        np.testing.assert_allclose(target["effector"], start["effector"])
+    xdotool(display, "mouseup", "1")
+    after_frames(trace, lambda r: not r["dragging"], "the drag to end")
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+
+def test_typing_into_the_epsilon_slider_changes_the_solver(display, tmp_path, viewer_process):
+    target = rest_effector() + [1.0, 1.0, 0.0]
+    process, trace, window = start_viewer(display, tmp_path, "--target", ",".join(map(str, target)))
+    viewer_process.append(process)
+    first = after_frames(trace, lambda r: r["targets"][0]["converged"], "the first solve")
+    assert first["ik"]["epsilon"] == pytest.approx(EPSILON)
+    x, y = centre(first["widgets"]["epsilon"])
+    xdotool(display, "mousemove", "--window", window, str(x), str(y))
+    xdotool(display, "keydown", "ctrl", "click", "1", "keyup", "ctrl")
+    xdotool(display, "key", "ctrl+a")
+    xdotool(display, "type", "0.05")
+    xdotool(display, "key", "Return")
+    record = after_frames(
+        trace,
+        lambda r: (
+            r["ik"]["epsilon"] == pytest.approx(0.05, rel=1e-6) and len(r["ik"]["errors"]) > 1
+        ),
+        "a solve with the typed epsilon",
+    )
+    errors = record["ik"]["errors"]
+    assert errors[-1] < 0.05 <= errors[-2], "the solver stopped at the new epsilon"
+    assert record["targets"][0]["converged"] and record["targets"][0]["error"] < 0.05
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+
+def test_bake_save_reload_and_the_unsaved_prompt(display, tmp_path, viewer_process):
+    goal = rest_effector() + [0.5, 1.5, 0.5]
+    process, trace, window = start_viewer(
+        display, tmp_path, "--paused", "--target", ",".join(map(str, goal))
+    )
+    viewer_process.append(process)
+    solved = after_frames(trace, lambda r: r["targets"][0]["converged"], "the solve")
+    click(display, window, solved["widgets"]["bake"])
+    baked = after_frames(trace, lambda r: r["unsaved"] == ["rest.amc"], "the bake")
+    assert baked["message"].startswith("baked IK into frames 1-1")
+    click(display, window, baked["widgets"]["save"])
+    saved = after_frames(trace, lambda r: r["message"].startswith("saved"), "the save")
+    path = tmp_path / "rest-ik.amc"
+    assert saved["message"] == f"saved {path}" and saved["unsaved"] == []
+
+    skeleton = read_asf(ASSETS / "skeleton.asf")
+    original = read_amc(ASSETS / "rest.amc", skeleton)
+    again = read_amc(path, skeleton)
+    assert again.num_frames == original.num_frames == 1
+    chain = Chain.parse(skeleton, CHAIN)
+    np.testing.assert_allclose(
+        again.angles[0, chain.dof_bone, chain.dof_axis], solved["targets"][0]["angles"], atol=1e-9
+    )
+    effector = forward_kinematics(skeleton, again.posture(0)).end[chain.effector_index]
+    assert np.linalg.norm(effector - goal) < EPSILON
+    others = np.ones(skeleton.num_bones, bool)
+    others[chain.bones] = False
+    np.testing.assert_array_equal(again.angles[0, others], original.angles[0, others])
+
+    click(display, window, saved["widgets"]["bake"])
+    after_frames(trace, lambda r: r["unsaved"] == ["rest.amc"], "the second bake")
+    xdotool(display, "key", "Escape")
+    after_frames(trace, lambda r: r["prompt"] == "quit", "the unsaved-changes prompt")
+    click(display, window, steady_widget(trace, "prompt_cancel"))
+    after_frames(trace, lambda r: r["prompt"] is None, "cancel to close the prompt")
+    assert process.poll() is None, "cancel keeps the viewer open"
+    xdotool(display, "key", "Escape")
+    after_frames(trace, lambda r: r["prompt"] == "quit", "the prompt again")
+    click(display, window, steady_widget(trace, "prompt_discard"))
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+    assert read_amc(path, skeleton).angles.tolist() == again.angles.tolist(), (
+        "discard wrote nothing"
+    )
+
+
+OPEN_SCRIPT = """
+import json, sys
+from viewer.scene import load_files
+from viewer.state import ViewerState
+from viewer.window import ViewerWindow
+from viewer.motion_edit import bake_selected
+
+skeleton, rest, wave = sys.argv[1:]
+state = ViewerState()
+state.open(load_files([skeleton, rest], None), "opened")
+state.ik.add(state.scene.skeleton, "lhumerus:lhand", state.posture())
+window = ViewerWindow(state, (640, 480))
+window.frame(0.01)
+bake_selected(state)
+steps = []
+window.on_drop(window.window, [wave])
+window.frame(0.01)
+steps.append({"prompt": state.prompt and state.prompt.action,
+              "motions": [m.name for m in state.scene.motions]})
+window._answer("discard")
+window.frame(0.01)
+steps.append({"prompt": state.prompt, "motions": [m.name for m in state.scene.motions],
+              "unsaved": state.unsaved()})
+window.close()
+print(json.dumps(steps))
+"""
+
+
+def test_opening_files_with_unsaved_changes_asks_first(display, tmp_path):
+    files = [ASSETS / "skeleton.asf", ASSETS / "rest.amc", ASSETS / "wave.amc"]
+    result = subprocess.run(
+        [sys.executable, "-c", OPEN_SCRIPT, *map(str, files)],
+        cwd=tmp_path,
+        env={**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)},
+        capture_output=True,
+        text=True,
+        timeout=PATIENCE,
+    )
+    assert result.returncode == 0, result.stderr
+    asked, answered = json.loads(result.stdout.splitlines()[-1])
+    assert asked == {"prompt": "open", "motions": ["rest.amc"]}, "nothing opened before asking"
+    assert answered == {"prompt": None, "motions": ["rest.amc", "wave.amc"], "unsaved": []}
+
+
+def screen_axis(record: dict, axis: int) -> np.ndarray:
+    """Unit screen direction of world axis ``axis`` at the first target, from the trace's camera."""
+    camera = OrbitCamera(**{k: np.asarray(v) for k, v in record["camera"].items()})
+    point = np.asarray(record["targets"][0]["target"]) * display_scale(0.45)
+    step = np.eye(3)[axis] * 0.01
+    ends = camera.project(np.array([point, point + step]), SIZE)
+    direction = ends[1] - ends[0]
+    return direction / np.linalg.norm(direction)
+
+
+def test_gizmo_moves_the_target_along_one_axis(display, tmp_path, viewer_process):
+    process, trace, window = start_viewer(display, tmp_path, "--paused")
+    viewer_process.append(process)
+    before = latest(trace)
+    start = np.array(before["targets"][0]["target_screen"])
+    direction = screen_axis(before, 0)
+    press = np.round(start + GIZMO_GRIP * direction).astype(int)
+    xdotool(display, "mousemove", "--window", window, str(press[0]), str(press[1]))
+    after_frames(trace, lambda r: r["hovered"] is None, "the cursor off the sphere")
+    xdotool(display, "mousedown", "1")
+    for step in range(1, 5):
+        cursor = np.round(press + 8 * step * direction).astype(int)
+        xdotool(display, "mousemove", "--window", window, str(cursor[0]), str(cursor[1]))
+        after_frames(trace, lambda r: True, "a frame")
+    xdotool(display, "mouseup", "1")
+    moved = after_frames(
+        trace,
+        lambda r: r["targets"][0]["target"][0] > before["targets"][0]["target"][0] + 0.5,
+        "the gizmo to move the target along x",
+    )
+    assert not moved["dragging"], "the gizmo, not the sphere drag, moved it"
+    np.testing.assert_allclose(
+        moved["targets"][0]["target"][1:], before["targets"][0]["target"][1:]
+    )
+    assert moved["camera"] == before["camera"]
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+
+def test_ik_over_playback_holds_the_hand_while_the_motion_waves_it(
+    display, tmp_path, viewer_process
+):
+    """The wave motion swings the right hand; with IK on, it stays on its target."""
+    process, trace, _ = start_viewer(display, tmp_path, motion="wave.amc", chain="rclavicle:rhand")
+    viewer_process.append(process)
+    first = latest(trace)
+    records = wait_for(
+        lambda: [r for r in read_trace(trace) if r["frame"] >= first["frame"] + 60], "playback"
+    )
+    records = [r for r in read_trace(trace) if r["rendered"] >= first["rendered"]]
+    assert all(r["playing"] for r in records)
+    assert {tuple(r["targets"][0]["target"]) for r in records} == {
+        tuple(first["targets"][0]["target"])
+    }, "the target stays fixed in the world"
+    held = [r for r in records if r["targets"][0]["converged"]]
+    assert len(held) >= 0.9 * len(records)
+    skeleton = read_asf(ASSETS / "skeleton.asf")
+    wave = read_amc(ASSETS / "wave.amc", skeleton)
+    hand = Chain.parse(skeleton, "rclavicle:rhand").effector_index
+    swing = [
+        np.linalg.norm(
+            forward_kinematics(skeleton, wave.posture(r["frame"])).end[hand]
+            - np.array(r["targets"][0]["target"])
+        )
+        for r in held
+    ]
+    assert max(swing) > 2.0, "without IK the hand would have left the target"
+    for record in held:
+        target = record["targets"][0]
+        assert target["error"] < EPSILON
+        assert (
+            np.linalg.norm(np.subtract(target["effector"], target["target"])) < EPSILON + ROUNDING
+        )
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
