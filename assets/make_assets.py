@@ -266,7 +266,7 @@ def main(folder: Path = HERE) -> None:
         if outside.any():
             frame, bone, axis = np.argwhere(outside)[0]
             raise SystemExit(f"{name}: {skeleton.bone_names[bone]} r{'xyz'[axis]} outside limits")
-        write_amc(folder / f"{name}.amc", skeleton, motion)
+        write_amc(folder / f"{name}.amc", motion, skeleton)
         print(f"wrote {name}.amc: {motion.num_frames} frames")
 
 

@@ -63,19 +63,28 @@ def read_amc(path: str | Path, skeleton: Skeleton, frame_rate: float = CMU_FRAME
     return layout.motion(values, degrees, frame_rate, first_frame)
 
 
-def write_amc(path: str | Path, skeleton: Skeleton, motion: Motion | Posture) -> None:
+def write_amc(path: str | Path, motion: Motion | Posture, skeleton: Skeleton | None = None) -> None:
     """Write a motion or a single posture as AMC, atomically.
 
     Parameters
     ----------
     path : str or Path
         Target file; replaced only once the whole new content is on disk.
-    skeleton : Skeleton
-        Gives the bones and dof orders to write.
     motion : Motion or Posture
         A posture is written as a single frame numbered 1. Values are written
         with the shortest text that reads back to the same float.
+    skeleton : Skeleton, optional
+        Gives the bones and dof orders to write; by default the skeleton the
+        motion or posture carries (set by :func:`read_amc` and ``Posture.rest``).
+
+    Raises
+    ------
+    ValueError
+        If neither ``skeleton`` nor ``motion.skeleton`` is given.
     """
+    skeleton = skeleton if skeleton is not None else motion.skeleton
+    if skeleton is None:
+        raise ValueError("write_amc needs the skeleton: pass skeleton= (the motion has none)")
     if isinstance(motion, Posture):
         motion = Motion.from_postures([motion])
     layout = _Layout(skeleton)
@@ -143,7 +152,9 @@ class _Layout:
         for kind, array in enumerate((angles, translation, stretch)):
             chosen = field == kind
             array[:, bone[chosen], component[chosen]] = values[:, chosen]
-        return Motion(angles, translation, stretch[..., 0], degrees, frame_rate, first_frame)
+        return Motion(
+            angles, translation, stretch[..., 0], degrees, frame_rate, first_frame, self.skeleton
+        )
 
     def table(self, motion: Motion) -> np.ndarray:
         table = np.empty((motion.num_frames, self.width))

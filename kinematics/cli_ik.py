@@ -104,7 +104,7 @@ def run_ik(args: argparse.Namespace) -> int:
         on_failure=args.on_failure,
         damping=args.damping,
     )
-    write_amc(args.output, skeleton, result.posture)
+    write_amc(args.output, result.posture, skeleton)
     summary = {
         "converged": result.converged,
         "iterations": result.iterations,

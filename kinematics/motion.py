@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from .skeleton import Skeleton
 
 CMU_FRAME_RATE = 120.0
 
@@ -24,12 +26,17 @@ class Posture:
         Values of the ``l`` dof (added to the bone length), file length units.
     degrees : bool
         Unit of ``angles``.
+    skeleton : Skeleton or None
+        The skeleton these values are for, when known (postures taken from a
+        read motion and rest postures know it); lets ``write_amc`` find the
+        bone names and dof orders.
     """
 
     angles: np.ndarray
     translation: np.ndarray
     stretch: np.ndarray
     degrees: bool = True
+    skeleton: Skeleton | None = field(default=None, repr=False)
 
     @property
     def root_translation(self) -> np.ndarray:
@@ -50,12 +57,12 @@ class Posture:
         )
 
     @classmethod
-    def rest(cls, skeleton, degrees: bool = True) -> Posture:
+    def rest(cls, skeleton: Skeleton, degrees: bool = True) -> Posture:
         """The rest posture: every dof zero, the root at its rest position."""
         count = skeleton.num_bones
         translation = np.zeros((count, 3))
         translation[0] = skeleton.root_position
-        return cls(np.zeros((count, 3)), translation, np.zeros(count), degrees)
+        return cls(np.zeros((count, 3)), translation, np.zeros(count), degrees, skeleton)
 
 
 @dataclass(eq=False)
@@ -76,6 +83,8 @@ class Motion:
         Frames per second (120 for CMU captures).
     first_frame : int
         Number of the first frame as written in the AMC (usually 1).
+    skeleton : Skeleton or None
+        The skeleton the motion was read for, when known.
     """
 
     angles: np.ndarray
@@ -84,6 +93,7 @@ class Motion:
     degrees: bool = True
     frame_rate: float = CMU_FRAME_RATE
     first_frame: int = 1
+    skeleton: Skeleton | None = field(default=None, repr=False)
 
     @property
     def num_frames(self) -> int:
@@ -113,6 +123,7 @@ class Motion:
             self.translation[frame].copy(),
             self.stretch[frame].copy(),
             self.degrees,
+            self.skeleton,
         )
 
     def set_posture(self, frame: int, posture: Posture) -> None:
@@ -144,6 +155,7 @@ class Motion:
             np.stack([p.stretch for p in postures]),
             degrees,
             frame_rate,
+            skeleton=postures[0].skeleton,
         )
         for i, posture in enumerate(postures):
             motion.set_posture(i, posture)

@@ -65,7 +65,7 @@ def test_fast_and_careful_readers_agree(mocap):
 def test_bones_in_any_order_and_comments(mocap, tmp_path):
     skeleton = read_asf(mocap / "skeleton.asf")
     motion = read_amc(mocap / "walk.amc", skeleton)
-    write_amc(tmp_path / "walk.amc", skeleton, motion.posture(3))
+    write_amc(tmp_path / "walk.amc", motion.posture(3))
     lines = (tmp_path / "walk.amc").read_text().splitlines()
     header, body = lines[:4], lines[4:]
     shuffled = header + ["# a comment", body[5], body[0], *body[6:], *body[1:5]]
@@ -94,7 +94,7 @@ def test_bone_omitted_in_every_frame_is_zero(mocap, tmp_path):
 def test_read_write_read_round_trip(mocap, tmp_path, files):
     skeleton = read_asf(mocap / files[0])
     motion = read_amc(mocap / files[1], skeleton)
-    write_amc(tmp_path / "out.amc", skeleton, motion)
+    write_amc(tmp_path / "out.amc", motion)
     assert_same_motion(read_amc(tmp_path / "out.amc", skeleton), motion)
 
 
@@ -102,11 +102,11 @@ def test_round_trip_of_project_assets_and_postures(assets, tmp_path):
     skeleton = read_asf(assets / "skeleton.asf")
     for name in ("walk", "wave", "rest"):
         motion = read_amc(assets / f"{name}.amc", skeleton)
-        write_amc(tmp_path / "out.amc", skeleton, motion)
+        write_amc(tmp_path / "out.amc", motion)
         assert_same_motion(read_amc(tmp_path / "out.amc", skeleton), motion)
     posture = Posture.rest(skeleton, degrees=False)
     posture.angles[skeleton.bone_index("lfemur")] = [0.1, -0.2, 0.3]
-    write_amc(tmp_path / "posture.amc", skeleton, posture)
+    write_amc(tmp_path / "posture.amc", posture)
     reread = read_amc(tmp_path / "posture.amc", skeleton)
     assert reread.num_frames == 1 and not reread.degrees
     np.testing.assert_array_equal(reread.angles[0], posture.angles)
@@ -123,6 +123,20 @@ def test_write_is_atomic(assets, tmp_path, monkeypatch):
 
     monkeypatch.setattr(os, "replace", fail)
     with pytest.raises(OSError, match="disk full"):
-        write_amc(target, skeleton, motion)
+        write_amc(target, motion, skeleton)
     assert target.read_text() == "old content\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.amc"]
+
+
+def test_write_needs_a_skeleton_only_when_the_motion_has_none(assets, tmp_path):
+    skeleton = read_asf(assets / "skeleton.asf")
+    motion = read_amc(assets / "wave.amc", skeleton)
+    assert motion.skeleton is skeleton and motion.posture(5).skeleton is skeleton
+    assert Posture.rest(skeleton).skeleton is skeleton
+    bare = Posture(motion.angles[0], motion.translation[0], motion.stretch[0])
+    with pytest.raises(ValueError, match="needs the skeleton"):
+        write_amc(tmp_path / "bare.amc", bare)
+    write_amc(tmp_path / "bare.amc", bare, skeleton)
+    np.testing.assert_array_equal(
+        read_amc(tmp_path / "bare.amc", skeleton).angles[0], motion.angles[0]
+    )

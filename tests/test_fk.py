@@ -121,7 +121,7 @@ def test_degrees_and_radians_files_agree(mocap, tmp_path):
     in_radians = motion.copy()
     in_radians.angles = np.radians(motion.angles)
     in_radians.degrees = False
-    write_amc(tmp_path / "walk_rad.amc", skeleton, in_radians)
+    write_amc(tmp_path / "walk_rad.amc", in_radians)
     assert ":RADIANS" in (tmp_path / "walk_rad.amc").read_text()
     reread = read_amc(tmp_path / "walk_rad.amc", skeleton)
     assert not reread.degrees

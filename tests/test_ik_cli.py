@@ -34,7 +34,7 @@ def test_ik_on_a_synthetic_skeleton(tmp_path, capsys):
     skeleton = read_asf(asf)
     posture = Posture.rest(skeleton)
     posture.angles[skeleton.dof_mask] = 10.0
-    write_amc(amc, skeleton, posture)
+    write_amc(amc, posture, skeleton)
     argv = ["ik", str(asf), str(amc), "--chain", "spine:hand", "--target", "1.5", "2.5", "0.5"]
     assert main(argv + ["--solver", "ccd", "-o", str(out)]) == 0
     summary = json.loads(capsys.readouterr().out)

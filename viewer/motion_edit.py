@@ -45,7 +45,7 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     """
     path = save_path(state, loaded)
     try:
-        write_amc(path, state.scene.skeleton, loaded.motion)
+        write_amc(path, loaded.motion, state.scene.skeleton)
     except OSError as error:
         state.report(f"could not save {path}: {error}", error=True)
         return False
