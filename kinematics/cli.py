@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import sys
 from pathlib import Path
 
@@ -32,6 +33,11 @@ def main(argv: list[str] | None = None) -> int:
         return int(stop.code or 0)
     try:
         return args.run(args)
+    except BrokenPipeError:
+        # The reader went away (``kinematics study ... | head``): stop quietly, as the
+        # Python documentation advises (signal module, "Note on SIGPIPE").
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except FormatError as error:
         print(error, file=sys.stderr)
     except (ValueError, KeyError) as error:

@@ -1,5 +1,8 @@
 """The kinematics command line: info and fk."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -88,3 +91,13 @@ def test_bad_arguments_exit_2(assets, tmp_path, capsys, args, message):
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert not (tmp_path / "out.npz").exists()
+
+
+def test_output_cut_short_by_the_reader_is_quiet(assets):
+    command = (
+        f"{sys.executable} -m kinematics.cli study {assets / 'skeleton.asf'} "
+        f"{assets / 'rest.amc'} --chain lhumerus:lhand | head -1"
+    )
+    run = subprocess.run(["bash", "-c", command], capture_output=True, text=True)
+    assert run.stdout.startswith("chain lhumerus:lhand")
+    assert run.stderr == ""
