@@ -132,6 +132,28 @@ def test_unreachable_target_with_revert_keeps_the_posture(rest_state):
     assert not np.array_equal(rest_state.shown_posture().angles, solved)
 
 
+def test_same_inputs_are_not_solved_again(rest_state, monkeypatch):
+    import viewer.ik_session as session_module
+
+    calls = []
+    real = session_module.solve_ik
+    monkeypatch.setattr(
+        session_module, "solve_ik", lambda *a, **k: calls.append(1) or real(*a, **k)
+    )
+    ik, skeleton = rest_state.ik, rest_state.scene.skeleton
+    target = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())
+    target.position = target.position + [0.0, 30.0, 0.0]  # far out of reach
+    for _ in range(3):
+        update_ik(rest_state)
+    assert len(calls) == 1  # reverted: the next seed is the same, so is the answer
+    assert not target.result.converged
+    target.position = target.position - [0.0, 29.0, 0.0]
+    update_ik(rest_state)
+    ik.parameters.step = 0.2
+    update_ik(rest_state)
+    assert len(calls) == 3
+
+
 def test_several_chains_solve_together_and_remove(rest_state):
     ik, skeleton = rest_state.ik, rest_state.scene.skeleton
     left = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())

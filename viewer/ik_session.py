@@ -161,6 +161,10 @@ class IKSession:
         Base and effector bone indices shown in the panel's custom combos.
     show_gizmo : bool
         Show the translate gizmo on the selected target.
+    solved_inputs : tuple or None
+        What the last solve started from (seed posture, targets, parameters):
+        the solver is deterministic, so the same inputs are not solved again,
+        and a target left where it cannot be reached costs nothing per frame.
     """
 
     enabled: bool = True
@@ -177,6 +181,7 @@ class IKSession:
     preset: int = 0
     custom: list[int] = field(default_factory=lambda: [0, 0])
     show_gizmo: bool = True
+    solved_inputs: tuple | None = None
 
     def active(self) -> bool:
         """Whether IK changes the shown posture."""
@@ -257,9 +262,22 @@ class IKSession:
             The solved posture (with ``on_failure="revert"`` the seed when
             not converged), also stored as :attr:`solution`.
         """
-        result = self.solve_from(skeleton, self.seed(frame_posture))
-        self.solution = result.posture
+        seed = self.seed(frame_posture)
+        inputs = self.solve_inputs(seed)
+        if self.solution is not None and inputs == self.solved_inputs:
+            return self.solution
+        result = self.solve_from(skeleton, seed)
+        self.solution, self.solved_inputs = result.posture, inputs
         return result.posture
+
+    def solve_inputs(self, seed: Posture) -> tuple:
+        """Everything a solve from ``seed`` depends on, comparable with ``==``."""
+        return (
+            seed.angles.tobytes(),
+            seed.translation.tobytes(),
+            tuple((str(t.chain), t.position.tobytes()) for t in self.targets),
+            tuple(self.parameters.solve_arguments().items()),
+        )
 
     def solve_from(self, skeleton: Skeleton, posture: Posture) -> IKResult:
         """One :func:`kinematics.solve_ik` call with every target, results stored per target."""
