@@ -25,8 +25,8 @@ def rotate_columns(frame: np.ndarray, axis: int, angle: float) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame) -> None:
-    """``frame = G_p · C_b · M_b`` (the bone's dof frame) for bone ``b``, parent ``p``."""
+def parent_frame(rotation, axis, b, p, frame) -> None:
+    """``frame = G_p · C_b`` for bone ``b`` with parent ``p`` (``C_b`` for the root)."""
     for i in range(3):
         for j in range(3):
             if p < 0:
@@ -37,6 +37,12 @@ def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame
                     + rotation[p, i, 1] * axis[b, 1, j]
                     + rotation[p, i, 2] * axis[b, 2, j]
                 )
+
+
+@numba.njit(cache=True, inline="always")
+def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame) -> None:
+    """``frame = G_p · C_b · M_b`` (the bone's dof frame) for bone ``b``, parent ``p``."""
+    parent_frame(rotation, axis, b, p, frame)
     # M = R[o2] R[o1] R[o0]: multiply on the right, last applied first.
     for k in range(2, -1, -1):
         a = order[b, k]

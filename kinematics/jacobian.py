@@ -23,7 +23,7 @@ import numpy as np
 
 from .chain import Chain
 from .fk import forward_kinematics
-from .fk_kernel import rotate_columns
+from .fk_kernel import parent_frame, rotate_columns
 from .motion import Posture
 from .skeleton import Skeleton
 
@@ -59,16 +59,7 @@ def dof_axes(
         p = parent[b]
         # frame = G_p · C_b, then the elementary rotations last-applied first:
         # the axis of each is a column of the frame just before it is applied.
-        for i in range(3):
-            for j in range(3):
-                if p < 0:
-                    frame[i, j] = axis[b, i, j]
-                else:
-                    frame[i, j] = (
-                        rotation[p, i, 0] * axis[b, 0, j]
-                        + rotation[p, i, 1] * axis[b, 1, j]
-                        + rotation[p, i, 2] * axis[b, 2, j]
-                    )
+        parent_frame(rotation, axis, b, p, frame)
         last = k
         while last < count and dof_bone[last] == b:
             last += 1

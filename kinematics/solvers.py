@@ -113,6 +113,27 @@ def gram_eigen(jacobian, free, gram, basis) -> None:
 
 
 @numba.njit(cache=True)
+def decompose(jacobian, free):
+    """:func:`gram_eigen` of the free columns and the largest eigenvalue.
+
+    Returns
+    -------
+    gram, basis : ndarray, shape (M, M)
+        As :func:`gram_eigen` leaves them.
+    largest : float
+        The largest squared singular value.
+    """
+    m = jacobian.shape[0]
+    gram = np.empty((m, m))
+    basis = np.empty((m, m))
+    gram_eigen(jacobian, free, gram, basis)
+    largest = 0.0
+    for i in range(m):
+        largest = max(largest, gram[i, i])
+    return gram, basis, largest
+
+
+@numba.njit(cache=True)
 def least_squares_update(jacobian, free, displacement, damping, out) -> None:
     """Pseudo-inverse (``damping == 0``) or damped least squares angle changes.
 
@@ -128,12 +149,7 @@ def least_squares_update(jacobian, free, displacement, damping, out) -> None:
         Output angle changes in radians (0 for dofs not free).
     """
     m, n = jacobian.shape
-    gram = np.empty((m, m))
-    basis = np.empty((m, m))
-    gram_eigen(jacobian, free, gram, basis)
-    largest = 0.0
-    for i in range(m):
-        largest = max(largest, gram[i, i])
+    gram, basis, largest = decompose(jacobian, free)
     weights = np.zeros(m)
     for i in range(m):
         squared = gram[i, i]
@@ -198,12 +214,7 @@ def sdls_update(jacobian, free, displacement, out) -> None:
     scales a vector down so that no entry exceeds the bound.
     """
     m, n = jacobian.shape
-    gram = np.empty((m, m))
-    basis = np.empty((m, m))
-    gram_eigen(jacobian, free, gram, basis)
-    largest = 0.0
-    for i in range(m):
-        largest = max(largest, gram[i, i])
+    gram, basis, largest = decompose(jacobian, free)
     column_norms = np.zeros(n)
     for j in range(n):
         if free[j]:
