@@ -150,12 +150,16 @@ def main() -> int:
         f"chain lowerback:rfingers, {chain.num_dofs} dofs, {len(chain.bones)} bones; "
         f"median of {repeats} runs; {os.cpu_count()} cpus, load {os.getloadavg()[0]:.2f}"
     )
-    print(f"{'figure':<66} {'ours':>10} {'C++ -O3':>10} {'ikpy':>10}")
+    print(f"{'figure':<84} {'ours':>10} {'C++ -O3':>10} {'ikpy':>10}")
     rows = []
-    for limits, label in (("clamp", "plain clamp (seed)"), (True, "clamp-and-resolve (default)")):
+    methods = (
+        ("clamp", 0, "plain clamp, one descent (seed)"),
+        (True, 4, "clamp-and-resolve, restarts (default)"),
+    )
+    for limits, restarts, label in methods:
 
-        def solve(target, limits=limits):
-            return solve_ik(skeleton, posture, [(chain, target)], limits=limits)
+        def solve(target, limits=limits, restarts=restarts):
+            return solve_ik(skeleton, posture, [(chain, target)], limits=limits, restarts=restarts)
 
         near, far = solve(reachable), solve(unreachable)
         near_ms = 1e3 * median_seconds(lambda: solve(reachable), repeats)
@@ -174,7 +178,7 @@ def main() -> int:
                 IKPY_REACHABLE_MS,
             ),
             (
-                f"unreachable solve, ms ({far.iterations} it) [{label}]",
+                f"unreachable solve, ms ({far.iterations} it, {far.restarts} restarts) [{label}]",
                 far_ms,
                 CPP_UNREACHABLE_MS,
                 None,
@@ -219,7 +223,7 @@ def main() -> int:
     for name, ours, cpp, ikpy in rows:
         cpp_text = "" if cpp is None else f"{cpp:g}"
         ikpy_text = "" if ikpy is None else f"{ikpy[0]:g}-{ikpy[1]:g}"
-        print(f"{name:<66} {ours:>10.3f} {cpp_text:>10} {ikpy_text:>10}")
+        print(f"{name:<84} {ours:>10.3f} {cpp_text:>10} {ikpy_text:>10}")
     return 0
 
 

@@ -83,6 +83,12 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
         default="on",
         help="joint limits: clamp-and-resolve (on), plain clamp, or off",
     )
+    parser.add_argument(
+        "--restarts",
+        type=int,
+        default=4,
+        help="new starts allowed when a descent stalls short of the target (4; 0: one descent)",
+    )
 
 
 def run_ik(args: argparse.Namespace) -> int:
@@ -103,11 +109,13 @@ def run_ik(args: argparse.Namespace) -> int:
         limits=LIMIT_MODES[args.limits],
         on_failure=args.on_failure,
         damping=args.damping,
+        restarts=args.restarts,
     )
     write_amc(args.output, result.posture, skeleton)
     summary = {
         "converged": result.converged,
         "iterations": result.iterations,
+        "restarts": result.restarts,
         "error": result.error,
         "seconds": result.seconds,
         "effectors": [
@@ -147,6 +155,7 @@ def run_study_command(args: argparse.Namespace) -> int:
             max_iterations=args.max_iterations,
             limits=limits,
             damping=args.damping,
+            restarts=args.restarts,
         )
         print(
             f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets"
@@ -168,6 +177,7 @@ def run_study_command(args: argparse.Namespace) -> int:
                 epsilon=min(args.epsilons),
                 max_iterations=max(args.max_iterations),
                 limits=limits,
+                restarts=args.restarts,
             )
             step = min(args.steps, key=lambda s: abs(s - 0.1))
             series = iterations_by_epsilon(rows, step, max(args.max_iterations))

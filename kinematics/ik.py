@@ -11,6 +11,22 @@ pseudoinverse and damped least squares methods")::
 
 or, for ``ccd``, one sweep of cyclic coordinate descent (Wang and Chen 1991).
 
+Restarts. Every one of these rules is a local descent, and a chain whose
+dofs meet their limits can settle in a constrained local minimum: a pose
+where the dofs on limits would have to leave their range to get closer and
+the free ones cannot. A descent has stalled when, shrinking at the rate of
+its last ``STALL_WINDOW`` iterations, the error would not get below
+``epsilon`` within the iterations left (a crawl that will arrive in time
+goes on). Then, while ``restarts`` remain, the next iteration moves every dof
+halfway from its start angle to a point of its range (the range's centre
+first, then the points of Roberts' low-discrepancy sequence; the range is cut
+to the start angle ± pi) and the descent goes on from there. The points are
+fixed, so a solve is deterministic; ``restarts=0`` is the seed's single
+descent. When the last restart's descent stalls as well, the solve goes on
+from the closest pose found, to the end. Each restart, and that return,
+takes one iteration; iterations and the budget ``max_iterations`` count over
+all descents.
+
 Joint limits, ``limits=``:
 
 - ``True``: clamp and resolve. A dof whose update would cross its limit is set
@@ -51,6 +67,8 @@ LIMITS_RESOLVE = 2
 FAILURE_POLICIES = ("revert", "keep")
 KEEP_MARGIN = 1e-3
 """A pose is closer than the best so far when it gains this fraction of ``epsilon``."""
+STALL_WINDOW = 20
+"""Iterations over which a descent's rate of convergence is measured."""
 
 
 @dataclass(eq=False)
@@ -66,7 +84,10 @@ class IKResult:
     converged : bool
         Whether every effector came within ``epsilon`` of its target.
     iterations : int
-        Iterations performed (0 when the effectors already were on target).
+        Iterations performed (0 when the effectors already were on target),
+        restarts included.
+    restarts : int
+        How many times a stalled descent started again (see the module docstring).
     error : float
         Worst distance over the targets of the closest pose the solver
         reached (the returned one unless reverted; the final one when
@@ -82,6 +103,7 @@ class IKResult:
     posture: Posture
     converged: bool
     iterations: int
+    restarts: int
     error: float
     errors: np.ndarray
     seconds: float
@@ -99,6 +121,7 @@ def solve_ik(
     limits: bool | str = True,
     on_failure: str = "revert",
     damping: float = 0.25,
+    restarts: int = 4,
 ) -> IKResult:
     """Move the chains' dofs so that each effector reaches its target.
 
@@ -131,6 +154,9 @@ def solve_ik(
         It trades accuracy near singularities for stability (Buss 2004,
         section 5) and depends on the skeleton's scale; 0.25 suits bones of a
         few units, as in the CMU skeletons.
+    restarts : int
+        At most this many new starts when a descent stalls short of the
+        targets, >= 0 (see the module docstring); 0 is the seed's method.
 
     Returns
     -------
@@ -149,7 +175,8 @@ def solve_ik(
     check_positive("step", step)
     check_positive("epsilon", epsilon)
     check_positive("damping", damping)
-    max_iterations = check_iterations(max_iterations)
+    max_iterations = check_count("max_iterations", max_iterations, 1)
+    restarts = check_count("restarts", restarts, 0)
     chains, points = check_targets(skeleton, targets)
     check_posture(skeleton, posture)
 
@@ -162,7 +189,7 @@ def solve_ik(
     angles = np.asarray(posture.angles, dtype=np.float64) * scale
     start_theta = angles[dof_bone, dof_axis]
 
-    iterations, converged, errors, best, reached = solve_kernel(
+    iterations, restarted, converged, errors, best, reached = solve_kernel(
         angles,
         np.ascontiguousarray(posture.translation, dtype=np.float64),
         np.ascontiguousarray(posture.stretch, dtype=np.float64),
@@ -187,6 +214,7 @@ def solve_ik(
         float(epsilon),
         max_iterations,
         float(damping),
+        restarts,
         on_failure == "keep",
     )
     result = posture.copy()
@@ -200,6 +228,7 @@ def solve_ik(
         posture=result,
         converged=bool(converged),
         iterations=int(iterations),
+        restarts=int(restarted),
         error=float(best),
         errors=errors,
         seconds=time.perf_counter() - started,
@@ -233,9 +262,10 @@ def solve_kernel(
     epsilon,
     max_iterations,
     damping,
+    restarts,
     keep_best,
 ):
-    """The iteration loop of :func:`solve_ik`, compiled.
+    """The iteration loop of :func:`solve_ik`, compiled, restarts included.
 
     ``angles`` (B, 3, radians) holds the start on entry (its dofs are first
     clamped to ``[lower, upper]``) and the returned pose
@@ -266,11 +296,14 @@ def solve_kernel(
     free = np.empty(dofs, dtype=np.bool_)
     theta = np.empty(dofs)
     best_theta = np.empty(dofs)
+    start_theta = np.empty(dofs)
     errors = np.empty(max_iterations + 1)
     for k in range(dofs):
         theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
         angles[dof_bone[k], dof_axis[k]] = theta[k]
         best_theta[k] = theta[k]
+        start_theta[k] = theta[k]
+    spacing = roberts_spacing(dofs)
 
     # Everything _pose_error needs besides the angles, bundled once.
     posing = (
@@ -294,7 +327,31 @@ def solve_kernel(
     errors[0] = error
     best = error
     iterations = 0
+    restarted = 0
+    resumed = False
+    descent = 0  # the iteration the current descent started from
     while error >= epsilon and iterations < max_iterations:
+        if (
+            restarts > 0
+            and not resumed
+            and _stalled(errors, iterations, descent, epsilon, max_iterations)
+        ):
+            if restarted < restarts:
+                restarted += 1
+                restart_angles(start_theta, lower, upper, spacing, restarted, theta)
+            else:  # the last descent stalled too: go on from the closest pose of all
+                resumed = True
+                theta[:] = best_theta
+            for k in range(dofs):
+                angles[dof_bone[k], dof_axis[k]] = theta[k]
+            iterations += 1
+            descent = iterations
+            error = _pose_error(angles, *posing)
+            errors[iterations] = error
+            if error < best - KEEP_MARGIN * epsilon:
+                best = error
+                best_theta[:] = theta
+            continue
         dof_axes(
             angles, axis, order, dof_mask, parent, rotation, start, dof_bone, dof_axis, axes, pivots
         )
@@ -345,7 +402,58 @@ def solve_kernel(
         for k in range(dofs):
             angles[dof_bone[k], dof_axis[k]] = best_theta[k]
         _pose_error(angles, *posing)
-    return iterations, converged, errors[: iterations + 1].copy(), best, points
+    return iterations, restarted, converged, errors[: iterations + 1].copy(), best, points
+
+
+@numba.njit(cache=True)
+def _stalled(errors, iterations, descent, epsilon, max_iterations):
+    """Whether the descent begun at iteration ``descent`` will not reach ``epsilon`` in time.
+
+    Its error shrank by ``ratio`` over the last ``STALL_WINDOW`` iterations;
+    at that rate the ``max_iterations - iterations`` left would bring it to
+    ``error * ratio^(left / STALL_WINDOW)``.
+    """
+    if iterations - descent < STALL_WINDOW:
+        return False
+    error = errors[iterations]
+    ratio = error / errors[iterations - STALL_WINDOW]
+    if not ratio < 1.0:
+        return True
+    left = max_iterations - iterations
+    return np.log(error) + left / STALL_WINDOW * np.log(ratio) >= np.log(epsilon)
+
+
+@numba.njit(cache=True)
+def roberts_spacing(count):
+    """Steps, shape (count,), of Roberts' low-discrepancy sequence in ``count`` dimensions.
+
+    ``alpha_k = phi^-(k+1)`` with ``phi`` the positive root of
+    ``x^(count+1) = x + 1`` (M. Roberts 2018, "The unreasonable effectiveness
+    of quasirandom sequences"); point n is ``frac(0.5 + n alpha)``.
+    """
+    phi = 2.0
+    for _ in range(60 if count > 0 else 0):
+        phi -= (phi ** (count + 1) - phi - 1.0) / ((count + 1) * phi**count - 1.0)
+    spacing = np.empty(count)
+    for k in range(count):
+        spacing[k] = phi ** -(k + 1.0)
+    return spacing
+
+
+@numba.njit(cache=True)
+def restart_angles(start, lower, upper, spacing, attempt, theta):
+    """The angles, radians, a descent restarts from: ``theta`` (D,), in place.
+
+    Each dof goes halfway from its ``start`` angle to a point of its range
+    cut to ``start ± pi``: the centre for ``attempt`` 1, then point
+    ``attempt - 1`` of Roberts' sequence (:func:`roberts_spacing`). The
+    result lies within ``[lower, upper]``.
+    """
+    for k in range(start.shape[0]):
+        low = max(lower[k], start[k] - np.pi)
+        high = min(upper[k], start[k] + np.pi)
+        fraction = 0.5 if attempt == 1 else (0.5 + (attempt - 1) * spacing[k]) % 1.0
+        theta[k] = 0.5 * (start[k] + low + fraction * (high - low))
 
 
 @numba.njit(cache=True)
@@ -532,10 +640,10 @@ def check_positive(name: str, value) -> None:
         raise ValueError(f"{name} must be finite and > 0; got {value!r}")
 
 
-def check_iterations(value) -> int:
-    """``value`` as an int; ``ValueError`` unless it is an integer >= 1."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"max_iterations must be an integer >= 1; got {value!r}")
+def check_count(name: str, value, least: int) -> int:
+    """``value`` as an int; ``ValueError`` unless it is an integer >= ``least``."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        raise ValueError(f"{name} must be an integer >= {least}; got {value!r}")
     return int(value)
 
 

@@ -123,6 +123,7 @@ def run_study(
     max_iterations=(100, 1000),
     limits: bool | str = True,
     damping: float = 0.25,
+    restarts: int = 4,
 ) -> list[StudyRow]:
     """Solve every target at every grid point and summarise.
 
@@ -134,7 +135,7 @@ def run_study(
     is_reachable : ndarray of bool, shape (N,)
     solvers, steps, epsilons, max_iterations : sequences
         The grid (their Cartesian product).
-    limits, damping
+    limits, damping, restarts
         Passed to :func:`kinematics.solve_ik`.
 
     Returns
@@ -155,6 +156,7 @@ def run_study(
                 max_iterations=limit,
                 limits=limits,
                 damping=damping,
+                restarts=restarts,
             )
             for target in targets
         ]
@@ -206,6 +208,7 @@ def error_curves(
     epsilon: float = 1e-4,
     max_iterations: int = 1000,
     limits: bool | str = True,
+    restarts: int = 4,
 ) -> dict[float, np.ndarray]:
     """Error history (length units, shape (iterations + 1,)) of one target for each step."""
     return {
@@ -218,6 +221,7 @@ def error_curves(
             epsilon=epsilon,
             max_iterations=max_iterations,
             limits=limits,
+            restarts=restarts,
         ).errors
         for step in steps
     }

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from kinematics import Posture, forward_kinematics, read_amc, read_asf
 from kinematics.chain import Chain
-from kinematics.ik import solve_ik
+from kinematics.ik import restart_angles, roberts_spacing, solve_ik
 from kinematics.jacobian import chain_jacobian
 
 SOLVERS = ("pinv", "dls", "transpose", "ccd", "sdls")
@@ -447,25 +447,85 @@ def test_keep_returns_the_closest_pose_deterministically(synthetic, solver):
     reached = np.linalg.norm(effector_end(skeleton, first.posture, chain) - far)
     assert reached == pytest.approx(first.error) and first.error <= first.errors.min() + 1e-6
     # Fed back (as the viewer does every frame), the error never grows and the posture settles.
-    again = solve_ik(
-        skeleton,
-        first.posture,
-        [(chain, far)],
-        solver=solver,
-        on_failure="keep",
-        max_iterations=300,
+    previous = first
+    for _ in range(4):
+        again = solve_ik(
+            skeleton,
+            previous.posture,
+            [(chain, far)],
+            solver=solver,
+            on_failure="keep",
+            max_iterations=300,
+        )
+        assert again.error <= previous.error + 1e-12
+        if np.allclose(again.posture.angles, previous.posture.angles, atol=1e-3):
+            break
+        previous = again
+    else:
+        pytest.fail(f"{solver}: the kept posture still moves after four calls")
+
+
+# --- restarts ---------------------------------------------------------------------------------
+
+
+def test_restart_angles_lie_within_the_limits_and_halfway_to_the_centre():
+    start = np.array([0.2, -1.0, 3.0, 0.0])
+    lower = np.array([-1.0, -1.0, -np.inf, 0.0])
+    upper = np.array([1.0, 0.0, np.inf, 0.0])
+    theta = np.empty(4)
+    restart_angles(start, lower, upper, roberts_spacing(4), 1, theta)
+    np.testing.assert_allclose(theta, [0.1, -0.75, 3.0, 0.0])  # unlimited: start +- pi
+    seen = []
+    for attempt in range(2, 40):
+        restart_angles(start, lower, upper, roberts_spacing(4), attempt, theta)
+        assert np.all(theta >= np.maximum(lower, start - np.pi))
+        assert np.all(theta <= np.minimum(upper, start + np.pi))
+        seen.append(theta.copy())
+    # The points spread: every limited range is visited on both sides of its centre.
+    seen = np.array(seen)
+    assert np.all(seen[:, :3].min(axis=0) < [0.1, -0.75, 3.0])
+    assert np.all(seen[:, :3].max(axis=0) > [0.1, -0.75, 3.0])
+
+
+def test_roberts_spacing_solves_its_equation():
+    for count in (1, 2, 5, 19):
+        spacing = roberts_spacing(count)
+        phi = 1.0 / spacing[0]
+        assert phi ** (count + 1) == pytest.approx(phi + 1.0)
+        np.testing.assert_allclose(spacing, phi ** -np.arange(1.0, count + 1))
+    assert roberts_spacing(1)[0] == pytest.approx(2.0 / (1.0 + 5.0**0.5))  # the golden ratio
+    assert roberts_spacing(0).shape == (0,)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_unreachable_target_uses_every_restart_within_the_budget(synthetic, solver):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    for restarts in (0, 1, 4):
+        result = solve_ik(
+            skeleton,
+            posture,
+            [(chain, [30.0, 10.0, -5.0])],
+            solver=solver,
+            max_iterations=200,
+            restarts=restarts,
+        )
+        assert not result.converged and result.restarts == restarts
+        assert result.iterations == 200 and result.errors.shape == (201,)
+        np.testing.assert_array_equal(result.posture.angles, posture.angles)  # reverted
+
+
+def test_restarts_do_not_touch_a_converging_descent(synthetic):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    target = effector_end(
+        skeleton, random_posture(skeleton, posture, chain, np.random.default_rng(7)), chain
     )
-    assert again.error <= first.error + 1e-12
-    settled = solve_ik(
-        skeleton,
-        again.posture,
-        [(chain, far)],
-        solver=solver,
-        on_failure="keep",
-        max_iterations=300,
-    )
-    assert settled.error <= again.error + 1e-12
-    np.testing.assert_allclose(settled.posture.angles, again.posture.angles, atol=1e-3)
+    plain = solve_ik(skeleton, posture, [(chain, target)], restarts=0)
+    restarting = solve_ik(skeleton, posture, [(chain, target)])
+    assert plain.converged and restarting.converged and restarting.restarts == 0
+    np.testing.assert_array_equal(plain.errors, restarting.errors)
+    np.testing.assert_array_equal(plain.posture.angles, restarting.posture.angles)
 
 
 # --- degenerate cases ------------------------------------------------------------------------
@@ -558,6 +618,9 @@ def test_property_finite_and_within_limits(synthetic, angles, target, solver, li
         ({"max_iterations": 1.5}, "max_iterations"),
         ({"max_iterations": True}, "max_iterations"),
         ({"damping": 0.0}, "damping"),
+        ({"restarts": -1}, "restarts"),
+        ({"restarts": 2.0}, "restarts"),
+        ({"restarts": True}, "restarts"),
         ({"solver": "newton"}, "solver"),
         ({"limits": "on"}, "limits"),
         ({"on_failure": "retry"}, "on_failure"),
@@ -677,25 +740,46 @@ def test_correctness_targets_reached_with_clamp_and_resolve(sample, solver):
         result = solve_ik(skeleton, posture, [(chain, target)], solver=solver)
         if result.converged:
             assert_within_limits(skeleton, result.posture, chain)
-        else:  # reverted to the input, which starts outside lhumerus's rz limit
+            assert np.linalg.norm(effector_end(skeleton, result.posture, chain) - target) < 1e-3
+        else:
             failed.append((str(chain), round(result.error, 3)))
-    # pinv's one miss (lhumerus:lwrist, target 83) is a constrained local minimum: its
-    # path drives lhumerus ry and rz onto their +90 degree limits with the gradient pointing
-    # outwards. The issue asks for none; this test records the current state exactly.
-    allowed = 0 if solver == "dls" else 1
-    assert len(failed) == allowed, failed
+    assert failed == []
+
+
+def test_without_restarts_pinv_settles_in_a_constrained_local_minimum(sample):
+    """The seed's single descent: target 83 (lhumerus:lwrist) drives lhumerus ry and rz
+    onto their +90 degree limits, where the gradient points out of the range."""
+    skeleton, posture = sample
+    failed = []
+    for number, (chain, target) in enumerate(correctness_targets(skeleton, posture)):
+        result = solve_ik(skeleton, posture, [(chain, target)], restarts=0, on_failure="keep")
+        if not result.converged:
+            failed.append(number)
+            lhumerus = skeleton.bone_index("lhumerus")
+            np.testing.assert_allclose(result.posture.angles[lhumerus, 1:], [90.0, 90.0])
+    assert failed == [83]
+    with_restarts = solve_ik(skeleton, posture, [list(correctness_targets(skeleton, posture))[83]])
+    assert with_restarts.converged and with_restarts.restarts >= 1
 
 
 def test_plain_clamp_sticks_on_some_correctness_targets(sample):
     skeleton, posture = sample
     stuck = {
-        solver: sum(
+        (solver, restarts): sum(
             not solve_ik(
-                skeleton, posture, [(chain, target)], solver=solver, limits="clamp"
+                skeleton,
+                posture,
+                [(chain, target)],
+                solver=solver,
+                limits="clamp",
+                restarts=restarts,
             ).converged
             for chain, target in correctness_targets(skeleton, posture)
         )
         for solver in ("pinv", "dls")
+        for restarts in (0, 4)
     }
-    print(f"plain clamp: targets stuck out of 100: {stuck}")
-    assert stuck["pinv"] > 0 and stuck["dls"] > 0
+    print(f"plain clamp: targets stuck out of 100, by (solver, restarts): {stuck}")
+    # The seed's method (plain clamp, one descent) sticks on some; restarts free them.
+    assert stuck[("pinv", 0)] == 4 and stuck[("dls", 0)] == 4
+    assert stuck[("pinv", 4)] == 0 and stuck[("dls", 4)] == 0

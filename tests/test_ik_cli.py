@@ -13,6 +13,9 @@ from kinematics import Posture, forward_kinematics, read_amc, read_asf, write_am
 from kinematics.chain import Chain
 from kinematics.cli import main
 
+LOCAL_MINIMUM = ("3.679503629655755", "17.203190007215124", "-11.60200489911459")
+"""Correctness target 83 of test_ik (lhumerus:lwrist), where one pinv descent sticks."""
+
 
 @pytest.fixture(scope="module")
 def sample(mocap):
@@ -101,6 +104,7 @@ def test_ik_unreachable_reverts_and_exits_1(sample, tmp_path, capsys):
     assert main(argv + ["--max-iterations", "50", "-o", str(out)]) == 1
     summary = json.loads(capsys.readouterr().out)
     assert summary["converged"] is False and summary["iterations"] == 50
+    assert summary["restarts"] == 2  # a stalled descent takes 20 iterations to tell
     skeleton = read_asf(asf)
     np.testing.assert_allclose(
         read_amc(out, skeleton).angles, read_amc(amc, skeleton).angles, atol=1e-9
@@ -119,6 +123,10 @@ def test_ik_unreachable_reverts_and_exits_1(sample, tmp_path, capsys):
         ),
         (["--chain", "lowerback:rfingers", "--target", "0", "0", "0", "--step", "0"], "step"),
         (["--chain", "lowerback:rfingers", "--target", "0", "0", "0", "--frame", "7"], "frame 7"),
+        (
+            ["--chain", "lowerback:rfingers", "--target", "0", "0", "0", "--restarts", "-1"],
+            "restarts must be an integer >= 0",
+        ),
     ],
 )
 def test_ik_bad_input_exits_2_with_a_message(sample, tmp_path, capsys, extra, message):
@@ -128,6 +136,19 @@ def test_ik_bad_input_exits_2_with_a_message(sample, tmp_path, capsys, extra, me
     error = capsys.readouterr().err
     assert message in error and "Traceback" not in error
     assert not (tmp_path / "out.amc").exists()
+
+
+def test_ik_restarts_leave_a_constrained_local_minimum(sample, tmp_path, capsys):
+    """The correctness target the seed's single descent misses (see test_ik)."""
+    asf, amc = sample
+    out = tmp_path / "solved.amc"
+    argv = ["ik", str(asf), str(amc), "--chain", "lhumerus:lwrist", "--target", *LOCAL_MINIMUM]
+    assert main(argv + ["--restarts", "0", "-o", str(out)]) == 1
+    assert json.loads(capsys.readouterr().out)["restarts"] == 0
+    assert main(argv + ["-o", str(out)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["converged"] and summary["restarts"] >= 1
+    assert summary["effectors"][0]["distance"] < 1e-3
 
 
 def test_study_prints_a_table_and_writes_a_png(sample, tmp_path, capsys):

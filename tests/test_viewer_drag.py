@@ -203,6 +203,7 @@ def test_unreachable_drag_reports_it_and_revert_keeps_the_posture(
         assert target["converged"] is False and target["solve_converged"] is False
         assert target["error"] > 1.0
         assert target["iterations"] == record["ik"]["max_iterations"]
+        assert target["restarts"] == record["ik"]["restarts"] == 4, "every restart was tried"
         assert target["angles"] == start["angles"], "revert leaves the posture as it was"
         np.testing.assert_allclose(target["effector"], start["effector"])
     xdotool(display, "mouseup", "1")

@@ -305,7 +305,16 @@ def test_trace_record_has_the_ik_fields(rest_state):
     record = frame_record(rest_state, (800, 600), {"bake": [1.0, 2.0, 3.0, 4.0]})
     assert {"frame", "fps", "playing", "dragging", "targets", "camera", "message"} <= set(record)
     assert record["dragging"] is False and record["widgets"] == {"bake": [1.0, 2.0, 3.0, 4.0]}
-    for key in ("solver", "step", "epsilon", "max_iterations", "damping", "limits", "on_failure"):
+    for key in (
+        "solver",
+        "step",
+        "epsilon",
+        "max_iterations",
+        "damping",
+        "limits",
+        "on_failure",
+        "restarts",
+    ):
         assert key in record["ik"]
     (entry,) = record["targets"]
     assert entry["chain"] == "lhumerus:lhand" and entry["converged"]

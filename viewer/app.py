@@ -84,6 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
     ik.add_argument("--epsilon", type=float, default=1e-3, help="file length units")
     ik.add_argument("--max-iterations", type=int, default=1000)
     ik.add_argument("--on-failure", choices=FAILURE_POLICIES, default="revert")
+    ik.add_argument(
+        "--restarts", type=int, default=4, help="new starts when a descent stalls (0: none)"
+    )
     ik.add_argument("--paused", action="store_true", help="start with playback paused")
     return parser
 
@@ -103,9 +106,12 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
             raise ValueError(f"--{name} must be positive, got {value}")
     if args.max_iterations < 1:
         raise ValueError(f"--max-iterations must be at least 1, got {args.max_iterations}")
+    if args.restarts < 0:
+        raise ValueError(f"--restarts must be at least 0, got {args.restarts}")
     params = state.ik.parameters
     params.solver, params.step, params.epsilon = args.solver, args.step, args.epsilon
     params.max_iterations, params.on_failure = args.max_iterations, args.on_failure
+    params.restarts = args.restarts
     if args.chain and state.scene is None:
         raise ValueError("--chain needs a skeleton")
     for index, text in enumerate(args.chain):

@@ -18,6 +18,7 @@ from .state import ViewerState
 
 IK_PANEL_WIDTH = 380
 PLOT_HEIGHT = 130
+MAX_RESTARTS = 20
 OK_COLOR = imgui.ImVec4(0.5, 0.9, 0.5, 1.0)
 MIN_PLOTTED_ERROR = 1e-9  # the log axis cannot show 0
 UNSAVED_TITLE = "Unsaved changes"
@@ -140,7 +141,7 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
 
 
 def solver_section(state: ViewerState, requests: Requests) -> None:
-    """Solver, step, epsilon, max iterations, damping, limits and failure policy."""
+    """Solver, step, epsilon, max iterations, damping, limits, failure policy and restarts."""
     if not imgui.collapsing_header("Solver", imgui.TreeNodeFlags_.default_open):
         return
     # Clamped also when a value is typed (ctrl+click), so the solver never sees one out of range.
@@ -170,6 +171,12 @@ def solver_section(state: ViewerState, requests: Requests) -> None:
     choice = imgui.combo("On failure", policies.index(params.on_failure), policies)[1]
     params.on_failure = policies[choice]
     remember(requests, "on_failure")
+    flags = imgui.SliderFlags_.always_clamp
+    changed, value = imgui.slider_int("Restarts", params.restarts, 0, MAX_RESTARTS, "%d", flags)
+    params.restarts = value if changed else params.restarts
+    remember(requests, "restarts")
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("New starts when a descent stalls short of the target; 0: one descent")
     if params.solve_arguments() != before:
         state.ik.restart()
 
@@ -184,7 +191,7 @@ def convergence_plot(state: ViewerState) -> None:
         return
     imgui.text(
         f"last solve: {'converged' if last.converged else 'not converged'}, "
-        f"{last.iterations} it, error {last.error:.2g}"
+        f"{last.iterations} it, {last.restarts} restarts, error {last.error:.2g}"
     )
     if implot.begin_plot("##convergence", imgui.ImVec2(-1, PLOT_HEIGHT)):
         auto = implot.AxisFlags_.auto_fit

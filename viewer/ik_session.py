@@ -63,6 +63,8 @@ class IKParameters:
         A key of :data:`LIMIT_MODES`.
     on_failure : str
         One of :data:`FAILURE_POLICIES`.
+    restarts : int
+        New starts allowed when a descent stalls short of its targets.
     """
 
     solver: str = "pinv"
@@ -72,6 +74,7 @@ class IKParameters:
     damping: float = 0.25
     limits: str = "clamp and resolve"
     on_failure: str = "revert"
+    restarts: int = 4
 
     def solve_arguments(self) -> dict:
         """Keyword arguments for :func:`kinematics.solve_ik`."""
@@ -83,6 +86,7 @@ class IKParameters:
             "limits": LIMIT_MODES[self.limits],
             "on_failure": self.on_failure,
             "damping": float(self.damping),
+            "restarts": int(self.restarts),
         }
 
 

@@ -114,7 +114,7 @@ def target_record(
         units; effector None before the first solve), ``target_screen``
         (window points, origin top left), ``converged`` (this effector within
         epsilon), ``solve_converged`` (the whole solve), ``iterations``,
-        ``error`` (this effector's distance, file units), ``seconds`` and
+        ``restarts``, ``error`` (this effector's distance, file units), ``seconds`` and
         ``angles`` (the chain's dof values in the shown posture).
     """
     result, effector = target.result, target.effector()
@@ -127,6 +127,7 @@ def target_record(
         "converged": None if error is None else bool(error < epsilon),
         "solve_converged": None if result is None else bool(result.converged),
         "iterations": None if result is None else result.iterations,
+        "restarts": None if result is None else result.restarts,
         "error": None if error is None else float(error),
         "seconds": None if result is None else result.seconds,
         "angles": [] if posture is None else chain_angles(target, posture),
