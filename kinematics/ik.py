@@ -342,51 +342,55 @@ def solve_kernel(
             else:  # the last descent stalled too: go on from the closest pose of all
                 resumed = True
                 theta[:] = best_theta
-            for k in range(dofs):
-                angles[dof_bone[k], dof_axis[k]] = theta[k]
-            iterations += 1
-            descent = iterations
-            error = _pose_error(angles, *posing)
-            errors[iterations] = error
-            if error < best - KEEP_MARGIN * epsilon:
-                best = error
-                best_theta[:] = theta
-            continue
-        dof_axes(
-            angles, axis, order, dof_mask, parent, rotation, start, dof_bone, dof_axis, axes, pivots
-        )
-        if solver == CCD:
-            ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, upper, step)
+            descent = iterations + 1
         else:
-            stack_jacobian(axes, pivots, points, reach, jacobian)
-            for t in range(targets_count):
-                for i in range(3):
-                    displacement[3 * t + i] = step * (targets[t, i] - points[t, i])
-            if limit_mode == LIMITS_RESOLVE:
-                _clamp_and_resolve(
-                    solver,
-                    jacobian,
-                    displacement,
-                    damping,
-                    theta,
-                    lower,
-                    upper,
-                    free,
-                    residual,
-                    change,
-                    delta,
+            dof_axes(
+                angles,
+                axis,
+                order,
+                dof_mask,
+                parent,
+                rotation,
+                start,
+                dof_bone,
+                dof_axis,
+                axes,
+                pivots,
+            )
+            if solver == CCD:
+                ccd_sweep(
+                    axes, pivots, reach, sweep_order, points, targets, theta, lower, upper, step
                 )
             else:
-                free[:] = True
-                jacobian_update(solver, jacobian, free, displacement, damping, change)
+                stack_jacobian(axes, pivots, points, reach, jacobian)
+                for t in range(targets_count):
+                    for i in range(3):
+                        displacement[3 * t + i] = step * (targets[t, i] - points[t, i])
+                if limit_mode == LIMITS_RESOLVE:
+                    _clamp_and_resolve(
+                        solver,
+                        jacobian,
+                        displacement,
+                        damping,
+                        theta,
+                        lower,
+                        upper,
+                        free,
+                        residual,
+                        change,
+                        delta,
+                    )
+                else:
+                    free[:] = True
+                    jacobian_update(solver, jacobian, free, displacement, damping, change)
+                    for k in range(dofs):
+                        value = theta[k] + change[k]
+                        if limit_mode == LIMITS_CLAMP:
+                            value = min(max(value, lower[k]), upper[k])
+                        delta[k] = value - theta[k]
                 for k in range(dofs):
-                    value = theta[k] + change[k]
-                    if limit_mode == LIMITS_CLAMP:
-                        value = min(max(value, lower[k]), upper[k])
-                    delta[k] = value - theta[k]
-            for k in range(dofs):
-                if np.isfinite(delta[k]):
-                    theta[k] += delta[k]
+                    if np.isfinite(delta[k]):
+                        theta[k] += delta[k]
         for k in range(dofs):
             angles[dof_bone[k], dof_axis[k]] = theta[k]
         iterations += 1
