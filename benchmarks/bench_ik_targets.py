@@ -56,7 +56,7 @@ def solve_seed(seed: int) -> dict[str, list[tuple[bool, int, float, str]]]:
     for number, text in enumerate(CHAINS):
         chain = Chain.parse(skeleton, text)
         targets, _ = study_targets(
-            skeleton, posture, chain, PER_CHAIN, 0, seed=1000 * seed + number
+            skeleton, posture, chain, PER_CHAIN, 0, random_seed=1000 * seed + number
         )
         for index, target in enumerate(targets):
             for label, (solver, limits, restarts) in METHODS.items():

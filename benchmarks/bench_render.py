@@ -75,7 +75,7 @@ def window_startup_seconds(files: list[Path]) -> float | None:
 
 def frame_times(view, state) -> tuple[float, float]:
     """Median CPU and GPU milliseconds per frame over RUNS runs of FRAMES frames."""
-    from viewer.frame import current_pose, upload_pose
+    from viewer.frame import current_points, upload_points
 
     renderer, target, count = view.renderer, view.target, state.num_frames()
     cpu_runs, gpu_runs = [], []
@@ -84,7 +84,7 @@ def frame_times(view, state) -> tuple[float, float]:
         for frame in range(FRAMES):
             state.playback.seek(frame % count, count)
             t0 = time.perf_counter()
-            upload_pose(renderer, state, current_pose(state))
+            upload_points(renderer, state, current_points(state))
             t1 = time.perf_counter()
             renderer.render(state.camera, target, state.display)
             view.ctx.finish()

@@ -9,12 +9,16 @@ from .chain import Chain
 from .errors import FormatError
 from .fk import Pose, forward_kinematics
 from .ik import IKResult, solve_ik
+from .ik_options import IKOptions
 from .motion import Motion, Posture
 from .skeleton import Skeleton
+from .solve_frames import FramesResult, solve_frames, warm_start
 
 __all__ = [
     "Chain",
     "FormatError",
+    "FramesResult",
+    "IKOptions",
     "IKResult",
     "Motion",
     "Pose",
@@ -23,6 +27,8 @@ __all__ = [
     "forward_kinematics",
     "read_amc",
     "read_asf",
+    "solve_frames",
     "solve_ik",
+    "warm_start",
     "write_amc",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -160,3 +161,64 @@ def _check_bone(skeleton: Skeleton, name: str, role: str) -> int:
         raise ValueError(
             f"unknown {role} bone {name!r}; bones are {', '.join(skeleton.bone_names)}"
         ) from None
+
+
+class StackedChains(NamedTuple):
+    """The dofs and index arrays of several chains solved together (:func:`stack_chains`).
+
+    Attributes
+    ----------
+    dof_bone, dof_axis : ndarray of int, shape (D,)
+        The union of the chains' dofs in :func:`kinematics.chain.chain_dofs` order.
+    limits : ndarray, shape (D, 2)
+        Radians.
+    effectors : ndarray of int, shape (T,)
+    reach : ndarray of bool, shape (T, D)
+        Whether each dof's bone is effector t or above it.
+    active : ndarray of int, shape (K,)
+        Bones to pose: the effectors and their ancestors, ascending.
+    sweep_order : ndarray of int, shape (D,)
+        CCD's visiting order.
+    """
+
+    dof_bone: np.ndarray
+    dof_axis: np.ndarray
+    limits: np.ndarray
+    effectors: np.ndarray
+    reach: np.ndarray
+    active: np.ndarray
+    sweep_order: np.ndarray
+
+
+def stack_chains(skeleton: Skeleton, chains: list[Chain]) -> StackedChains:
+    """The union of the chains' dofs, their effectors and what each dof moves."""
+    if len(chains) == 1:
+        chain = chains[0]
+        reach = np.ones((1, chain.num_dofs), dtype=np.bool_)
+        effectors = np.array([chain.effector_index], dtype=np.intp)
+        return StackedChains(
+            chain.dof_bone,
+            chain.dof_axis,
+            chain.dof_limits,
+            effectors,
+            reach,
+            chain.support,
+            chain.sweep_order,
+        )
+    effectors = np.array([chain.effector_index for chain in chains], dtype=np.intp)
+    movable = np.zeros(skeleton.num_bones, dtype=np.bool_)
+    for chain in chains:
+        movable[chain.bones] = True
+    dof_bone, dof_axis = chain_dofs(skeleton, np.flatnonzero(movable))
+    above = skeleton.ancestry[effectors] > 0.0
+    reach = np.ascontiguousarray(above[:, dof_bone])
+    limits = np.ascontiguousarray(skeleton.limits[dof_bone, dof_axis])
+    return StackedChains(
+        dof_bone,
+        dof_axis,
+        limits,
+        effectors,
+        reach,
+        np.flatnonzero(above.any(axis=0)),
+        sweep_order(dof_bone),
+    )

@@ -10,12 +10,14 @@ import numpy as np
 from .amc import read_amc, write_amc
 from .asf import read_asf
 from .chain import Chain
-from .ik import FAILURE_POLICIES, solve_ik
-from .solvers import SOLVERS
+from .cli_options import add_solver_options, solver_options
+from .ik import solve_ik
+from .ik_options import SOLVER_NAMES
 from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
 from .study_plot import draw_study
 
-LIMIT_MODES = {"on": True, "clamp": "clamp", "off": False}
+STUDY_OPTIONS = ("limits", "damping", "restarts")
+"""The solver options of ``study`` that are not part of its grid."""
 
 
 def register(subparsers) -> None:
@@ -36,17 +38,7 @@ def register(subparsers) -> None:
         required=True,
         help="target point of the matching --chain's effector (file length units)",
     )
-    ik.add_argument("--solver", choices=tuple(SOLVERS), default="pinv", help="default: pinv")
-    ik.add_argument("--step", type=float, default=0.1, help="fraction of each update (0.1)")
-    ik.add_argument("--epsilon", type=float, default=1e-3, help="convergence distance (1e-3)")
-    ik.add_argument("--max-iterations", type=int, default=1000, help="default: 1000")
-    ik.add_argument("--damping", type=float, default=0.25, help="dls lambda (file length units)")
-    ik.add_argument(
-        "--on-failure",
-        choices=FAILURE_POLICIES,
-        default="revert",
-        help="when not converged: write the input posture (revert) or the closest pose (keep)",
-    )
+    add_solver_options(ik)
     ik.add_argument("-o", "--output", required=True, help="AMC file to write")
     ik.set_defaults(run=run_ik)
 
@@ -57,15 +49,15 @@ def register(subparsers) -> None:
         "epsilons and iteration limits, print a table and optionally write a PNG plot.",
     )
     _add_common(study)
-    study.add_argument("--solvers", type=_words, default=tuple(SOLVERS), help="comma-separated")
+    study.add_argument("--solvers", type=_words, default=SOLVER_NAMES, help="comma-separated")
     study.add_argument("--steps", type=_numbers, default=(0.05, 0.1, 0.2, 0.5, 1.0))
     study.add_argument("--epsilons", type=_numbers, default=(1e-2, 1e-3, 1e-4))
     study.add_argument("--max-iterations", type=_integers, default=(100, 1000))
     study.add_argument("--reachable", type=int, default=10, help="number of reachable targets")
     study.add_argument("--unreachable", type=int, default=4, help="number of unreachable targets")
     study.add_argument("--spread", type=float, default=30.0, help="degrees per dof for targets")
-    study.add_argument("--seed", type=int, default=0)
-    study.add_argument("--damping", type=float, default=0.25)
+    study.add_argument("--random-seed", type=int, default=0, help="seed of the random targets")
+    add_solver_options(study, STUDY_OPTIONS)
     study.add_argument("--plot", help="PNG file for the error and epsilon plots")
     study.set_defaults(run=run_study_command)
 
@@ -77,18 +69,6 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--chain", action="append", required=True, help="BASE:EFFECTOR, e.g. lowerback:rfingers"
     )
-    parser.add_argument(
-        "--limits",
-        choices=tuple(LIMIT_MODES),
-        default="on",
-        help="joint limits: clamp-and-resolve (on), plain clamp, or off",
-    )
-    parser.add_argument(
-        "--restarts",
-        type=int,
-        default=4,
-        help="new starts allowed when a descent stalls short of the target (4; 0: one descent)",
-    )
 
 
 def run_ik(args: argparse.Namespace) -> int:
@@ -98,18 +78,12 @@ def run_ik(args: argparse.Namespace) -> int:
         raise ValueError(
             f"got {len(chains)} --chain but {len(args.target)} --target; give one each"
         )
+    options = solver_options(args)
     result = solve_ik(
         skeleton,
         posture,
         list(zip(chains, np.array(args.target), strict=True)),
-        solver=args.solver,
-        step=args.step,
-        epsilon=args.epsilon,
-        max_iterations=args.max_iterations,
-        limits=LIMIT_MODES[args.limits],
-        on_failure=args.on_failure,
-        damping=args.damping,
-        restarts=args.restarts,
+        **options.arguments(),
     )
     write_amc(args.output, result.posture, skeleton)
     summary = {
@@ -135,13 +109,19 @@ def run_ik(args: argparse.Namespace) -> int:
 def run_study_command(args: argparse.Namespace) -> int:
     """The ``study`` subcommand; prints one table per chain, returns 0."""
     skeleton, posture, chains = _load(args)
-    limits = LIMIT_MODES[args.limits]
+    options = solver_options(args, STUDY_OPTIONS)
     for solver in args.solvers:
-        if solver not in SOLVERS:
-            raise ValueError(f"unknown solver {solver!r}; solvers are {', '.join(SOLVERS)}")
+        if solver not in SOLVER_NAMES:
+            raise ValueError(f"unknown solver {solver!r}; solvers are {', '.join(SOLVER_NAMES)}")
     for chain in chains:
         targets, reachable = study_targets(
-            skeleton, posture, chain, args.reachable, args.unreachable, args.seed, args.spread
+            skeleton,
+            posture,
+            chain,
+            args.reachable,
+            args.unreachable,
+            args.random_seed,
+            args.spread,
         )
         rows = run_study(
             skeleton,
@@ -153,9 +133,9 @@ def run_study_command(args: argparse.Namespace) -> int:
             steps=args.steps,
             epsilons=args.epsilons,
             max_iterations=args.max_iterations,
-            limits=limits,
-            damping=args.damping,
-            restarts=args.restarts,
+            limits=options.limits,
+            damping=options.damping,
+            restarts=options.restarts,
         )
         print(
             f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets"
@@ -176,8 +156,8 @@ def run_study_command(args: argparse.Namespace) -> int:
                 solver=args.solvers[0],
                 epsilon=min(args.epsilons),
                 max_iterations=max(args.max_iterations),
-                limits=limits,
-                restarts=args.restarts,
+                limits=options.limits,
+                restarts=options.restarts,
             )
             step = min(args.steps, key=lambda s: abs(s - 0.1))
             series = iterations_by_epsilon(rows, step, max(args.max_iterations))

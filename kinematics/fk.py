@@ -101,14 +101,7 @@ def forward_kinematics_arrays(
     frames = angles.reshape(-1, count, 3)
     moves = np.ascontiguousarray(translation, dtype=np.float64).reshape(-1, count, 3)
     stretches = np.ascontiguousarray(stretch, dtype=np.float64).reshape(-1, count)
-    bones = (
-        skeleton.axis,
-        skeleton.rotation_order,
-        skeleton.dof_mask,
-        skeleton.parent,
-        skeleton.direction,
-        skeleton.length,
-    )
+    bones = skeleton.bone_arrays
     outputs = (
         start.reshape(-1, count, 3),
         end.reshape(-1, count, 3),

@@ -127,10 +127,7 @@ def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.nda
     axes, pivots = np.empty((count, 3)), np.empty((count, 3))
     dof_axes(
         np.ascontiguousarray(posture.radians(), dtype=np.float64),
-        skeleton.axis,
-        skeleton.rotation_order,
-        skeleton.dof_mask,
-        skeleton.parent,
+        *skeleton.bone_arrays[:4],
         pose.rotation,
         pose.start,
         chain.dof_bone,

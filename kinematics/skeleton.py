@@ -106,22 +106,23 @@ class Skeleton:
         return path
 
     @cached_property
-    def levels(self) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Bones grouped by depth below the root, with their parents.
+    def bone_arrays(self) -> tuple[np.ndarray, ...]:
+        """The bone arrays the compiled kernels take, in their argument order.
 
         Returns
         -------
-        levels : list of (bones, parents)
-            For depth 1, 2, ...: index arrays of the bones at that depth and
-            of their parents, so a level can be processed in one batch.
+        arrays : tuple of ndarray
+            ``(axis, rotation_order, dof_mask, parent, direction, length)``;
+            the first four are what the Jacobian kernel needs.
         """
-        depth = np.zeros(self.num_bones, dtype=np.intp)
-        for bone in range(1, self.num_bones):
-            depth[bone] = depth[self.parent[bone]] + 1
-        return [
-            (np.flatnonzero(depth == d), self.parent[depth == d])
-            for d in range(1, int(depth.max(initial=0)) + 1)
-        ]
+        return (
+            self.axis,
+            self.rotation_order,
+            self.dof_mask,
+            self.parent,
+            self.direction,
+            self.length,
+        )
 
     @cached_property
     def ancestry(self) -> np.ndarray:

@@ -1,4 +1,5 @@
-"""A measurable parameter study of the IK solvers (the seed report's section 4.2).
+"""A measurable parameter study of the IK solvers (section 4.2 of the course report
+the project started from).
 
 Over a fixed, seeded set of reachable and unreachable targets for a chain and
 a grid of solvers, step sizes, epsilons and iteration limits, solve every
@@ -16,6 +17,7 @@ import numpy as np
 from .chain import Chain
 from .fk import forward_kinematics
 from .ik import solve_ik
+from .ik_options import SOLVER_NAMES, IKOptions
 from .motion import Posture
 from .skeleton import Skeleton
 
@@ -59,7 +61,7 @@ def study_targets(
     chain: Chain,
     reachable: int,
     unreachable: int,
-    seed: int = 0,
+    random_seed: int = 0,
     spread: float = 30.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Seeded targets for a chain.
@@ -76,7 +78,8 @@ def study_targets(
     chain : Chain
     reachable, unreachable : int
         How many of each, >= 0.
-    seed : int
+    random_seed : int
+        Seed of the random number generator.
     spread : float
         Degrees.
 
@@ -88,7 +91,7 @@ def study_targets(
     """
     if reachable < 0 or unreachable < 0 or reachable + unreachable == 0:
         raise ValueError("the study needs a positive number of targets")
-    rng = np.random.default_rng(seed)
+    rng = np.random.default_rng(random_seed)
     scale = np.pi / 180.0 if posture.degrees else 1.0
     lower = skeleton.limits[chain.dof_bone, chain.dof_axis, 0] / scale
     upper = skeleton.limits[chain.dof_bone, chain.dof_axis, 1] / scale
@@ -117,13 +120,13 @@ def run_study(
     chain: Chain,
     targets: np.ndarray,
     is_reachable: np.ndarray,
-    solvers=("pinv", "dls", "transpose", "ccd"),
+    solvers=SOLVER_NAMES,
     steps=(0.05, 0.1, 0.2, 0.5, 1.0),
     epsilons=(1e-2, 1e-3, 1e-4),
     max_iterations=(100, 1000),
-    limits: bool | str = True,
-    damping: float = 0.25,
-    restarts: int = 4,
+    limits: bool | str = IKOptions.limits,
+    damping: float = IKOptions.damping,
+    restarts: int = IKOptions.restarts,
 ) -> list[StudyRow]:
     """Solve every target at every grid point and summarise.
 
@@ -204,11 +207,11 @@ def error_curves(
     chain: Chain,
     target: np.ndarray,
     steps,
-    solver: str = "pinv",
+    solver: str = IKOptions.solver,
     epsilon: float = 1e-4,
-    max_iterations: int = 1000,
-    limits: bool | str = True,
-    restarts: int = 4,
+    max_iterations: int = IKOptions.max_iterations,
+    limits: bool | str = IKOptions.limits,
+    restarts: int = IKOptions.restarts,
 ) -> dict[float, np.ndarray]:
     """Error history (length units, shape (iterations + 1,)) of one target for each step."""
     return {

@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 import pytest
+from conftest import SYNTHETIC_ASF
 from PIL import Image
-from test_ik import SYNTHETIC_ASF
 
 from kinematics import Posture, forward_kinematics, read_amc, read_asf, write_amc
 from kinematics.chain import Chain

@@ -6,13 +6,13 @@ next to the project) and an EGL-capable OpenGL (Mesa llvmpipe is enough).
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import sample_file as sample
 from PIL import Image
 
 from viewer.frame import frame_camera
@@ -21,16 +21,8 @@ from viewer.scene import load_files
 from viewer.state import ViewerState
 
 REPO = Path(__file__).resolve().parents[1]
-SAMPLE_DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", REPO.parent / "shared" / "mocap"))
 SIZE = (320, 240)
 WARMTH = 30  # red minus blue, 8-bit: the skeleton is orange, sky and floor are cool greys
-
-
-def sample(name: str) -> Path:
-    path = SAMPLE_DATA / name
-    if not path.is_file():
-        pytest.skip(f"sample data {path} not found (set KINEMATICS_SAMPLE_DATA)")
-    return path
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +62,7 @@ def test_image_is_not_blank(view, state):
 
 def test_joints_show_skeleton_colour_and_far_pixels_do_not(view, state):
     image = view.render(state)
-    start, end = state.scene.display_pose(state.posture())
+    start, end = state.scene.display_points(state.posture())
     names = ["root", "head", "lhand", "rhand", "lfoot", "rfoot", "lradius", "rtibia"]
     bones = [state.scene.skeleton.bone_index(n) for n in names]
     pixels = state.camera.project(end[bones], SIZE)

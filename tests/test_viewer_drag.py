@@ -8,8 +8,6 @@ widget rectangles). Skips without Xvfb and xdotool.
 
 from __future__ import annotations
 
-import json
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -17,17 +15,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from test_viewer_window import PATIENCE, display, read_trace, wait_for, xdotool
+from xwindow import PATIENCE, environment, find_window, read_trace, run_script, wait_for, xdotool
 
 from kinematics import Chain, forward_kinematics, read_amc, read_asf
 from viewer.camera import OrbitCamera
 from viewer.figure import display_scale
 
-__all__ = ["display"]  # the Xvfb fixture, shared with the window tests
-
-REPO = Path(__file__).resolve().parents[1]
-ASSETS = REPO / "assets"
-TITLE = "Kinematics viewer"
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
 SIZE = (1280, 800)
 CHAIN = "lhumerus:lhand"
 EPSILON = 1e-3
@@ -50,16 +44,14 @@ def start_viewer(
     process = subprocess.Popen(
         command,
         cwd=tmp_path,
-        env={**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)},
+        env=environment(display),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
     wait_for(lambda: process.poll() is not None or settled(read_trace(trace)), "a steady layout")
     assert process.poll() is None, process.stderr.read()
-    window = wait_for(lambda: xdotool(display, "search", "--name", TITLE), "the window").split()[0]
-    xdotool(display, "windowfocus", "--sync", window)
-    return process, trace, window
+    return process, trace, find_window(display)
 
 
 def settled(records: list[dict]) -> bool:
@@ -283,48 +275,12 @@ def test_bake_save_reload_and_the_unsaved_prompt(display, tmp_path, viewer_proce
     )
 
 
-OPEN_SCRIPT = """
-import json, sys
-from viewer.scene import load_files
-from viewer.state import ViewerState
-from viewer.window import ViewerWindow
-from viewer.motion_edit import bake_selected
-
-skeleton, rest, wave = sys.argv[1:]
-state = ViewerState()
-state.open(load_files([skeleton, rest], None), "opened")
-state.ik.add(state.scene.skeleton, "lhumerus:lhand", state.posture())
-window = ViewerWindow(state, (640, 480))
-window.frame(0.01)
-bake_selected(state)
-steps = []
-window.on_drop(window.window, [wave])
-window.frame(0.01)
-steps.append({"prompt": state.prompt and state.prompt.action,
-              "motions": [m.name for m in state.scene.motions]})
-window._answer("discard")
-window.frame(0.01)
-steps.append({"prompt": state.prompt, "motions": [m.name for m in state.scene.motions],
-              "unsaved": state.unsaved()})
-window.close()
-print(json.dumps(steps))
-"""
-
-
 def test_opening_files_with_unsaved_changes_asks_first(display, tmp_path):
     files = [ASSETS / "skeleton.asf", ASSETS / "rest.amc", ASSETS / "wave.amc"]
-    result = subprocess.run(
-        [sys.executable, "-c", OPEN_SCRIPT, *map(str, files)],
-        cwd=tmp_path,
-        env={**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)},
-        capture_output=True,
-        text=True,
-        timeout=PATIENCE,
-    )
-    assert result.returncode == 0, result.stderr
-    asked, answered = json.loads(result.stdout.splitlines()[-1])
-    assert asked == {"prompt": "open", "motions": ["rest.amc"]}, "nothing opened before asking"
-    assert answered == {"prompt": None, "motions": ["rest.amc", "wave.amc"], "unsaved": []}
+    asked, answered = run_script(display, "open-over-unsaved", *files, cwd=tmp_path)
+    assert asked["prompt"] == "open" and asked["motions"] == ["rest.amc"], "nothing opened yet"
+    assert answered["prompt"] is None and answered["unsaved"] == []
+    assert answered["motions"] == ["rest.amc", "wave.amc"]
 
 
 def screen_axis(record: dict, axis: int) -> np.ndarray:

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from kinematics import forward_kinematics, read_amc, read_asf
+from kinematics import IKOptions, forward_kinematics, read_amc, read_asf
 from viewer.app import build_parser, main
 from viewer.camera import OrbitCamera
 from viewer.frame import bone_colors, markers, update_ik
-from viewer.ik_session import PRESETS, IKSession, bake, default_save_name
+from viewer.ik_session import PRESETS, IKSession, default_save_name
 from viewer.motion_edit import bake_selected, save_motion
 from viewer.picking import cursor_ray, drag_point, pick_sphere, ray_plane
 from viewer.scene import load_files
@@ -103,13 +105,13 @@ def test_target_starts_on_effector_and_solving_follows_it(rest_state):
     target = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())
     np.testing.assert_allclose(target.position, effector_of(rest_state))
     update_ik(rest_state)
-    assert target.result.iterations == 0 and target.error() < ik.parameters.epsilon
+    assert target.result.iterations == 0 and target.error() < ik.options.epsilon
     before = rest_state.shown_posture().angles.copy()
     for _ in range(5):  # a drag: the target moves a little every frame
         target.position = target.position + [0.2, 0.3, 0.0]
         update_ik(rest_state)
         assert target.result.converged
-        assert np.linalg.norm(effector_of(rest_state) - target.position) < ik.parameters.epsilon
+        assert np.linalg.norm(effector_of(rest_state) - target.position) < ik.options.epsilon
     assert not np.allclose(rest_state.shown_posture().angles, before)
     np.testing.assert_array_equal(
         rest_state.posture().angles, rest_state.scene.motions[0].motion.angles[0]
@@ -126,7 +128,7 @@ def test_unreachable_target_with_revert_keeps_the_posture(rest_state):
     update_ik(rest_state)
     assert not target.result.converged and target.error() > 20
     np.testing.assert_array_equal(rest_state.shown_posture().angles, solved)
-    ik.parameters.on_failure = "keep"
+    ik.options = replace(ik.options, on_failure="keep")
     update_ik(rest_state)
     assert not target.result.converged
     assert not np.array_equal(rest_state.shown_posture().angles, solved)
@@ -149,15 +151,16 @@ def test_same_inputs_are_not_solved_again(rest_state, monkeypatch):
     assert not target.result.converged
     target.position = target.position - [0.0, 29.0, 0.0]
     update_ik(rest_state)
-    ik.parameters.step = 0.2
+    ik.options = replace(ik.options, step=0.2)
     update_ik(rest_state)
     assert len(calls) == 3
 
 
 def test_several_chains_solve_together_and_remove(rest_state):
-    ik, skeleton = rest_state.ik, rest_state.scene.skeleton
-    left = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())
-    right = ik.add(skeleton, "rhumerus:rhand", rest_state.posture())
+    ik = rest_state.ik
+    left = rest_state.add_target("lhumerus:lhand")
+    right = rest_state.add_target("rhumerus:rhand")
+    assert rest_state.ik_controls.selected_target == 1
     left.position = left.position + [0.5, 1.0, 0.5]
     right.position = right.position + [-0.5, 1.0, 0.5]
     update_ik(rest_state)
@@ -165,10 +168,11 @@ def test_several_chains_solve_together_and_remove(rest_state):
     assert left.result.effectors.shape == (2, 3)
     for index in range(2):
         error = np.linalg.norm(effector_of(rest_state, index) - ik.targets[index].position)
-        assert error < ik.parameters.epsilon
-    ik.remove(0)
-    assert [t.name for t in ik.targets] == ["rhumerus:rhand"] and ik.selected == 0
-    ik.remove(0)
+        assert error < ik.options.epsilon
+    rest_state.remove_target(0)
+    assert [t.name for t in ik.targets] == ["rhumerus:rhand"]
+    assert rest_state.ik_controls.selected_target == 0
+    rest_state.remove_target(0)
     assert not ik.active() and rest_state.shown_posture() is not None
 
 
@@ -177,7 +181,7 @@ def test_reset_posture_and_target_to_effector(rest_state):
     target = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())
     start = target.position.copy()
     target.position = start + [100.0, 0, 0]
-    ik.parameters.on_failure = "keep"
+    ik.options = replace(ik.options, on_failure="keep")
     update_ik(rest_state)
     ik.target_to_effector(0)
     np.testing.assert_allclose(target.position, target.effector())
@@ -191,9 +195,9 @@ def test_parameters_reach_the_solver(rest_state):
     ik, skeleton = rest_state.ik, rest_state.scene.skeleton
     target = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())
     target.position = target.position + [1.0, 1.0, 0.0]
-    ik.parameters.epsilon, ik.parameters.solver, ik.parameters.limits = 0.05, "dls", "off"
+    ik.options = IKOptions(epsilon=0.05, solver="dls", limits="off")
     update_ik(rest_state)
-    assert ik.used["epsilon"] == 0.05 and ik.used["solver"] == "dls" and ik.used["limits"] is False
+    assert ik.used == IKOptions(epsilon=0.05, solver="dls", limits="off")
     errors = ik.last.errors
     assert errors[-1] < 0.05 <= errors[-2]
 
@@ -202,13 +206,13 @@ def test_markers_and_chain_tint(rest_state):
     ik = rest_state.ik
     target = ik.add(rest_state.scene.skeleton, "lhumerus:lhand", rest_state.posture())
     update_ik(rest_state)
-    pose = rest_state.scene.display_pose(rest_state.shown_posture())
-    centre, radius, color = markers(rest_state, pose)
+    points = rest_state.scene.display_points(rest_state.shown_posture())
+    centre, radius, color = markers(rest_state, points)
     assert centre.shape == (2, 3) and radius.shape == (2,) and color.shape == (2, 3)
     np.testing.assert_allclose(centre[0], target.position * rest_state.scene.scale)
     plain = radius[0]
-    ik.hovered = 0
-    lit_centre, lit_radius, lit_color = markers(rest_state, pose)
+    rest_state.ik_controls.hovered = 0
+    lit_centre, lit_radius, lit_color = markers(rest_state, points)
     assert lit_radius[0] > plain and (lit_color[0] >= color[0]).all()
     tint = bone_colors(rest_state)
     assert not np.allclose(tint[target.chain.bones], tint[0])
@@ -236,7 +240,7 @@ def test_ik_over_playback_keeps_the_hand_fixed_in_the_world(assets):
         moved.append(state.posture().root_translation.copy())
         assert target.result.converged
         np.testing.assert_allclose(target.position, fixed)
-        assert np.linalg.norm(effector_of(state) - fixed) < ik.parameters.epsilon
+        assert np.linalg.norm(effector_of(state) - fixed) < ik.options.epsilon
     assert state.playback.frame == 8
     assert np.linalg.norm(moved[-1] - moved[0]) > 1.0, "the body moved under the fixed hand"
 
@@ -247,15 +251,17 @@ def test_bake_writes_the_range_and_leaves_the_rest(assets):
     motion = state.motion().motion
     target = ik.add(skeleton, "lclavicle:lhand", state.posture())
     target.position = target.position + [0.0, 1.0, 0.0]
-    baked, failed = bake(ik, skeleton, motion, 2, 6)
-    assert failed == 0 and baked is not motion
+    result = ik.bake(skeleton, motion, 2, 6)
+    baked = result.motion
+    assert result.failed == 0 and baked is not motion
+    assert result.frames.tolist() == [2, 3, 4, 5, 6] and result.converged.all()
     changed = np.flatnonzero(
         [not np.array_equal(baked.angles[f], motion.angles[f]) for f in range(10)]
     )
     assert changed.tolist() == [2, 3, 4, 5, 6]
     for frame in changed:
         end = forward_kinematics(skeleton, baked.posture(frame)).end[target.chain.effector_index]
-        assert np.linalg.norm(end - target.position) < ik.parameters.epsilon
+        assert np.linalg.norm(end - target.position) < ik.options.epsilon
 
 
 def test_bake_save_and_reload(assets, tmp_path, monkeypatch):
@@ -264,7 +270,7 @@ def test_bake_save_and_reload(assets, tmp_path, monkeypatch):
     ik = state.ik
     target = ik.add(state.scene.skeleton, "lhumerus:lhand", state.posture())
     target.position = target.position + [0.5, 1.0, 0.0]
-    ik.bake_range = [0, 3]
+    state.ik_controls.bake_range = [0, 3]
     bake_selected(state)
     assert state.unsaved() == ["walk.amc"]
     loaded = state.motion()
@@ -281,7 +287,7 @@ def test_save_failure_is_reported_and_keeps_the_changes(assets, tmp_path):
     state = walk_state(assets)
     state.ik.add(state.scene.skeleton, "lhumerus:lhand", state.posture())
     bake_selected(state)
-    state.ik.save_path = str(tmp_path / "missing" / "folder" / "out.amc")
+    state.ik_controls.save_path = str(tmp_path / "missing" / "folder" / "out.amc")
     assert not save_motion(state, state.motion())
     assert state.message_is_error and state.unsaved() == ["walk.amc"]
 
@@ -318,10 +324,10 @@ def test_trace_record_has_the_ik_fields(rest_state):
         assert key in record["ik"]
     (entry,) = record["targets"]
     assert entry["chain"] == "lhumerus:lhand" and entry["converged"]
-    assert entry["iterations"] > 0 and entry["error"] < ik.parameters.epsilon
+    assert entry["iterations"] > 0 and entry["error"] < ik.options.epsilon
     pixels = rest_state.camera.project(target.position[None] * rest_state.scene.scale, (800, 600))
     np.testing.assert_allclose(entry["target_screen"], pixels[0], atol=0.01)
-    np.testing.assert_allclose(entry["effector"], target.position, atol=ik.parameters.epsilon)
+    np.testing.assert_allclose(entry["effector"], target.position, atol=ik.options.epsilon)
 
 
 def test_command_line_chain_and_target(assets, tmp_path):

@@ -7,49 +7,27 @@ CMU sample data (``KINEMATICS_SAMPLE_DATA`` or ``../shared/mocap``) are missing.
 
 from __future__ import annotations
 
-import json
-import os
-import random
-import shutil
 import subprocess
 import sys
-import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import sample_file
 from PIL import Image
+from xwindow import (
+    PATIENCE,
+    environment,
+    find_window,
+    image_when_complete,
+    read_trace,
+    run_script,
+    screen_image,
+    wait_for,
+    xdotool,
+)
 
 from viewer.camera import OrbitCamera
 from viewer.state import Playback
-
-REPO = Path(__file__).resolve().parents[1]
-SAMPLE_DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", REPO.parent / "shared" / "mocap"))
-TITLE = "Kinematics viewer"
-PATIENCE = 60.0  # seconds to wait for the viewer to react before failing (llvmpipe is slow)
-
-
-def sample(name: str) -> Path:
-    path = SAMPLE_DATA / name
-    if not path.is_file():
-        pytest.skip(f"sample data {path} not found (set KINEMATICS_SAMPLE_DATA)")
-    return path
-
-
-def wait_for(condition, what: str):
-    """Poll ``condition()`` until it returns something truthy; fail after PATIENCE."""
-    deadline = time.monotonic() + PATIENCE
-    while time.monotonic() < deadline:
-        value = condition()
-        if (
-            value is not None
-            and value is not False
-            and (not hasattr(value, "__len__") or len(value))
-        ):
-            return value
-        time.sleep(0.05)
-    pytest.fail(f"timed out waiting for {what}")
-
 
 # -- playback clock and camera (no display needed) ---------------------------
 
@@ -113,53 +91,6 @@ def test_frame_puts_points_in_view():
 # -- the real window under Xvfb ----------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def display():
-    """A private Xvfb server; yields its DISPLAY string."""
-    if not shutil.which("Xvfb") or not shutil.which("xdotool"):
-        pytest.skip("Xvfb and xdotool are needed for the window tests")
-    free = [n for n in range(99, 600) if not Path(f"/tmp/.X{n}-lock").exists()]
-    number = random.choice(free)
-    server = subprocess.Popen(
-        ["Xvfb", f":{number}", "-screen", "0", "1280x800x24", "-nolisten", "tcp"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    socket = Path(f"/tmp/.X11-unix/X{number}")
-    wait_for(lambda: socket.exists() or server.poll() is not None, "Xvfb to start")
-    if server.poll() is not None:
-        pytest.skip(f"Xvfb could not start on :{number}")
-    yield f":{number}"
-    server.terminate()
-    server.wait(timeout=10)
-
-
-def xdotool(display: str, *args: str) -> str:
-    result = subprocess.run(
-        ["xdotool", *args],
-        env={**os.environ, "DISPLAY": display},
-        capture_output=True,
-        text=True,
-        timeout=PATIENCE,
-    )
-    return result.stdout.strip()
-
-
-def read_trace(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    lines = path.read_text().splitlines()
-    return [json.loads(line) for line in lines if line.endswith("}")]
-
-
-def _image_when_complete(path: Path) -> np.ndarray | None:
-    """The PNG at ``path`` as RGB, or None while it is still being written."""
-    try:
-        return np.asarray(Image.open(path).convert("RGB"))
-    except (OSError, SyntaxError):
-        return None
-
-
 def warm_fraction(image: np.ndarray) -> float:
     pixels = image.astype(int)
     return float((pixels[..., 0] - pixels[..., 2] > 30).mean())
@@ -170,12 +101,11 @@ def viewer(display, tmp_path):
     """The viewer running on ``display``; yields (process, trace path, screenshot path)."""
     trace, shot = tmp_path / "trace.jsonl", tmp_path / "window.png"
     args = ["--trace", str(trace), "--screenshot", str(shot), "--size", "960x600"]
-    args += [str(sample("skeleton.asf")), str(sample("walk.amc"))]
-    env = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)}
+    args += [str(sample_file("skeleton.asf")), str(sample_file("walk.amc"))]
     process = subprocess.Popen(
         [sys.executable, "-m", "viewer", *args],
         cwd=tmp_path,
-        env=env,
+        env=environment(display),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -190,9 +120,7 @@ def test_window_plays_responds_to_keys_and_closes(display, viewer, tmp_path):
     process, trace, shot = viewer
     wait_for(lambda: len(read_trace(trace)) >= 5 or process.poll() is not None, "frames")
     assert process.poll() is None, process.stderr.read()
-    window = wait_for(lambda: xdotool(display, "search", "--name", TITLE), "the window")
-    window = window.split()[0]
-    xdotool(display, "windowfocus", "--sync", window)
+    window = find_window(display)
 
     records = read_trace(trace)
     assert all({"frame", "fps", "playing"} <= record.keys() for record in records)
@@ -226,22 +154,15 @@ def test_window_plays_responds_to_keys_and_closes(display, viewer, tmp_path):
     wait_for(lambda: len(read_trace(trace)) > count + 3, "frames after resizing")
     xdotool(display, "key", "F12")
     wait_for(lambda: shot.exists(), "F12 after resizing")
-    resized = wait_for(lambda: _image_when_complete(shot), "the resized screenshot")
+    resized = wait_for(lambda: image_when_complete(shot), "the resized screenshot")
     assert resized.shape[:2] == (480, 640)
     assert warm_fraction(resized) > 0.0003, "the skeleton is visible (the panel may hide some)"
 
-    root = tmp_path / "root.png"
-    subprocess.run(
-        ["import", "-window", "root", str(root)],
-        env={**os.environ, "DISPLAY": display},
-        check=True,
-        timeout=PATIENCE,
-    )
     geometry = dict(
         line.split("=") for line in xdotool(display, "getwindowgeometry", "--shell", window).split()
     )
     x, y = int(geometry["X"]), int(geometry["Y"])
-    on_screen = np.asarray(Image.open(root).convert("RGB"))[y : y + 480, x : x + 640]
+    on_screen = screen_image(display)[y : y + 480, x : x + 640]
     assert warm_fraction(on_screen) > 0.0003, "the X server shows the skeleton in the window"
 
     xdotool(display, "key", "Escape")
@@ -251,9 +172,7 @@ def test_window_plays_responds_to_keys_and_closes(display, viewer, tmp_path):
 def test_window_mouse_orbits_and_zooms_the_camera(display, viewer):
     process, trace, _ = viewer
     wait_for(lambda: len(read_trace(trace)) >= 3 or process.poll() is not None, "frames")
-    window = wait_for(lambda: xdotool(display, "search", "--name", TITLE), "the window")
-    window = window.split()[0]
-    xdotool(display, "windowfocus", "--sync", window)
+    window = find_window(display)
     x, y = 700, 300  # right of the panel, on the scene
     xdotool(display, "mousemove", "--window", window, str(x), str(y))
     before = wait_for(lambda: read_trace(trace)[-1]["camera"], "a trace record")
@@ -280,48 +199,12 @@ def test_window_mouse_orbits_and_zooms_the_camera(display, viewer):
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
 
 
-DROP_SCRIPT = """
-import json, sys
-from viewer.scene import load_files
-from viewer.state import ViewerState
-from viewer.window import ViewerWindow
-
-skeleton, motion, bad, good = sys.argv[1:]
-state = ViewerState()
-state.open(load_files([skeleton, motion], None), "opened")
-scene = state.scene
-window = ViewerWindow(state, (320, 240))
-steps = []
-for paths in ([bad], [good]):
-    window.frame(0.01)
-    window.on_drop(window.window, paths)
-    window.frame(0.01)
-    steps.append({
-        "same_scene": state.scene is scene,
-        "message": state.message,
-        "error": state.message_is_error,
-        "motions": [m.name for m in state.scene.motions],
-    })
-window.close()
-print(json.dumps(steps))
-"""
-
-
 def test_dropped_bad_file_keeps_the_scene(display, tmp_path):
     """Files dropped on a real window go through the same path as GLFW's drop callback."""
     bad = tmp_path / "broken.amc"
     bad.write_text(":FULLY-SPECIFIED\n:DEGREES\n1\nroot 1 2 3 4 5 6\nlfemur not-a-number 0 0\n")
-    files = [sample("skeleton.asf"), sample("walk.amc"), bad, sample("running.amc")]
-    result = subprocess.run(
-        [sys.executable, "-c", DROP_SCRIPT, *map(str, files)],
-        cwd=REPO,
-        env={**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)},
-        capture_output=True,
-        text=True,
-        timeout=PATIENCE,
-    )
-    assert result.returncode == 0, result.stderr
-    after_bad, after_good = json.loads(result.stdout.splitlines()[-1])
+    files = [sample_file("skeleton.asf"), sample_file("walk.amc"), bad, sample_file("running.amc")]
+    after_bad, after_good = run_script(display, "drop", *files)
     assert after_bad["same_scene"] and after_bad["error"]
     assert after_bad["message"].startswith(f"{bad}:"), after_bad["message"]
     assert after_bad["motions"] == ["walk.amc"]

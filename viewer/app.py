@@ -8,7 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .ik_session import FAILURE_POLICIES, SOLVERS
+from kinematics.cli_options import add_solver_options, solver_options
+
 from .paths import default_files
 from .scene import load_files
 from .state import ViewerState
@@ -79,14 +80,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="X,Y,Z",
         help="initial target of the n-th --chain, file length units (repeatable)",
     )
-    ik.add_argument("--solver", choices=SOLVERS, default="pinv")
-    ik.add_argument("--step", type=float, default=0.1)
-    ik.add_argument("--epsilon", type=float, default=1e-3, help="file length units")
-    ik.add_argument("--max-iterations", type=int, default=1000)
-    ik.add_argument("--on-failure", choices=FAILURE_POLICIES, default="revert")
-    ik.add_argument(
-        "--restarts", type=int, default=4, help="new starts when a descent stalls (0: none)"
-    )
+    add_solver_options(ik)
     ik.add_argument("--paused", action="store_true", help="start with playback paused")
     return parser
 
@@ -101,21 +95,9 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
     """
     if len(args.target) > len(args.chain):
         raise ValueError(f"{len(args.target)} --target for {len(args.chain)} --chain")
-    for value, name in ((args.step, "step"), (args.epsilon, "epsilon")):
-        if value <= 0:
-            raise ValueError(f"--{name} must be positive, got {value}")
-    if args.max_iterations < 1:
-        raise ValueError(f"--max-iterations must be at least 1, got {args.max_iterations}")
-    if args.restarts < 0:
-        raise ValueError(f"--restarts must be at least 0, got {args.restarts}")
-    params = state.ik.parameters
-    params.solver, params.step, params.epsilon = args.solver, args.step, args.epsilon
-    params.max_iterations, params.on_failure = args.max_iterations, args.on_failure
-    params.restarts = args.restarts
-    if args.chain and state.scene is None:
-        raise ValueError("--chain needs a skeleton")
+    state.ik.options = solver_options(args)
     for index, text in enumerate(args.chain):
-        target = state.ik.add(state.scene.skeleton, text, state.posture())
+        target = state.add_target(text)
         if index < len(args.target):
             target.position = np.array(args.target[index], dtype=float)
 

@@ -6,14 +6,19 @@ posture of the shown frame -> IK if targets are active -> forward kinematics
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .figure import BONE_COLOR
-from .renderer import Renderer
+from .picking import target_points
+from .scene import BonePoints
 from .state import ViewerState
 
+if TYPE_CHECKING:
+    from .renderer import Renderer
+
 TARGET_RADIUS = 0.04  # metres
-PICK_RADIUS = 0.06  # metres: a little more than the sphere, easier to grab
 EFFECTOR_RADIUS = 0.026  # metres
 HIGHLIGHT = 0.35  # how far a hovered or dragged target's colour goes towards white
 HIGHLIGHT_GROWTH = 1.3
@@ -35,29 +40,22 @@ def update_ik(state: ViewerState) -> None:
         state.report(f"IK switched off: {error}", error=True)
 
 
-def current_pose(state: ViewerState) -> tuple[np.ndarray, np.ndarray] | None:
+def current_points(state: ViewerState) -> BonePoints | None:
     """Bone start and end points of what is shown now (with IK applied when active).
 
     Returns
     -------
-    pose : tuple of ndarray, shape (B, 3) each, or None
-        Start and end points in metres; ``None`` when no skeleton is loaded.
+    points : BonePoints or None
+        Metres; ``None`` when no skeleton is loaded.
     """
     posture = state.shown_posture()
     if posture is None:
         return None
-    return state.scene.display_pose(posture)
-
-
-def target_points(state: ViewerState) -> np.ndarray:
-    """Display positions of the IK targets, shape (T, 3), metres."""
-    if state.scene is None or not state.ik.targets:
-        return np.zeros((0, 3))
-    return np.array([t.position for t in state.ik.targets]) * state.scene.scale
+    return state.scene.display_points(posture)
 
 
 def markers(
-    state: ViewerState, pose: tuple[np.ndarray, np.ndarray] | None
+    state: ViewerState, points: BonePoints | None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Spheres for the targets (hover and drag highlighted) and their effectors.
 
@@ -70,13 +68,14 @@ def markers(
     color : ndarray, shape (N, 3)
         Linear RGB.
     """
-    ik = state.ik
-    if pose is None or not ik.active():
+    ik, controls = state.ik, state.ik_controls
+    if points is None or not ik.active():
         return np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
     centres, radii, colors = [], [], []
-    for index, (target, point) in enumerate(zip(ik.targets, target_points(state), strict=True)):
-        lit = index in (ik.hovered, ik.dragging)
-        centres += [point, pose[1][target.chain.effector_index]]
+    places = target_points(ik.targets, state.scene.scale)
+    for index, (target, place) in enumerate(zip(ik.targets, places, strict=True)):
+        lit = index in (controls.hovered, controls.dragging)
+        centres += [place, points.end[target.chain.effector_index]]
         radii += [TARGET_RADIUS * (HIGHLIGHT_GROWTH if lit else 1.0), EFFECTOR_RADIUS]
         colors += [target.color + (1.0 - target.color) * (HIGHLIGHT if lit else 0.0)]
         colors += [1.0 - (1.0 - target.color) * 0.3]
@@ -93,20 +92,17 @@ def bone_colors(state: ViewerState) -> np.ndarray | None:
     return color
 
 
-def upload_pose(
-    renderer: Renderer, state: ViewerState, pose: tuple[np.ndarray, np.ndarray] | None
-) -> None:
-    """Write ``pose`` (from :func:`current_pose`) and the IK markers into the renderer."""
-    renderer.update_markers(*markers(state, pose))
-    if pose is None:
+def upload_points(renderer: Renderer, state: ViewerState, points: BonePoints | None) -> None:
+    """Write ``points`` (from :func:`current_points`) and the IK markers into the renderer."""
+    renderer.update_markers(*markers(state, points))
+    if points is None:
         empty = np.zeros((0, 3))
         renderer.update_pose(empty, empty, np.zeros(0), np.zeros(0), 0.0)
         return
-    start, end = pose
     scene = state.scene
     renderer.update_pose(
-        start,
-        end,
+        points.start,
+        points.end,
         scene.bone_radius,
         scene.joint_radius,
         state.floor_height(),
@@ -116,6 +112,6 @@ def upload_pose(
 
 def frame_camera(state: ViewerState) -> None:
     """Aim the camera at the shown frame's character from the default angles."""
-    pose = current_pose(state)
-    if pose is not None:
-        state.camera.reset(pose[1])
+    points = current_points(state)
+    if points is not None:
+        state.camera.reset(points.end)

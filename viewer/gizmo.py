@@ -42,10 +42,10 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
         Whether the gizmo has the mouse (hovered or in use): then neither
         target dragging nor the camera may take it.
     """
-    ik = state.ik
-    if state.scene is None or not ik.active() or not ik.show_gizmo or min(size) <= 0:
+    ik, controls = state.ik, state.ik_controls
+    if state.scene is None or not ik.active() or not controls.show_gizmo or min(size) <= 0:
         return False
-    target = ik.targets[min(ik.selected, len(ik.targets) - 1)]
+    target = ik.targets[min(controls.selected_target, len(ik.targets) - 1)]
     scale = state.scene.scale
     model = np.eye(4)
     model[:3, 3] = target.position * scale
@@ -53,7 +53,7 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
     camera = state.camera
     gizmo.set_drawlist(imgui.get_background_draw_list())
     gizmo.set_rect(0.0, 0.0, float(size[0]), float(size[1]))
-    enabled = ik.hovered is None and ik.dragging is None
+    enabled = controls.hovered is None and controls.dragging is None
     gizmo.enable(enabled)
     moved = gizmo.manipulate(
         column_major(camera.view_matrix()),

@@ -12,7 +12,7 @@ import moderngl
 import numpy as np
 from PIL import Image
 
-from .frame import current_pose, frame_camera, update_ik, upload_pose
+from .frame import current_points, frame_camera, update_ik, upload_points
 from .paths import shader_directory
 from .renderer import DEFAULT_SAMPLES, Renderer
 from .state import ViewerState
@@ -74,7 +74,7 @@ class OffscreenView:
         image : ndarray of uint8, shape (H, W, 3)
             RGB, top row first.
         """
-        upload_pose(self.renderer, state, current_pose(state))
+        upload_points(self.renderer, state, current_points(state))
         self.renderer.render(state.camera, self.target, state.display)
         width, height = self.size
         pixels = np.frombuffer(self.target.read(components=3), dtype=np.uint8)

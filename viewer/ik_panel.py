@@ -1,33 +1,32 @@
 """The inverse kinematics panel and the unsaved-changes prompt: plain functions of the state.
 
 The panel adds and removes chains, shows each target's status and position,
-edits the solver parameters live, plots the last solve's convergence, and
+edits the solver's options live, plots the last solve's convergence, and
 bakes and saves the motion. Rectangles of the widgets a script may want to
 click are reported in ``Requests.widgets`` (the trace records them).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from .ik_session import FAILURE_POLICIES, LIMIT_MODES, PRESETS, SOLVERS, IKTarget
-from .motion_edit import bake_selected, save_path
-from .panels import ERROR_COLOR, MUTED_COLOR, Requests
+from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
+
+from .ik_session import PRESETS, IKTarget
+from .motion_edit import save_path
+from .panels import ERROR_COLOR, MUTED_COLOR
+from .requests import Requests
 from .state import ViewerState
 
 IK_PANEL_WIDTH = 380
 PLOT_HEIGHT = 130
-MAX_RESTARTS = 20
+MAX_RESTARTS = 20  # the slider's range; the library accepts more
 OK_COLOR = imgui.ImVec4(0.5, 0.9, 0.5, 1.0)
 MIN_PLOTTED_ERROR = 1e-9  # the log axis cannot show 0
 UNSAVED_TITLE = "Unsaved changes"
-
-
-def remember(requests: Requests, name: str) -> None:
-    """Record the last widget's rectangle ``[x, y, width, height]`` under ``name``."""
-    low, high = imgui.get_item_rect_min(), imgui.get_item_rect_max()
-    requests.widgets[name] = [low.x, low.y, high.x - low.x, high.y - low.y]
 
 
 def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
@@ -49,11 +48,11 @@ def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
     if expanded and left > display.x * 3 / 4 - width:
         requests.covered_right = display.x - left
     if expanded:
-        state.ik.enabled = imgui.checkbox("IK enabled", state.ik.enabled)[1]
-        remember(requests, "enabled")
+        widget, controls = requests.widget, state.ik_controls
+        state.ik.enabled = widget("enabled", imgui.checkbox("IK enabled", state.ik.enabled))[1]
         imgui.same_line()
-        state.ik.show_gizmo = imgui.checkbox("Gizmo on selected", state.ik.show_gizmo)[1]
-        remember(requests, "gizmo")
+        shown = imgui.checkbox("Gizmo on selected", controls.show_gizmo)
+        controls.show_gizmo = widget("gizmo", shown)[1]
         chains_section(state, requests)
         solver_section(state, requests)
         convergence_plot(state)
@@ -65,41 +64,39 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
     """Add chains (a preset or any base/effector pair), list targets with status and position."""
     if not imgui.collapsing_header("Chains and targets", imgui.TreeNodeFlags_.default_open):
         return
-    ik, skeleton = state.ik, state.scene.skeleton
+    ik, controls, skeleton = state.ik, state.ik_controls, state.scene.skeleton
     names = list(PRESETS)
     labels = [f"{name}  ({PRESETS[name]})" for name in names]
     imgui.set_next_item_width(-80)
-    ik.preset = imgui.combo("##preset", ik.preset, labels)[1]
+    controls.preset = imgui.combo("##preset", controls.preset, labels)[1]
     imgui.same_line()
-    if imgui.button("Add##preset"):
-        add_chain(state, PRESETS[names[ik.preset]])
-    remember(requests, "add_preset")
+    if requests.widget("add_preset", imgui.button("Add##preset")):
+        add_chain(state, PRESETS[names[controls.preset]])
     bones = list(skeleton.bone_names)
     imgui.set_next_item_width(120 * imgui.get_style().font_scale_dpi)
-    ik.custom[0] = imgui.combo("##base", ik.custom[0], bones)[1]
+    controls.custom[0] = imgui.combo("##base", controls.custom[0], bones)[1]
     imgui.same_line()
     imgui.text("to")
     imgui.same_line()
     imgui.set_next_item_width(120 * imgui.get_style().font_scale_dpi)
-    ik.custom[1] = imgui.combo("##effector", ik.custom[1], bones)[1]
+    controls.custom[1] = imgui.combo("##effector", controls.custom[1], bones)[1]
     imgui.same_line()
     if imgui.button("Add##custom"):
-        add_chain(state, f"{bones[ik.custom[0]]}:{bones[ik.custom[1]]}")
+        add_chain(state, f"{bones[controls.custom[0]]}:{bones[controls.custom[1]]}")
     if not ik.targets:
         imgui.text_colored(MUTED_COLOR, "No chains: add one, then drag its sphere.")
     for index, target in enumerate(list(ik.targets)):
         imgui.push_id(index)
         target_row(state, index, target, requests)
         imgui.pop_id()
-    if ik.targets and imgui.button("Reset posture"):
+    if ik.targets and requests.widget("reset_posture", imgui.button("Reset posture")):
         ik.reset_posture(skeleton, state.posture())
-    remember(requests, "reset_posture")
 
 
 def add_chain(state: ViewerState, text: str) -> None:
     """Add a chain with its target on its effector, or report why it cannot be."""
     try:
-        target = state.ik.add(state.scene.skeleton, text, state.posture())
+        target = state.add_target(text)
     except ValueError as error:
         state.report(str(error), error=True)
         return
@@ -108,22 +105,23 @@ def add_chain(state: ViewerState, text: str) -> None:
 
 def target_row(state: ViewerState, index: int, target: IKTarget, requests: Requests) -> None:
     """One target: colour, chain (selectable), remove, status, x/y/z and "to effector"."""
-    ik = state.ik
+    ik, controls = state.ik, state.ik_controls
     color = imgui.ImVec4(*(float(c) for c in np.sqrt(target.color)), 1.0)
     imgui.separator()
     imgui.color_button("##color", color, imgui.ColorEditFlags_.no_tooltip)
     imgui.same_line()
-    if imgui.selectable(target.name, index == ik.selected, 0, imgui.ImVec2(220, 0))[0]:
-        ik.selected = index
+    chosen = index == controls.selected_target
+    if imgui.selectable(target.name, chosen, 0, imgui.ImVec2(220, 0))[0]:
+        controls.selected_target = index
     imgui.same_line()
     if imgui.small_button("Remove"):
-        ik.remove(index)
+        state.remove_target(index)
         return
     error = target.error()
     if error is None:
         imgui.text_colored(MUTED_COLOR, "not solved yet")
     else:
-        reached = error < ik.parameters.epsilon
+        reached = error < ik.options.epsilon
         result = target.result
         imgui.text_colored(
             OK_COLOR if reached else ERROR_COLOR,
@@ -131,53 +129,58 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
             f"error {error:.2g}, {result.seconds * 1000:.2f} ms",
         )
     imgui.set_next_item_width(-1)
-    changed, position = imgui.drag_float3("##target", target.position.tolist(), 0.05)
-    remember(requests, f"target_{index}")
+    dragged = imgui.drag_float3("##target", target.position.tolist(), 0.05)
+    changed, position = requests.widget(f"target_{index}", dragged)
     if changed and np.isfinite(position).all():
         target.position = np.array(position, dtype=float)
-    if imgui.small_button("Target to effector"):
+    if requests.widget(f"to_effector_{index}", imgui.small_button("Target to effector")):
         ik.target_to_effector(index)
-    remember(requests, f"to_effector_{index}")
 
 
 def solver_section(state: ViewerState, requests: Requests) -> None:
-    """Solver, step, epsilon, max iterations, damping, limits, failure policy and restarts."""
+    """Solver, step, epsilon, max iterations, damping, limits, failure policy and restarts.
+
+    Only the widgets that changed replace their option (ImGui's float sliders
+    would otherwise round every value to single precision).
+    """
     if not imgui.collapsing_header("Solver", imgui.TreeNodeFlags_.default_open):
         return
     # Clamped also when a value is typed (ctrl+click), so the solver never sees one out of range.
-    params = state.ik.parameters
+    widget, options = requests.widget, state.ik.options
     log = imgui.SliderFlags_.logarithmic | imgui.SliderFlags_.always_clamp
-    before = params.solve_arguments()
-    params.solver = SOLVERS[imgui.combo("Solver", SOLVERS.index(params.solver), SOLVERS)[1]]
-    remember(requests, "solver")
-    changed, value = imgui.slider_float("Step", params.step, 0.001, 1.0, "%.3f", log)
-    params.step = value if changed else params.step
-    remember(requests, "step")
-    changed, value = imgui.slider_float("Epsilon", params.epsilon, 1e-5, 1.0, "%.5f", log)
-    params.epsilon = value if changed else params.epsilon
-    remember(requests, "epsilon")
-    changed, value = imgui.slider_int("Max iterations", params.max_iterations, 1, 10000, "%d", log)
-    params.max_iterations = value if changed else params.max_iterations
-    remember(requests, "max_iterations")
-    imgui.begin_disabled(params.solver != "dls")
-    changed, value = imgui.slider_float("Damping", params.damping, 0.001, 10.0, "%.3f", log)
-    params.damping = value if changed else params.damping
+    clamp = imgui.SliderFlags_.always_clamp
+    modes, policies = list(LIMIT_MODES), list(FAILURE_POLICIES)
+    edits = {}
+
+    def edit(name: str, drawn, choices=None) -> None:
+        changed, value = widget(name, drawn)
+        if changed:
+            edits[name] = value if choices is None else choices[value]
+
+    edit(
+        "solver",
+        imgui.combo("Solver", SOLVER_NAMES.index(options.solver), SOLVER_NAMES),
+        SOLVER_NAMES,
+    )
+    edit("step", imgui.slider_float("Step", options.step, 0.001, 1.0, "%.3f", log))
+    edit("epsilon", imgui.slider_float("Epsilon", options.epsilon, 1e-5, 1.0, "%.5f", log))
+    edit(
+        "max_iterations",
+        imgui.slider_int("Max iterations", options.max_iterations, 1, 10000, "%d", log),
+    )
+    imgui.begin_disabled(options.solver != "dls")
+    edit("damping", imgui.slider_float("Damping", options.damping, 0.001, 10.0, "%.3f", log))
     imgui.end_disabled()
-    remember(requests, "damping")
-    modes = list(LIMIT_MODES)
-    params.limits = modes[imgui.combo("Joint limits", modes.index(params.limits), modes)[1]]
-    remember(requests, "limits")
-    policies = list(FAILURE_POLICIES)
-    choice = imgui.combo("On failure", policies.index(params.on_failure), policies)[1]
-    params.on_failure = policies[choice]
-    remember(requests, "on_failure")
-    flags = imgui.SliderFlags_.always_clamp
-    changed, value = imgui.slider_int("Restarts", params.restarts, 0, MAX_RESTARTS, "%d", flags)
-    params.restarts = value if changed else params.restarts
-    remember(requests, "restarts")
+    labels = list(LIMIT_MODES.values())
+    edit("limits", imgui.combo("Joint limits", modes.index(options.limits), labels), modes)
+    policy = policies.index(options.on_failure)
+    edit("on_failure", imgui.combo("On failure", policy, policies), policies)
+    edit("restarts", imgui.slider_int("Restarts", options.restarts, 0, MAX_RESTARTS, "%d", clamp))
     if imgui.is_item_hovered():
         imgui.set_tooltip("New starts when a descent stalls short of the target; 0: one descent")
-    if params.solve_arguments() != before:
+    edited = replace(options, **edits)
+    if edited != options:
+        state.ik.options = edited
         state.ik.restart()
 
 
@@ -200,7 +203,7 @@ def convergence_plot(state: ViewerState) -> None:
         errors = np.maximum(np.asarray(last.errors, dtype=np.float64), MIN_PLOTTED_ERROR)
         iterations = np.arange(len(errors), dtype=np.float64)
         implot.plot_line("error", iterations, errors)
-        epsilon = np.full(2, state.ik.parameters.epsilon)
+        epsilon = np.full(2, state.ik.options.epsilon)
         implot.plot_line("epsilon", np.array([0.0, max(len(errors) - 1, 1.0)]), epsilon)
         implot.end_plot()
 
@@ -209,31 +212,28 @@ def bake_section(state: ViewerState, requests: Requests) -> None:
     """Frame range, bake, save path and "Save as AMC"."""
     if not imgui.collapsing_header("Bake and save", imgui.TreeNodeFlags_.default_open):
         return
-    ik, loaded = state.ik, state.motion()
+    controls, loaded = state.ik_controls, state.motion()
     if loaded is None:
         imgui.text_colored(MUTED_COLOR, "Open a motion to bake IK into it.")
         return
     last = loaded.motion.num_frames - 1
     imgui.set_next_item_width(160 * imgui.get_style().font_scale_dpi)
-    ik.bake_range = imgui.drag_int2("Frames", ik.bake_range, 1.0, 0, last)[1]
+    controls.bake_range = imgui.drag_int2("Frames", controls.bake_range, 1.0, 0, last)[1]
     imgui.same_line()
     if imgui.small_button("All"):
-        ik.bake_range = [0, last]
+        controls.bake_range = [0, last]
     imgui.same_line()
     if imgui.small_button("This"):
-        ik.bake_range = [state.playback.frame] * 2
-    imgui.begin_disabled(not ik.targets)
-    if imgui.button("Bake IK into frames"):
-        bake_selected(state)
+        controls.bake_range = [state.playback.frame] * 2
+    imgui.begin_disabled(not state.ik.targets)
+    requests.bake = imgui.button("Bake IK into frames")
     imgui.end_disabled()
-    remember(requests, "bake")
+    requests.widget("bake")
     imgui.set_next_item_width(-1)
     hint = str(save_path(state, loaded))
-    ik.save_path = imgui.input_text_with_hint("##save_path", hint, ik.save_path)[1]
-    remember(requests, "save_path")
-    if imgui.button("Save as AMC"):
-        requests.save_motion = True
-    remember(requests, "save")
+    typed = imgui.input_text_with_hint("##save_path", hint, controls.save_path)
+    controls.save_path = requests.widget("save_path", typed)[1]
+    requests.save_motion = requests.widget("save", imgui.button("Save as AMC"))
     if loaded.modified:
         imgui.same_line()
         imgui.text_colored(ERROR_COLOR, "unsaved changes")
@@ -252,10 +252,9 @@ def unsaved_prompt(state: ViewerState, requests: Requests) -> None:
     imgui.text(f"Baked changes in {', '.join(state.unsaved())} are not saved.")
     imgui.text(f"Save them before {doing}?")
     for answer in ("Save", "Discard", "Cancel"):
-        if imgui.button(answer, imgui.ImVec2(90, 0)):
+        if requests.widget(f"prompt_{answer.lower()}", imgui.button(answer, imgui.ImVec2(90, 0))):
             requests.answer = answer.lower()
             imgui.close_current_popup()
-        remember(requests, f"prompt_{answer.lower()}")
         imgui.same_line()
     imgui.new_line()
     imgui.end_popup()

@@ -1,6 +1,8 @@
-"""Interactive inverse kinematics: chains with targets, solver parameters, solving and baking.
+"""Interactive inverse kinematics: chains with targets, the solver's options, the running solution.
 
-Plain data and numpy, no GL and no ImGui. Targets live in file length units
+Plain data and numpy, no GL and no ImGui; what the mouse and the panel do
+with the targets (selection, hover, drag, widget fields) lives in
+:mod:`viewer.ik_controls`. Targets live in file length units
 (the skeleton's), like :func:`kinematics.solve_ik` wants them; the viewer
 multiplies by the scene's display scale to draw and pick them.
 
@@ -16,7 +18,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from kinematics import Chain, IKResult, Motion, Posture, Skeleton, forward_kinematics, solve_ik
+from kinematics import (
+    Chain,
+    FramesResult,
+    IKOptions,
+    IKResult,
+    Motion,
+    Posture,
+    Skeleton,
+    forward_kinematics,
+    solve_frames,
+    solve_ik,
+    warm_start,
+)
 
 PRESETS = {
     "left arm": "lclavicle:lhand",
@@ -27,9 +41,6 @@ PRESETS = {
     "right leg": "rfemur:rfoot",
     "spine to right fingers": "lowerback:rfingers",
 }
-SOLVERS = ("pinv", "dls", "transpose", "ccd", "sdls")
-LIMIT_MODES = {"clamp and resolve": True, "plain clamp": "clamp", "off": False}
-FAILURE_POLICIES = ("revert", "keep")
 TARGET_COLORS = np.array(
     [
         [0.15, 0.75, 0.95],  # sky blue
@@ -42,52 +53,6 @@ TARGET_COLORS = np.array(
         [0.65, 0.85, 1.00],  # pale blue
     ]
 )
-
-
-@dataclass
-class IKParameters:
-    """What :func:`kinematics.solve_ik` is called with, as the panel edits it.
-
-    Attributes
-    ----------
-    solver : str
-        One of :data:`SOLVERS`.
-    step : float
-        Fraction of the update applied per iteration.
-    epsilon : float
-        Convergence distance, file length units.
-    max_iterations : int
-    damping : float
-        Damped least squares lambda, file length units (``dls``).
-    limits : str
-        A key of :data:`LIMIT_MODES`.
-    on_failure : str
-        One of :data:`FAILURE_POLICIES`.
-    restarts : int
-        New starts allowed when a descent stalls short of its targets.
-    """
-
-    solver: str = "pinv"
-    step: float = 0.1
-    epsilon: float = 1e-3
-    max_iterations: int = 1000
-    damping: float = 0.25
-    limits: str = "clamp and resolve"
-    on_failure: str = "revert"
-    restarts: int = 4
-
-    def solve_arguments(self) -> dict:
-        """Keyword arguments for :func:`kinematics.solve_ik`."""
-        return {
-            "solver": self.solver,
-            "step": float(self.step),
-            "epsilon": float(self.epsilon),
-            "max_iterations": int(self.max_iterations),
-            "limits": LIMIT_MODES[self.limits],
-            "on_failure": self.on_failure,
-            "damping": float(self.damping),
-            "restarts": int(self.restarts),
-        }
 
 
 @dataclass(eq=False)
@@ -133,63 +98,48 @@ class IKTarget:
 
 @dataclass
 class IKSession:
-    """Targets, parameters and the running solution.
+    """Targets, the solver's options and the running solution.
 
     Attributes
     ----------
     enabled : bool
         Apply IK to the shown frame (and every frame while playing).
     targets : list of IKTarget
-    parameters : IKParameters
-    selected : int
-        Index of the target the panel and the gizmo act on.
-    hovered : int or None
-        Target under the mouse cursor.
-    dragging : int or None
-        Target being dragged with the mouse.
+    options : IKOptions
+        What every solve uses; replaced (it is frozen) when the panel edits it.
     solution : Posture or None
         The last solved posture: the next solve starts from it, and it is
         what the viewer shows while IK is enabled.
     last : IKResult or None
         The last solve that iterated (all targets together), for the
         convergence plot.
-    used : dict
-        The :func:`kinematics.solve_ik` parameters of the latest solve.
-    bake_range : list of int
-        First and last frame (0-based, inclusive) to bake.
-    save_path : str
-        Where "Save as AMC" writes; empty for :func:`default_save_name`.
-    preset : int
-        Index into :data:`PRESETS` shown in the panel's combo.
-    custom : list of int
-        Base and effector bone indices shown in the panel's custom combos.
-    show_gizmo : bool
-        Show the translate gizmo on the selected target.
+    used : IKOptions or None
+        The options of the latest solve.
     solved_inputs : tuple or None
-        What the last solve started from (seed posture, targets, parameters):
+        What the last solve started from (start posture, targets, options):
         the solver is deterministic, so the same inputs are not solved again,
         and a target left where it cannot be reached costs nothing per frame.
     """
 
     enabled: bool = True
     targets: list[IKTarget] = field(default_factory=list)
-    parameters: IKParameters = field(default_factory=IKParameters)
-    selected: int = 0
-    hovered: int | None = None
-    dragging: int | None = None
+    options: IKOptions = field(default_factory=IKOptions)
     solution: Posture | None = None
     last: IKResult | None = None
-    used: dict = field(default_factory=dict)
-    bake_range: list[int] = field(default_factory=lambda: [0, 0])
-    save_path: str = ""
-    preset: int = 0
-    custom: list[int] = field(default_factory=lambda: [0, 0])
-    show_gizmo: bool = True
+    used: IKOptions | None = None
     solved_inputs: tuple | None = None
 
     def active(self) -> bool:
         """Whether IK changes the shown posture."""
         return self.enabled and bool(self.targets)
+
+    def chains(self) -> list[Chain]:
+        """The targets' chains, in target order."""
+        return [target.chain for target in self.targets]
+
+    def pairs(self) -> list[tuple[Chain, np.ndarray]]:
+        """The ``(chain, position)`` pairs :func:`kinematics.solve_ik` takes."""
+        return [(target.chain, target.position) for target in self.targets]
 
     def add(self, skeleton: Skeleton, text: str, posture: Posture) -> IKTarget:
         """Add a chain ``BASE:EFFECTOR`` with its target on the effector of ``posture``.
@@ -200,11 +150,12 @@ class IKSession:
             For an unknown bone or a base that is not an ancestor of the effector.
         """
         chain = Chain.parse(skeleton, text)
-        position = forward_kinematics(skeleton, self.seed(posture)).end[chain.effector_index]
+        position = forward_kinematics(skeleton, self.start_posture(posture)).end[
+            chain.effector_index
+        ]
         color = TARGET_COLORS[len(self.targets) % len(TARGET_COLORS)]
         target = IKTarget(chain, position.copy(), color)
         self.targets.append(target)
-        self.selected = len(self.targets) - 1
         return target
 
     def remove(self, index: int) -> None:
@@ -212,18 +163,15 @@ class IKSession:
         del self.targets[index]
         for rank, target in enumerate(self.targets):
             target.color = TARGET_COLORS[rank % len(TARGET_COLORS)]
-        self.selected = min(self.selected, max(len(self.targets) - 1, 0))
-        self.hovered = self.dragging = None
         if not self.targets:
             self.solution = self.last = None
 
     def clear(self) -> None:
         """Forget all targets and the solution (another skeleton was opened)."""
         self.targets.clear()
-        self.selected, self.hovered, self.dragging = 0, None, None
         self.solution = self.last = None
 
-    def seed(self, frame_posture: Posture) -> Posture:
+    def start_posture(self, frame_posture: Posture) -> Posture:
         """Where the next solve starts: the frame's posture with the chains' dofs solved before.
 
         Parameters
@@ -233,26 +181,16 @@ class IKSession:
 
         Returns
         -------
-        seed : Posture
+        start : Posture
             A copy of ``frame_posture`` whose chain dofs are those of the
-            last solution, so that a drag continues from where it was and,
-            during playback, the rest of the body follows the motion.
+            last solution (:func:`kinematics.warm_start`), so that a drag
+            continues from where it was and, during playback, the rest of
+            the body follows the motion.
         """
-        seed = frame_posture.copy()
-        previous = self.solution
-        if previous is None or previous.degrees != seed.degrees:
-            return seed
-        if previous.angles.shape != seed.angles.shape:
-            return seed
-        for target in self.targets:
-            chain = target.chain
-            seed.angles[chain.dof_bone, chain.dof_axis] = previous.angles[
-                chain.dof_bone, chain.dof_axis
-            ]
-        return seed
+        return warm_start(frame_posture, self.solution, self.chains())
 
     def solve(self, skeleton: Skeleton, frame_posture: Posture) -> Posture:
-        """Solve all targets together from :meth:`seed` and keep the result.
+        """Solve all targets together from :meth:`start_posture` and keep the result.
 
         Parameters
         ----------
@@ -263,39 +201,62 @@ class IKSession:
         Returns
         -------
         posture : Posture
-            The solved posture (with ``on_failure="revert"`` the seed when
-            not converged), also stored as :attr:`solution`.
+            The solved posture (with ``on_failure="revert"`` the start
+            posture when not converged), also stored as :attr:`solution`.
         """
-        seed = self.seed(frame_posture)
-        inputs = self.solve_inputs(seed)
+        start = self.start_posture(frame_posture)
+        inputs = self.solve_inputs(start)
         if self.solution is not None and inputs == self.solved_inputs:
             return self.solution
-        result = self.solve_from(skeleton, seed)
+        result = self.solve_from(skeleton, start)
         self.solution, self.solved_inputs = result.posture, inputs
         return result.posture
 
-    def solve_inputs(self, seed: Posture) -> tuple:
-        """Everything a solve from ``seed`` depends on, comparable with ``==``."""
+    def solve_inputs(self, start: Posture) -> tuple:
+        """Everything a solve from ``start`` depends on, comparable with ``==``."""
         return (
-            seed.angles.tobytes(),
-            seed.translation.tobytes(),
+            start.angles.tobytes(),
+            start.translation.tobytes(),
             tuple((str(t.chain), t.position.tobytes()) for t in self.targets),
-            tuple(self.parameters.solve_arguments().items()),
+            self.options,
         )
 
     def solve_from(self, skeleton: Skeleton, posture: Posture) -> IKResult:
         """One :func:`kinematics.solve_ik` call with every target, results stored per target."""
-        pairs = [(target.chain, target.position) for target in self.targets]
-        self.used = self.parameters.solve_arguments()
-        result = solve_ik(skeleton, posture, pairs, **self.used)
+        self.used = self.options
+        result = solve_ik(skeleton, posture, self.pairs(), **self.options.arguments())
         for row, target in enumerate(self.targets):
             target.result, target.result_row = result, row
         if result.iterations or self.last is None:
             self.last = result
         return result
 
+    def bake(self, skeleton: Skeleton, motion: Motion, first: int, last: int) -> FramesResult:
+        """:func:`kinematics.solve_frames` of the targets over frames ``first`` to ``last``.
+
+        Starts from the current solution and keeps the last frame's solution.
+
+        Parameters
+        ----------
+        skeleton : Skeleton
+        motion : Motion
+            Not modified.
+        first, last : int
+            Frame range, 0-based indices, inclusive; clamped to the motion.
+
+        Returns
+        -------
+        result : FramesResult
+        """
+        self.used = self.options
+        result = solve_frames(
+            skeleton, motion, self.pairs(), first, last, self.options, self.solution
+        )
+        self.solution, self.solved_inputs = result.solution, None
+        return result
+
     def restart(self) -> None:
-        """Solve the next frame from the frame's own posture (after a parameter change)."""
+        """Solve the next frame from the frame's own posture (after an options change)."""
         self.solution = None
 
     def reset_posture(self, skeleton: Skeleton, frame_posture: Posture) -> None:
@@ -312,45 +273,6 @@ class IKSession:
         effector = self.targets[index].effector()
         if effector is not None:
             self.targets[index].position = effector.copy()
-
-
-def bake(
-    session: IKSession, skeleton: Skeleton, motion: Motion, first: int, last: int
-) -> tuple[Motion, int]:
-    """The motion with IK applied to frames ``first`` to ``last``, targets fixed in the world.
-
-    Frames are solved in order, each from the frame's own posture with the
-    chains' dofs of the previous frame's solution (as during playback).
-    A frame whose solve fails under ``on_failure="revert"`` is left as it was.
-
-    Parameters
-    ----------
-    session : IKSession
-        Its targets and parameters are used; its solution is updated.
-    skeleton : Skeleton
-    motion : Motion
-        Not modified.
-    first, last : int
-        Frame range, 0-based, inclusive; clamped to the motion.
-
-    Returns
-    -------
-    baked : Motion
-        A new motion.
-    failed : int
-        Number of frames left unchanged because IK did not converge.
-    """
-    baked = motion.copy()
-    first, last = max(first, 0), min(last, motion.num_frames - 1)
-    failed = 0
-    for frame in range(first, last + 1):
-        result = session.solve_from(skeleton, session.seed(motion.posture(frame)))
-        if result.converged or session.parameters.on_failure == "keep":
-            baked.set_posture(frame, result.posture)
-            session.solution = result.posture
-        else:
-            failed += 1
-    return baked, failed
 
 
 def chain_angles(target: IKTarget, posture: Posture) -> list[float]:

@@ -9,9 +9,8 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from .frame import PICK_RADIUS, target_points
-from .panels import Requests
-from .picking import cursor_ray, drag_point, pick_sphere
+from .picking import PICK_RADIUS, cursor_ray, drag_point, pick_sphere, target_points
+from .requests import Requests
 from .state import ViewerState
 
 
@@ -82,7 +81,7 @@ def over_panel() -> bool:
 
 
 def hover_target(state: ViewerState, size: tuple[float, float]) -> None:
-    """Find the IK target sphere under the cursor (``state.ik.hovered``); call first each frame.
+    """Find the IK target sphere under the cursor (``state.ik_controls.hovered``); call first.
 
     Parameters
     ----------
@@ -90,16 +89,17 @@ def hover_target(state: ViewerState, size: tuple[float, float]) -> None:
     size : tuple of float
         Window width and height in the mouse's coordinates (screen points).
     """
-    ik = state.ik
-    if ik.dragging is not None:
+    ik, controls = state.ik, state.ik_controls
+    if controls.dragging is not None:
         return
-    ik.hovered = None
+    controls.hovered = None
     usable = state.scene is not None and ik.active() and imgui.is_mouse_pos_valid()
     if not usable or min(size) <= 0 or over_panel():
         return
     io = imgui.get_io()
     origin, direction = cursor_ray(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size)
-    ik.hovered = pick_sphere(origin, direction, target_points(state), PICK_RADIUS)
+    places = target_points(ik.targets, state.scene.scale)
+    controls.hovered = pick_sphere(origin, direction, places, PICK_RADIUS)
 
 
 def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
@@ -111,8 +111,8 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
     Parameters
     ----------
     state : ViewerState
-        Its IK session's ``dragging``, ``selected`` and the dragged target's
-        position are updated.
+        Its IK controls' ``dragging`` and ``selected_target`` and the dragged
+        target's position are updated.
     size : tuple of float
         Window width and height in the mouse's coordinates (screen points).
 
@@ -121,19 +121,21 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
     taken : bool
         Whether the mouse acted on a target this frame (the camera must not move).
     """
-    ik, io = state.ik, imgui.get_io()
-    if ik.dragging is not None:
-        usable = state.scene is not None and ik.dragging < len(ik.targets)
+    ik, controls, io = state.ik, state.ik_controls, imgui.get_io()
+    dragged = controls.dragging
+    if dragged is not None:
+        usable = state.scene is not None and dragged < len(ik.targets)
         usable = usable and imgui.is_mouse_pos_valid() and min(size) > 0
         if not usable or not imgui.is_mouse_down(imgui.MouseButton_.left):
-            ik.dragging = None
+            controls.dragging = None
             return True
-        through = target_points(state)[ik.dragging]
+        scale = state.scene.scale
+        through = ik.targets[dragged].position * scale
         point = drag_point(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size, through)
         if point is not None:
-            ik.targets[ik.dragging].position = point / state.scene.scale
+            ik.targets[dragged].position = point / scale
         return True
-    if ik.hovered is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
-        ik.dragging = ik.selected = ik.hovered
+    if controls.hovered is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
+        controls.dragging = controls.selected_target = controls.hovered
         return True
     return False

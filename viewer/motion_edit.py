@@ -6,7 +6,7 @@ from pathlib import Path
 
 from kinematics import write_amc
 
-from .ik_session import bake, default_save_name
+from .ik_session import default_save_name
 from .scene import LoadedMotion
 from .state import ViewerState
 
@@ -21,18 +21,20 @@ def bake_selected(state: ViewerState) -> None:
     if state.scene is None or loaded is None or not ik.targets:
         state.report("nothing to bake: open a motion and add an IK chain", error=True)
         return
-    first, last = ik.bake_range
-    first, last = max(min(first, last), 0), min(max(first, last), loaded.motion.num_frames - 1)
-    loaded.motion, failed = bake(ik, state.scene.skeleton, loaded.motion, first, last)
+    first, last = state.ik_controls.bake_range
+    baked = ik.bake(state.scene.skeleton, loaded.motion, first, last)
+    loaded.motion = baked.motion
     loaded.modified = True
-    note = f", {failed} not reached and left as they were" if failed else ""
-    state.report(f"baked IK into frames {first + 1}-{last + 1} of {loaded.name}{note}")
+    note = f", {baked.failed} not reached and left as they were" if baked.failed else ""
+    frames = baked.frames
+    state.report(f"baked IK into frames {frames[0] + 1}-{frames[-1] + 1} of {loaded.name}{note}")
 
 
 def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
     """Where ``loaded`` is saved: the panel's path for the selected motion, else the default."""
-    if loaded is state.motion() and state.ik.save_path.strip():
-        return Path(state.ik.save_path.strip()).expanduser()
+    typed = state.ik_controls.save_path.strip()
+    if loaded is state.motion() and typed:
+        return Path(typed).expanduser()
     return Path.cwd() / default_save_name(loaded.name)
 
 

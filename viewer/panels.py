@@ -2,65 +2,20 @@
 
 No widget objects live between frames. What a panel cannot do by editing the
 state (open a dialog, save a screenshot, aim the camera) it asks for through
-the :class:`Requests` it returns.
+the :class:`viewer.requests.Requests` it returns.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from imgui_bundle import imgui
 
+from .requests import Requests
 from .state import MAX_SPEED, MIN_SPEED, ViewerState
 
 PANEL_WIDTH = 340
 VISIBLE_MOTIONS = 4
 ERROR_COLOR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
 MUTED_COLOR = imgui.ImVec4(0.7, 0.75, 0.8, 1.0)
-
-
-@dataclass
-class Requests:
-    """Things the UI asked for this frame that the window carries out.
-
-    Attributes
-    ----------
-    open_dialog : bool
-        Show the native file dialog.
-    screenshot : bool
-        Save the window's image to PNG.
-    frame_camera : bool
-        Aim the camera at the character.
-    reset_camera : bool
-        Default viewing angles, framing the character.
-    quit : bool
-        Close the window.
-    covered_width : float
-        How far from the window's left edge the panel reaches, in screen
-        points (0 when it is collapsed or not docked at the left), so the
-        window can centre the scene in the area left free.
-    covered_right : float
-        How far from the window's right edge the IK panel reaches, in screen
-        points (0 when it is not docked at the right).
-    save_motion : bool
-        Save the selected motion as AMC.
-    answer : {"save", "discard", "cancel"} or None
-        The reply to the unsaved-changes prompt.
-    widgets : dict of str to list of float
-        Rectangles ``[x, y, width, height]`` of named widgets, window points
-        (for the trace, so scripts can click them).
-    """
-
-    open_dialog: bool = False
-    screenshot: bool = False
-    frame_camera: bool = False
-    reset_camera: bool = False
-    quit: bool = False
-    covered_width: float = 0.0
-    covered_right: float = 0.0
-    save_motion: bool = False
-    answer: str | None = None
-    widgets: dict[str, list[float]] = field(default_factory=dict)
 
 
 def draw_panels(state: ViewerState) -> Requests:
@@ -79,7 +34,7 @@ def draw_panels(state: ViewerState) -> Requests:
         stats_line(state)
         left, width = imgui.get_window_pos().x, imgui.get_window_size().x
         if left < imgui.get_io().display_size.x / 4:
-            requests.covered_width = left + width
+            requests.covered_left = left + width
     imgui.end()
     return requests
 
@@ -103,7 +58,7 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
     if rows and imgui.begin_list_box("##motions", imgui.ImVec2(-1, height)):
         for index, loaded in enumerate(scene.motions):
             label = f"{loaded.name}  ({loaded.motion.num_frames} frames)##{index}"
-            if imgui.selectable(label, index == state.selected)[0]:
+            if imgui.selectable(label, index == state.motion_index)[0]:
                 state.select(index)
         imgui.end_list_box()
     if state.message:

@@ -11,6 +11,24 @@ import numpy as np
 
 from .camera import OrbitCamera
 
+PICK_RADIUS = 0.06
+"""Metres: a little more than a target sphere's radius, so it is easy to grab."""
+
+
+def target_points(targets, scale: float) -> np.ndarray:
+    """Display positions of IK targets, shape (T, 3), metres.
+
+    Parameters
+    ----------
+    targets : sequence of viewer.ik_session.IKTarget
+        Their positions are in file length units.
+    scale : float
+        Metres per file length unit.
+    """
+    if not targets:
+        return np.zeros((0, 3))
+    return np.array([target.position for target in targets]) * scale
+
 
 def cursor_ray(
     camera: OrbitCamera, cursor: tuple[float, float], size: tuple[float, float]

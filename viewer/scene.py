@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,6 +26,19 @@ from . import figure
 
 SKELETON_SUFFIX = ".asf"
 MOTION_SUFFIX = ".amc"
+
+
+class BonePoints(NamedTuple):
+    """Where the bones of one posture are drawn.
+
+    Attributes
+    ----------
+    start, end : ndarray, shape (B, 3)
+        Bone start and end points, metres, y up.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
 
 
 @dataclass(eq=False)
@@ -87,25 +101,20 @@ class Scene:
         scene.rest_floor_height = scene.floor_under(Posture.rest(skeleton))
         return scene
 
-    def display_pose(self, posture: Posture) -> tuple[np.ndarray, np.ndarray]:
-        """Forward kinematics of one posture in display units.
+    def display_points(self, posture: Posture) -> BonePoints:
+        """Forward kinematics of one posture in display units (metres).
 
         Parameters
         ----------
         posture : Posture
             Dof values for this scene's skeleton.
-
-        Returns
-        -------
-        start, end : ndarray, shape (B, 3)
-            Bone start and end points, metres, y up.
         """
         pose = forward_kinematics(self.skeleton, posture)
-        return pose.start * self.scale, pose.end * self.scale
+        return BonePoints(pose.start * self.scale, pose.end * self.scale)
 
     def floor_under(self, posture: Posture) -> float:
         """Floor y in metres touching the lowest joint sphere of ``posture``."""
-        _, end = self.display_pose(posture)
+        end = self.display_points(posture).end
         return float((end[:, 1] - self.joint_radius).min())
 
     def with_motion(self, name: str, motion: Motion) -> Scene:

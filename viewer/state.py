@@ -8,9 +8,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from kinematics import Posture
+from kinematics.motion import CMU_FRAME_RATE
 
 from .camera import OrbitCamera
-from .ik_session import IKSession
+from .ik_controls import IKControls
+from .ik_session import IKSession, IKTarget
 from .scene import LoadedMotion, Scene
 
 MIN_SPEED = 0.1
@@ -150,7 +152,7 @@ class ViewerState:
     ----------
     scene : Scene or None
         What is loaded; ``None`` when nothing could be opened.
-    selected : int
+    motion_index : int
         Index into ``scene.motions`` of the motion played.
     playback : Playback
     display : DisplayOptions
@@ -162,13 +164,15 @@ class ViewerState:
     rendered_frames : int
         Number of frames drawn since start.
     ik : IKSession
-        Chains, targets, solver parameters and the running solution.
+        Chains, targets, the solver's options and the running solution.
+    ik_controls : IKControls
+        Target selection, hover and drag, and the IK panel's fields.
     prompt : UnsavedPrompt or None
         The unsaved-changes question shown now, if any.
     """
 
     scene: Scene | None = None
-    selected: int = 0
+    motion_index: int = 0
     playback: Playback = field(default_factory=Playback)
     display: DisplayOptions = field(default_factory=DisplayOptions)
     camera: OrbitCamera = field(default_factory=OrbitCamera)
@@ -177,13 +181,14 @@ class ViewerState:
     stats: FrameStats = field(default_factory=FrameStats)
     rendered_frames: int = 0
     ik: IKSession = field(default_factory=IKSession)
+    ik_controls: IKControls = field(default_factory=IKControls)
     prompt: UnsavedPrompt | None = None
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""
         if self.scene is None or not self.scene.motions:
             return None
-        return self.scene.motions[min(self.selected, len(self.scene.motions) - 1)]
+        return self.scene.motions[min(self.motion_index, len(self.scene.motions) - 1)]
 
     def num_frames(self) -> int:
         """Frames in the selected motion (0 without one)."""
@@ -191,9 +196,9 @@ class ViewerState:
         return loaded.motion.num_frames if loaded else 0
 
     def frame_rate(self) -> float:
-        """Frames per second of the selected motion (120 without one)."""
+        """Frames per second of the selected motion (CMU's 120 without one)."""
         loaded = self.motion()
-        return loaded.motion.frame_rate if loaded else 120.0
+        return loaded.motion.frame_rate if loaded else CMU_FRAME_RATE
 
     def posture(self) -> Posture | None:
         """The posture of the frame shown now, the rest posture without motions."""
@@ -225,7 +230,7 @@ class ViewerState:
 
     def select(self, index: int) -> None:
         """Play motion ``index`` from its start."""
-        self.selected = index
+        self.motion_index = index
         self.playback.seek(0, self.num_frames())
 
     def report(self, message: str, error: bool = False) -> None:
@@ -239,9 +244,29 @@ class ViewerState:
         """
         if self.scene is None or scene.skeleton is not self.scene.skeleton:
             self.ik.clear()
+            self.ik_controls.targets_changed(0)
         self.scene = scene
         self.select(max(len(scene.motions) - 1, 0))
         self.report(message)
+
+    def add_target(self, text: str) -> IKTarget:
+        """Add the chain ``BASE:EFFECTOR`` with its target on its effector, and select it.
+
+        Raises
+        ------
+        ValueError
+            For a bad chain, or when no skeleton is loaded.
+        """
+        if self.scene is None:
+            raise ValueError("open a skeleton before adding a chain")
+        target = self.ik.add(self.scene.skeleton, text, self.posture())
+        self.ik_controls.selected_target = len(self.ik.targets) - 1
+        return target
+
+    def remove_target(self, index: int) -> None:
+        """Drop target ``index``, keeping the selection on a target that exists."""
+        self.ik.remove(index)
+        self.ik_controls.targets_changed(len(self.ik.targets))
 
     def time(self) -> float:
         """Time of the shown frame in seconds from the motion's start."""

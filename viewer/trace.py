@@ -10,8 +10,8 @@ import numpy as np
 
 from kinematics import Posture
 
-from .frame import target_points
 from .ik_session import IKTarget, chain_angles
+from .picking import target_points
 from .state import ViewerState
 
 DIGITS = 5
@@ -49,10 +49,10 @@ def frame_record(
     """
     loaded = state.motion()
     camera = state.camera
-    ik = state.ik
+    ik, controls = state.ik, state.ik_controls
     screen = np.zeros((len(ik.targets), 2))
     if size is not None and size[0] > 0 and size[1] > 0 and ik.targets:
-        screen = camera.project(target_points(state), size)
+        screen = camera.project(target_points(ik.targets, state.scene.scale), size)
     posture = state.shown_posture()
     last = ik.last
     return {
@@ -73,17 +73,17 @@ def frame_record(
             "distance": round(float(camera.distance), 4),
             "center_shift": round(float(camera.center_shift), 6),
         },
-        "dragging": ik.dragging is not None,
-        "dragged": ik.dragging,
-        "hovered": ik.hovered,
-        "selected": ik.selected,
+        "dragging": controls.dragging is not None,
+        "dragged": controls.dragging,
+        "hovered": controls.hovered,
+        "selected": controls.selected_target,
         "ik": {
             "enabled": ik.enabled,
-            **(ik.used or ik.parameters.solve_arguments()),
+            **(ik.used or ik.options).arguments(),
             "errors": [] if last is None else [round(float(e), DIGITS) for e in last.errors],
         },
         "targets": [
-            target_record(target, pixels, posture, ik.parameters.epsilon)
+            target_record(target, pixels, posture, ik.options.epsilon)
             for target, pixels in zip(ik.targets, screen, strict=True)
         ],
         "unsaved": state.unsaved(),

@@ -22,16 +22,17 @@ import glfw
 import moderngl
 import numpy as np
 
-from .frame import current_pose, frame_camera, update_ik, upload_pose
+from .frame import current_points, frame_camera, update_ik, upload_points
 from .gizmo import gizmo, target_gizmo
 from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .input import handle_keyboard, handle_mouse, hover_target
-from .motion_edit import save_motion, save_unsaved
-from .panels import Requests, draw_panels
+from .motion_edit import bake_selected, save_motion, save_unsaved
+from .panels import draw_panels
 from .paths import shader_directory
 from .renderer import Renderer
-from .scene import load_files
+from .requests import Requests
+from .scene import BonePoints, load_files
 from .state import UnsavedPrompt, ViewerState
 from .trace import TraceWriter, frame_record
 
@@ -177,9 +178,9 @@ class ViewerWindow:
 
         state.playback.advance(seconds, state.frame_rate(), state.num_frames())
         update_ik(state)
-        pose = current_pose(state)
-        self._follow_root(pose)
-        upload_pose(self.renderer, state, pose)
+        points = current_points(state)
+        self._follow_root(points)
+        upload_points(self.renderer, state, points)
 
         width, height = self.framebuffer_size()
         if width > 0 and height > 0:
@@ -190,9 +191,9 @@ class ViewerWindow:
         unsaved_prompt(state, panel_requests)
         imgui.render()
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
-        self._carry_out(requests, pose)
-        self._carry_out(panel_requests, pose)
-        self._centre_beside_panel(panel_requests.covered_width, panel_requests.covered_right)
+        self._carry_out(requests, points)
+        self._carry_out(panel_requests, points)
+        self._centre_beside_panel(panel_requests.covered_left, panel_requests.covered_right)
         state.rendered_frames += 1
         if self.trace:
             self.trace.write(frame_record(state, window_size, panel_requests.widgets))
@@ -235,14 +236,14 @@ class ViewerWindow:
         else:
             self._open(prompt.paths)
 
-    def _follow_root(self, pose: tuple[np.ndarray, np.ndarray] | None) -> None:
+    def _follow_root(self, points: BonePoints | None) -> None:
         """Move the camera target along with the root's ground position."""
-        root = None if pose is None else pose[1][0] * np.array([1.0, 0.0, 1.0])
+        root = None if points is None else points.end[0] * np.array([1.0, 0.0, 1.0])
         if self.state.display.follow_root and root is not None and self._followed_root is not None:
             self.state.camera.target = self.state.camera.target + root - self._followed_root
         self._followed_root = root
 
-    def _carry_out(self, requests: Requests, pose: tuple[np.ndarray, np.ndarray] | None) -> None:
+    def _carry_out(self, requests: Requests, points: BonePoints | None) -> None:
         """Do what the panels or shortcut keys asked for."""
         if requests.open_dialog and not file_dialog_available():
             self.state.report(
@@ -253,12 +254,14 @@ class ViewerWindow:
             self._dialog = pfd.open_file(
                 "Open skeleton or motions", str(Path.cwd()), FILE_FILTERS, pfd.opt.multiselect
             )
-        if pose is not None and requests.frame_camera:
-            self.state.camera.frame(pose[1])
-        if pose is not None and requests.reset_camera:
-            self.state.camera.reset(pose[1])
+        if points is not None and requests.frame_camera:
+            self.state.camera.frame(points.end)
+        if points is not None and requests.reset_camera:
+            self.state.camera.reset(points.end)
         if requests.screenshot:
             self.save_screenshot()
+        if requests.bake:
+            bake_selected(self.state)
         if requests.save_motion and self.state.motion() is not None:
             save_motion(self.state, self.state.motion())
         if requests.answer:

@@ -1,0 +1,48 @@
+"""What the mouse and the IK panel hold between frames: selection, hover, drag and widget fields.
+
+Plain data, no GL and no ImGui; the targets themselves live in
+:class:`viewer.ik_session.IKSession`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class IKControls:
+    """The interaction state of the IK targets and the IK panel.
+
+    Attributes
+    ----------
+    selected_target : int
+        Index of the target the panel and the gizmo act on.
+    hovered : int or None
+        Target under the mouse cursor.
+    dragging : int or None
+        Target being dragged with the mouse.
+    show_gizmo : bool
+        Show the translate gizmo on the selected target.
+    preset : int
+        Index into :data:`viewer.ik_session.PRESETS` shown in the panel's combo.
+    custom : list of int
+        Base and effector bone indices shown in the panel's custom combos.
+    bake_range : list of int
+        First and last frame (0-based, inclusive) to bake.
+    save_path : str
+        Where "Save as AMC" writes; empty for the default name.
+    """
+
+    selected_target: int = 0
+    hovered: int | None = None
+    dragging: int | None = None
+    show_gizmo: bool = True
+    preset: int = 0
+    custom: list[int] = field(default_factory=lambda: [0, 0])
+    bake_range: list[int] = field(default_factory=lambda: [0, 0])
+    save_path: str = ""
+
+    def targets_changed(self, count: int) -> None:
+        """Keep the selection within ``count`` targets and drop any hover or drag."""
+        self.selected_target = min(self.selected_target, max(count - 1, 0))
+        self.hovered = self.dragging = None
