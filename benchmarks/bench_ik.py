@@ -1,7 +1,7 @@
 """Inverse kinematics timings against the course framework's C++ figures and ikpy.
 
 Chain ``lowerback`` -> ``rfingers`` of ``../shared/mocap/skeleton.asf`` (9 bones,
-19 dofs) from ``ik_pose.amc``, seed defaults (pinv, step 0.1, epsilon 1e-3,
+19 dofs) from ``ik_pose.amc``, the course method's defaults (pinv, step 0.1, epsilon 1e-3,
 1000 iterations). Prints the median of several runs of each figure next to
 the reference numbers given in the issue; never asserts on time.
 
@@ -95,7 +95,7 @@ def elementary_rotation(axis: int, angle: float) -> np.ndarray:
 
 
 def numpy_iteration(skeleton, chain, angles, root, target, lower, upper, step):
-    """One seed iteration in plain numpy: FK of the chain, exact Jacobian, SVD pinv, clamp.
+    """One course-method iteration in plain numpy: FK of the chain, exact Jacobian, SVD pinv, clamp.
 
     ``angles`` (B, 3, radians) is updated in place; ``root`` (3,) is the root
     position. Matches one ``solve_ik(..., limits="clamp")`` iteration to 1e-16.
@@ -153,7 +153,7 @@ def main() -> int:
     print(f"{'figure':<84} {'ours':>10} {'C++ -O3':>10} {'ikpy':>10}")
     rows = []
     methods = (
-        ("clamp", 0, "plain clamp, one descent (seed)"),
+        ("clamp", 0, "plain clamp, one descent (course method)"),
         (True, 4, "clamp-and-resolve, restarts (default)"),
     )
     for limits, restarts, label in methods:

@@ -3,12 +3,12 @@
 From ``ik_pose.amc`` of ``../shared/mocap/``, for the chains lowerback->rfingers,
 lclavicle->lhand, rfemur->rfoot and lhumerus->lwrist, targets are the
 effector's end after turning every chain dof by up to ±30 degrees within its
-limits (:func:`kinematics.study.study_targets`, 25 per chain and seed). Every
+limits (:func:`kinematics.study.study_targets`, 25 per chain and random seed). Every
 target is reachable, so every miss is a descent that stuck. Prints, per
 method, the misses, the median iterations and the median time of a solve;
-seed defaults otherwise (step 0.1, epsilon 1e-3, 1000 iterations).
+the course method's defaults otherwise (step 0.1, epsilon 1e-3, 1000 iterations).
 
-Run: ``.venv/bin/python benchmarks/bench_ik_targets.py [--seeds N]``
+Run: ``.venv/bin/python benchmarks/bench_ik_targets.py [--random-seeds N]``
 (``KINEMATICS_SAMPLE_DATA`` overrides the sample folder).
 """
 
@@ -37,7 +37,7 @@ METHODS = {
     "dls, clamp and resolve, restarts": ("dls", True, 4),
     "pinv, clamp and resolve, one descent": ("pinv", True, 0),
     "dls, clamp and resolve, one descent": ("dls", True, 0),
-    "pinv, plain clamp, one descent (seed)": ("pinv", "clamp", 0),
+    "pinv, plain clamp, one descent (course method)": ("pinv", "clamp", 0),
     "dls, plain clamp, one descent": ("dls", "clamp", 0),
     "pinv, plain clamp, restarts": ("pinv", "clamp", 4),
     "dls, plain clamp, restarts": ("dls", "clamp", 4),
@@ -48,7 +48,7 @@ def sample_folder() -> Path:
     return Path(os.environ.get("KINEMATICS_SAMPLE_DATA", ROOT.parent / "shared" / "mocap"))
 
 
-def solve_seed(seed: int) -> dict[str, list[tuple[bool, int, float, str]]]:
+def solve_random_seed(seed: int) -> dict[str, list[tuple[bool, int, float, str]]]:
     """Per method, ``(converged, iterations, seconds, target name)`` of every target of one seed."""
     skeleton = read_asf(sample_folder() / "skeleton.asf")
     posture = read_amc(sample_folder() / "ik_pose.amc", skeleton).posture(0)
@@ -68,22 +68,25 @@ def solve_seed(seed: int) -> dict[str, list[tuple[bool, int, float, str]]]:
                     limits=limits,
                     restarts=restarts,
                 )
-                name = f"seed {seed} {text} #{index}"
+                name = f"random seed {seed} {text} #{index}"
                 outcomes[label].append((result.converged, result.iterations, result.seconds, name))
     return outcomes
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=int, default=80, help="seeds, 100 targets each")
+    parser.add_argument(
+        "--random-seeds", type=int, default=80, help="random seeds, 100 targets each"
+    )
     args = parser.parse_args()
     if not (sample_folder() / "ik_pose.amc").exists():
         print(f"skipped: no sample data in {sample_folder()}")
         return 0
     with Pool(os.cpu_count()) as pool:
-        per_seed = pool.map(solve_seed, range(args.seeds))
-    total = args.seeds * len(CHAINS) * PER_CHAIN
-    print(f"{total} reachable targets ({args.seeds} seeds x {len(CHAINS)} chains x {PER_CHAIN})")
+        per_seed = pool.map(solve_random_seed, range(args.random_seeds))
+    total = args.random_seeds * len(CHAINS) * PER_CHAIN
+    shape = f"{args.random_seeds} random seeds x {len(CHAINS)} chains x {PER_CHAIN}"
+    print(f"{total} reachable targets ({shape})")
     print(f"{'method':<46} {'misses':>7} {'med_it':>7} {'med_ms':>7}")
     for label in METHODS:
         outcomes = [outcome for seed in per_seed for outcome in seed[label]]

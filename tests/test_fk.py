@@ -8,7 +8,7 @@ from kinematics.rotations import euler_to_matrix
 
 
 def reference_pose(skeleton, posture):
-    """Textbook per-bone loop of DESIGN.md's formula, one frame, no compiled code."""
+    """Textbook per-bone loop of the formula in docs/conventions.md, one frame, no compiled code."""
     angles = posture.radians()
     rotation = np.zeros((skeleton.num_bones, 3, 3))
     start = np.zeros((skeleton.num_bones, 3))

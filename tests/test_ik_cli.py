@@ -139,7 +139,7 @@ def test_ik_bad_input_exits_2_with_a_message(sample, tmp_path, capsys, extra, me
 
 
 def test_ik_restarts_leave_a_constrained_local_minimum(sample, tmp_path, capsys):
-    """The correctness target the seed's single descent misses (see test_ik)."""
+    """The correctness target the course method's single descent misses (see test_restarts)."""
     asf, amc = sample
     out = tmp_path / "solved.amc"
     argv = ["ik", str(asf), str(amc), "--chain", "lhumerus:lwrist", "--target", *LOCAL_MINIMUM]

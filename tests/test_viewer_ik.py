@@ -147,7 +147,7 @@ def test_same_inputs_are_not_solved_again(rest_state, monkeypatch):
     target.position = target.position + [0.0, 30.0, 0.0]  # far out of reach
     for _ in range(3):
         update_ik(rest_state)
-    assert len(calls) == 1  # reverted: the next seed is the same, so is the answer
+    assert len(calls) == 1  # reverted: the next start posture is the same, so is the answer
     assert not target.result.converged
     target.position = target.position - [0.0, 29.0, 0.0]
     update_ik(rest_state)

@@ -1,0 +1,99 @@
+"""Solving IK over the frames of a motion (the viewer's bake), and warm starts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinematics import (
+    Chain,
+    IKOptions,
+    forward_kinematics,
+    read_amc,
+    read_asf,
+    solve_frames,
+    solve_ik,
+    warm_start,
+)
+
+
+@pytest.fixture(scope="module")
+def walk(assets):
+    skeleton = read_asf(assets / "skeleton.asf")
+    return skeleton, read_amc(assets / "walk.amc", skeleton)
+
+
+def test_only_the_range_changes_and_every_frame_reaches_the_target(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lclavicle", "lhand")
+    target = forward_kinematics(skeleton, motion.posture(4)).end[chain.effector_index] + [0, 1, 0]
+    result = solve_frames(skeleton, motion, [(chain, target)], 2, 6)
+    assert result.frames.tolist() == [2, 3, 4, 5, 6] and result.converged.all()
+    assert result.failed == 0 and (result.iterations > 0).all()
+    assert (result.errors < IKOptions().epsilon).all()
+    changed = [
+        f for f in range(10) if not np.array_equal(result.motion.angles[f], motion.angles[f])
+    ]
+    assert changed == [2, 3, 4, 5, 6]
+    ends = forward_kinematics(skeleton, result.motion).end[2:7, chain.effector_index]
+    assert (np.linalg.norm(ends - target, axis=1) < IKOptions().epsilon).all()
+    others = np.ones(skeleton.num_bones, dtype=bool)
+    others[chain.bones] = False
+    np.testing.assert_array_equal(result.motion.angles[:, others], motion.angles[:, others])
+
+
+def test_each_frame_starts_from_the_previous_solution(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    target = forward_kinematics(skeleton, motion.posture(0)).end[chain.effector_index] + [0.5, 1, 0]
+    result = solve_frames(skeleton, motion, [(chain, target)], 0, 3)
+    previous = result.motion.posture(0)
+    for frame in range(1, 4):
+        direct = solve_ik(
+            skeleton, warm_start(motion.posture(frame), previous, [chain]), [(chain, target)]
+        )
+        np.testing.assert_array_equal(result.motion.angles[frame], direct.posture.angles)
+        previous = direct.posture
+    np.testing.assert_array_equal(result.solution.angles, result.motion.angles[3])
+
+
+def test_unreached_frames_stay_as_they_were_under_revert_and_change_under_keep(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    far = np.array([0.0, 500.0, 0.0])
+    reverted = solve_frames(skeleton, motion, [(chain, far)], 0, 2, IKOptions(max_iterations=50))
+    assert reverted.failed == 3 and reverted.solution is None
+    np.testing.assert_array_equal(reverted.motion.angles, motion.angles)
+    kept = solve_frames(
+        skeleton, motion, [(chain, far)], 0, 2, IKOptions(max_iterations=50, on_failure="keep")
+    )
+    assert kept.failed == 3
+    assert not np.array_equal(kept.motion.angles[:3], motion.angles[:3])
+
+
+def test_range_is_clamped_and_ordered_and_the_input_untouched(walk):
+    skeleton, motion = walk
+    before = motion.angles.copy()
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    target = forward_kinematics(skeleton, motion.posture(0)).end[chain.effector_index]
+    result = solve_frames(skeleton, motion, [(chain, target)], motion.num_frames + 5, -3)
+    assert result.frames[0] == 0 and result.frames[-1] == motion.num_frames - 1
+    np.testing.assert_array_equal(motion.angles, before)
+
+
+def test_warm_start_takes_only_the_chains_dofs(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    frame, previous = motion.posture(5), motion.posture(0)
+    start = warm_start(frame, previous, [chain])
+    np.testing.assert_array_equal(
+        start.angles[chain.dof_bone, chain.dof_axis],
+        previous.angles[chain.dof_bone, chain.dof_axis],
+    )
+    rest = np.ones(skeleton.num_bones, dtype=bool)
+    rest[chain.bones] = False
+    np.testing.assert_array_equal(start.angles[rest], frame.angles[rest])
+    assert warm_start(frame, None, [chain]).angles.tolist() == frame.angles.tolist()
+    radians = previous.copy()
+    radians.degrees = False
+    assert warm_start(frame, radians, [chain]).angles.tolist() == frame.angles.tolist()
