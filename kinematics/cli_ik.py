@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 
 import numpy as np
 
@@ -133,9 +134,7 @@ def run_study_command(args: argparse.Namespace) -> int:
             steps=args.steps,
             epsilons=args.epsilons,
             max_iterations=args.max_iterations,
-            limits=options.limits,
-            damping=options.damping,
-            restarts=options.restarts,
+            options=options,
         )
         print(
             f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets"
@@ -153,11 +152,12 @@ def run_study_command(args: argparse.Namespace) -> int:
                 chain,
                 targets[0],
                 args.steps,
-                solver=args.solvers[0],
-                epsilon=min(args.epsilons),
-                max_iterations=max(args.max_iterations),
-                limits=options.limits,
-                restarts=options.restarts,
+                replace(
+                    options,
+                    solver=args.solvers[0],
+                    epsilon=min(args.epsilons),
+                    max_iterations=max(args.max_iterations),
+                ),
             )
             step = min(args.steps, key=lambda s: abs(s - 0.1))
             series = iterations_by_epsilon(rows, step, max(args.max_iterations))
@@ -193,19 +193,19 @@ def _words(text: str) -> tuple[str, ...]:
     return tuple(word.strip() for word in text.split(",") if word.strip())
 
 
-def _numbers(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(word) for word in _words(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated numbers, got {text!r}"
-        ) from None
+def _comma_separated(kind, what: str):
+    """An argparse type for ``A,B,C`` lists of ``kind`` values (``what`` names them in errors)."""
+
+    def parse(text: str) -> tuple:
+        try:
+            return tuple(kind(word) for word in _words(text))
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected comma-separated {what}, got {text!r}"
+            ) from None
+
+    return parse
 
 
-def _integers(text: str) -> tuple[int, ...]:
-    try:
-        return tuple(int(word) for word in _words(text))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated integers, got {text!r}"
-        ) from None
+_numbers = _comma_separated(float, "numbers")
+_integers = _comma_separated(int, "integers")

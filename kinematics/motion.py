@@ -11,8 +11,29 @@ from .skeleton import Skeleton
 CMU_FRAME_RATE = 120.0
 
 
+class DofValues:
+    """What postures and motions share: dof arrays ``angles``, ``translation``, ``stretch``.
+
+    For a posture the arrays have shape (B, 3), (B, 3) and (B,); for a motion
+    a leading frame axis F is added.
+    """
+
+    def radians(self) -> np.ndarray:
+        """``angles`` in radians, shape (..., B, 3)."""
+        return np.radians(self.angles) if self.degrees else self.angles
+
+    def copy(self):
+        """A deep copy (of the same class)."""
+        return replace(
+            self,
+            angles=self.angles.copy(),
+            translation=self.translation.copy(),
+            stretch=self.stretch.copy(),
+        )
+
+
 @dataclass(eq=False)
-class Posture:
+class Posture(DofValues):
     """One frame of dof values, bones in the skeleton's order.
 
     Attributes
@@ -43,19 +64,6 @@ class Posture:
         """The root position, shape (3,), file length units."""
         return self.translation[0]
 
-    def radians(self) -> np.ndarray:
-        """``angles`` in radians, shape (B, 3)."""
-        return np.radians(self.angles) if self.degrees else self.angles
-
-    def copy(self) -> Posture:
-        """A deep copy."""
-        return replace(
-            self,
-            angles=self.angles.copy(),
-            translation=self.translation.copy(),
-            stretch=self.stretch.copy(),
-        )
-
     @classmethod
     def rest(cls, skeleton: Skeleton, degrees: bool = True) -> Posture:
         """The rest posture: every dof zero, the root at its rest position."""
@@ -66,7 +74,7 @@ class Posture:
 
 
 @dataclass(eq=False)
-class Motion:
+class Motion(DofValues):
     """A sequence of frames of dof values, bones in the skeleton's order.
 
     Attributes
@@ -110,10 +118,6 @@ class Motion:
         """The root path, shape (F, 3), file length units."""
         return self.translation[:, 0]
 
-    def radians(self) -> np.ndarray:
-        """``angles`` in radians, shape (F, B, 3)."""
-        return np.radians(self.angles) if self.degrees else self.angles
-
     def posture(self, frame: int) -> Posture:
         """Frame ``frame`` (0-based index) as an independent :class:`Posture`."""
         if not -self.num_frames <= frame < self.num_frames:
@@ -134,15 +138,6 @@ class Motion:
         self.angles[frame] = angles
         self.translation[frame] = posture.translation
         self.stretch[frame] = posture.stretch
-
-    def copy(self) -> Motion:
-        """A deep copy."""
-        return replace(
-            self,
-            angles=self.angles.copy(),
-            translation=self.translation.copy(),
-            stretch=self.stretch.copy(),
-        )
 
     @classmethod
     def from_postures(cls, postures, frame_rate: float = CMU_FRAME_RATE) -> Motion:

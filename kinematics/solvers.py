@@ -277,6 +277,16 @@ def jacobian_update(solver, jacobian, free, displacement, damping, out) -> None:
 
 
 @numba.njit(cache=True)
+def _offset(points, t, pivots, k):
+    """``points[t] - pivots[k]`` as three floats."""
+    return (
+        points[t, 0] - pivots[k, 0],
+        points[t, 1] - pivots[k, 1],
+        points[t, 2] - pivots[k, 2],
+    )
+
+
+@numba.njit(cache=True)
 def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, upper, step) -> None:
     """One sweep of cyclic coordinate descent over all dofs, in place.
 
@@ -312,16 +322,8 @@ def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, u
         for t in range(points.shape[0]):
             if not reach[t, k]:
                 continue
-            ux, uy, uz = (
-                points[t, 0] - pivots[k, 0],
-                points[t, 1] - pivots[k, 1],
-                points[t, 2] - pivots[k, 2],
-            )
-            wx, wy, wz = (
-                targets[t, 0] - pivots[k, 0],
-                targets[t, 1] - pivots[k, 1],
-                targets[t, 2] - pivots[k, 2],
-            )
+            ux, uy, uz = _offset(points, t, pivots, k)
+            wx, wy, wz = _offset(targets, t, pivots, k)
             sine += ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
             cosine += (
                 ux * wx
@@ -338,11 +340,7 @@ def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, u
         for t in range(points.shape[0]):
             if not reach[t, k]:
                 continue
-            ux, uy, uz = (
-                points[t, 0] - pivots[k, 0],
-                points[t, 1] - pivots[k, 1],
-                points[t, 2] - pivots[k, 2],
-            )
+            ux, uy, uz = _offset(points, t, pivots, k)
             along = (ax * ux + ay * uy + az * uz) * (1.0 - c)
             points[t, 0] = pivots[k, 0] + ux * c + (ay * uz - az * uy) * s + ax * along
             points[t, 1] = pivots[k, 1] + uy * c + (az * ux - ax * uz) * s + ay * along

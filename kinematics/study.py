@@ -10,7 +10,7 @@ final error and time.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -124,9 +124,7 @@ def run_study(
     steps=(0.05, 0.1, 0.2, 0.5, 1.0),
     epsilons=(1e-2, 1e-3, 1e-4),
     max_iterations=(100, 1000),
-    limits: bool | str = IKOptions.limits,
-    damping: float = IKOptions.damping,
-    restarts: int = IKOptions.restarts,
+    options: IKOptions | None = None,
 ) -> list[StudyRow]:
     """Solve every target at every grid point and summarise.
 
@@ -138,8 +136,9 @@ def run_study(
     is_reachable : ndarray of bool, shape (N,)
     solvers, steps, epsilons, max_iterations : sequences
         The grid (their Cartesian product).
-    limits, damping, restarts
-        Passed to :func:`kinematics.solve_ik`.
+    options : IKOptions, optional
+        The rest of the solver's options (limits, damping, restarts, ...);
+        the defaults if omitted.
 
     Returns
     -------
@@ -147,20 +146,11 @@ def run_study(
         One per grid point, in grid order.
     """
     rows = []
+    base = options or IKOptions()
     for solver, step, epsilon, limit in itertools.product(solvers, steps, epsilons, max_iterations):
+        point = replace(base, solver=solver, step=step, epsilon=epsilon, max_iterations=limit)
         results = [
-            solve_ik(
-                skeleton,
-                posture,
-                [(chain, target)],
-                solver=solver,
-                step=step,
-                epsilon=epsilon,
-                max_iterations=limit,
-                limits=limits,
-                damping=damping,
-                restarts=restarts,
-            )
+            solve_ik(skeleton, posture, [(chain, target)], **point.arguments())
             for target in targets
         ]
         converged = np.array([r.converged for r in results])
@@ -207,24 +197,15 @@ def error_curves(
     chain: Chain,
     target: np.ndarray,
     steps,
-    solver: str = IKOptions.solver,
-    epsilon: float = 1e-4,
-    max_iterations: int = IKOptions.max_iterations,
-    limits: bool | str = IKOptions.limits,
-    restarts: int = IKOptions.restarts,
+    options: IKOptions,
 ) -> dict[float, np.ndarray]:
-    """Error history (length units, shape (iterations + 1,)) of one target for each step."""
+    """Error history (length units, shape (iterations + 1,)) of one target for each step.
+
+    ``options`` gives everything but the step.
+    """
     return {
         float(step): solve_ik(
-            skeleton,
-            posture,
-            [(chain, target)],
-            solver=solver,
-            step=step,
-            epsilon=epsilon,
-            max_iterations=max_iterations,
-            limits=limits,
-            restarts=restarts,
+            skeleton, posture, [(chain, target)], **replace(options, step=step).arguments()
         ).errors
         for step in steps
     }

@@ -17,34 +17,35 @@ from kinematics.jacobian import chain_jacobian
 # --- Jacobian -----------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("base, effector", SYNTHETIC_CHAINS)
-def test_jacobian_matches_finite_differences_synthetic(synthetic, base, effector):
-    skeleton, posture = synthetic
-    chain = Chain(skeleton, base, effector)
-    rng = np.random.default_rng(7)
+def check_against_finite_differences(skeleton, posture, chain, seed, spread, atol):
+    """Five random postures, dofs turned up to ``spread`` degrees: exact = finite differences."""
+    rng = np.random.default_rng(seed)
     for _ in range(5):
         moved = posture.copy()
-        moved.angles = moved.angles + rng.uniform(-90, 90, moved.angles.shape) * skeleton.dof_mask
+        moved.angles = moved.angles + rng.uniform(-spread, spread, moved.angles.shape) * (
+            skeleton.dof_mask
+        )
         exact = chain_jacobian(skeleton, moved, chain)
         assert exact.shape == (3, chain.num_dofs)
         np.testing.assert_allclose(
-            exact, finite_difference_jacobian(skeleton, moved, chain), atol=1e-7
+            exact, finite_difference_jacobian(skeleton, moved, chain), atol=atol
         )
+
+
+@pytest.mark.parametrize("base, effector", SYNTHETIC_CHAINS)
+def test_jacobian_matches_finite_differences_synthetic(synthetic, base, effector):
+    skeleton, posture = synthetic
+    check_against_finite_differences(
+        skeleton, posture, Chain(skeleton, base, effector), 7, 90, 1e-7
+    )
 
 
 @pytest.mark.parametrize("base, effector", SAMPLE_CHAINS + [("root", "lfoot")])
 def test_jacobian_matches_finite_differences_sample(sample, base, effector):
     skeleton, posture = sample
-    chain = Chain(skeleton, base, effector)
-    rng = np.random.default_rng(11)
-    for _ in range(5):
-        moved = posture.copy()
-        moved.angles = moved.angles + rng.uniform(-60, 60, moved.angles.shape) * skeleton.dof_mask
-        np.testing.assert_allclose(
-            chain_jacobian(skeleton, moved, chain),
-            finite_difference_jacobian(skeleton, moved, chain),
-            atol=1e-6,
-        )
+    check_against_finite_differences(
+        skeleton, posture, Chain(skeleton, base, effector), 11, 60, 1e-6
+    )
 
 
 def test_jacobian_radians_posture_matches_degrees(synthetic):
