@@ -9,11 +9,8 @@ with 3x3 numpy products. Figures are medians of several runs on this machine.
 
 from __future__ import annotations
 
-import os
-import statistics
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -21,21 +18,18 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from timing import SAMPLE_DATA, median_seconds  # noqa: E402
+
 from kinematics import forward_kinematics, read_amc, read_asf  # noqa: E402
 
-DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", ROOT.parent / "shared" / "mocap"))
+DATA = SAMPLE_DATA
 CPP_FK_ALL_FRAMES_MS = 5.0  # the C++/Eigen course framework, frame by frame, as given in issue 2
 AMCPARSER_READ_MS = 136.0  # AMCParser on the reference machine, as given in issue 2
 
 
 def median_ms(function, runs: int) -> float:
     """Median wall time of ``function()`` over ``runs`` runs, in milliseconds."""
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+    return 1e3 * median_seconds(function, runs)
 
 
 def plain_read_amc(path: Path) -> list[dict[str, list[float]]]:

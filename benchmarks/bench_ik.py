@@ -18,13 +18,14 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from timing import SAMPLE_DATA, median_seconds  # noqa: E402
 
 from kinematics import forward_kinematics, read_amc, read_asf  # noqa: E402
 from kinematics.chain import Chain  # noqa: E402
@@ -53,20 +54,6 @@ before = time.perf_counter()
 solve_ik(skeleton, posture, [(chain, np.array({target!r}))])
 print(imported - started, time.perf_counter() - before)
 """
-
-
-def sample_folder() -> Path:
-    return Path(os.environ.get("KINEMATICS_SAMPLE_DATA", ROOT.parent / "shared" / "mocap"))
-
-
-def median_seconds(function, repeats: int) -> float:
-    """Median wall-clock seconds of ``function()`` over ``repeats`` runs."""
-    times = []
-    for _ in range(repeats):
-        started = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
 
 
 def first_call(
@@ -129,7 +116,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=15, help="runs per figure (median)")
     repeats = parser.parse_args().repeats
-    folder = sample_folder()
+    folder = SAMPLE_DATA
     asf, amc = folder / "skeleton.asf", folder / "ik_pose.amc"
     if not asf.is_file() or not amc.is_file():
         print(f"sample data not found in {folder}; set KINEMATICS_SAMPLE_DATA", file=sys.stderr)

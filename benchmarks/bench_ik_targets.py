@@ -24,6 +24,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from timing import SAMPLE_DATA  # noqa: E402
+
 from kinematics import read_amc, read_asf  # noqa: E402
 from kinematics.chain import Chain  # noqa: E402
 from kinematics.ik import solve_ik  # noqa: E402
@@ -44,14 +46,10 @@ METHODS = {
 }
 
 
-def sample_folder() -> Path:
-    return Path(os.environ.get("KINEMATICS_SAMPLE_DATA", ROOT.parent / "shared" / "mocap"))
-
-
 def solve_random_seed(seed: int) -> dict[str, list[tuple[bool, int, float, str]]]:
     """Per method, ``(converged, iterations, seconds, target name)`` of every target of one seed."""
-    skeleton = read_asf(sample_folder() / "skeleton.asf")
-    posture = read_amc(sample_folder() / "ik_pose.amc", skeleton).posture(0)
+    skeleton = read_asf(SAMPLE_DATA / "skeleton.asf")
+    posture = read_amc(SAMPLE_DATA / "ik_pose.amc", skeleton).posture(0)
     outcomes: dict[str, list] = {label: [] for label in METHODS}
     for number, text in enumerate(CHAINS):
         chain = Chain.parse(skeleton, text)
@@ -79,8 +77,8 @@ def main() -> int:
         "--random-seeds", type=int, default=80, help="random seeds, 100 targets each"
     )
     args = parser.parse_args()
-    if not (sample_folder() / "ik_pose.amc").exists():
-        print(f"skipped: no sample data in {sample_folder()}")
+    if not (SAMPLE_DATA / "ik_pose.amc").exists():
+        print(f"skipped: no sample data in {SAMPLE_DATA}")
         return 0
     with Pool(os.cpu_count()) as pool:
         per_seed = pool.map(solve_random_seed, range(args.random_seeds))

@@ -163,11 +163,18 @@ def least_squares_update(jacobian, free, displacement, damping, out) -> None:
             projection += basis[j, i] * displacement[j]
         for j in range(m):
             weights[j] += basis[j, i] * projection / squared
+    transpose_times(jacobian, free, weights, out)
+
+
+@numba.njit(cache=True)
+def transpose_times(jacobian, free, vector, out) -> None:
+    """``out = J^T vector`` over the free columns, 0 for the others; ``out`` shape (D,)."""
+    m, n = jacobian.shape
     for j in range(n):
         value = 0.0
         if free[j]:
             for i in range(m):
-                value += jacobian[i, j] * weights[i]
+                value += jacobian[i, j] * vector[i]
         out[j] = value
 
 
@@ -179,12 +186,7 @@ def transpose_update(jacobian, free, displacement, out) -> None:
     closest multiple of the J J^T d direction to d; 0 when J J^T d is zero.
     """
     m, n = jacobian.shape
-    for j in range(n):
-        value = 0.0
-        if free[j]:
-            for i in range(m):
-                value += jacobian[i, j] * displacement[i]
-        out[j] = value
+    transpose_times(jacobian, free, displacement, out)
     moved = np.zeros(m)
     for i in range(m):
         for j in range(n):
