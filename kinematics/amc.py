@@ -9,22 +9,32 @@ Reading takes a fast path for the regular layout every capture tool writes
 (the same bones in the same order in every frame): a compiled scanner reads
 all frames in one pass. Anything irregular (bones in varying order, comments
 between frames, or any error) goes to a careful line-by-line reader, which
-also produces the located error messages.
+also produces the located error messages. The fast path only ever accepts a
+subset of what the careful reader accepts, with the same result.
+
+The header ends at the first line that is neither blank, a comment nor a
+``:`` keyword; that line must be a frame number, and every line after it is
+part of a frame (a bone line or the next frame number), never skipped. Frame
+numbers are ASCII digits, consecutive, at most :data:`MAX_FRAME_NUMBER` (they
+fit in int64). Encoding, line, token and number rules are those of
+:mod:`kinematics.textfile`.
 """
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import numpy as np
 
 from .amc_scan import POWERS_OF_TEN, scan_frames
 from .atomic import atomic_write_text
-from .errors import FormatError
+from .errors import FormatError, shown
 from .motion import CMU_FRAME_RATE, Motion, Posture
 from .skeleton import ROTATION_DOFS, TRANSLATION_DOFS, Skeleton
-from .textfile import parse_float, read_text
+from .textfile import MAX_MAGNITUDE, line_tokens, lines, name_problem, parse_float, read_text
+
+MAX_FRAME_NUMBER = 2**63 - 1
+"""Largest frame number a file may hold (int64, as ``Motion.first_frame`` is used)."""
 
 
 def read_amc(path: str | Path, skeleton: Skeleton, frame_rate: float = CMU_FRAME_RATE) -> Motion:
@@ -52,13 +62,11 @@ def read_amc(path: str | Path, skeleton: Skeleton, frame_rate: float = CMU_FRAME
     if not frame_rate > 0:
         raise ValueError(f"frame_rate must be positive, got {frame_rate}")
     text = read_text(path)
-    first_number = _FRAME_LINE.search(text)
-    body_offset = first_number.start() if first_number else len(text)
-    degrees, body_start = _read_header(path, text[:body_offset].split("\n"), bool(first_number))
+    degrees, body_start, body_offset = _read_header(path, text)
     layout = _Layout(skeleton)
     found = _fast_values(text[body_offset:], layout)
     if found is None:
-        found = _careful_values(path, text.split("\n"), body_start, layout)
+        found = _careful_values(path, lines(text), body_start, layout)
     first_frame, values = found
     return layout.motion(values, degrees, frame_rate, first_frame)
 
@@ -80,7 +88,10 @@ def write_amc(path: str | Path, motion: Motion | Posture, skeleton: Skeleton | N
     Raises
     ------
     ValueError
-        If neither ``skeleton`` nor ``motion.skeleton`` is given.
+        If neither ``skeleton`` nor ``motion.skeleton`` is given, or if the file
+        would not read back: a bone name an AMC line cannot carry, a value that
+        is not finite or exceeds ``MAX_MAGNITUDE``, or frame numbers outside
+        0 ... ``MAX_FRAME_NUMBER``.
     """
     skeleton = skeleton if skeleton is not None else motion.skeleton
     if skeleton is None:
@@ -88,7 +99,16 @@ def write_amc(path: str | Path, motion: Motion | Posture, skeleton: Skeleton | N
     if isinstance(motion, Posture):
         motion = Motion.from_postures([motion])
     layout = _Layout(skeleton)
+    for name in layout.names:
+        problem = name_problem(name)
+        if problem:
+            raise ValueError(f"bone name {shown(name)} {problem}: AMC cannot carry it")
+    last = motion.first_frame + motion.num_frames - 1
+    if not 0 <= motion.first_frame <= last <= MAX_FRAME_NUMBER:
+        raise ValueError(f"frame numbers {motion.first_frame}..{last} outside 0..2**63-1")
     table = layout.table(motion)
+    if not np.all(np.abs(table) <= MAX_MAGNITUDE):
+        raise ValueError(f"values must be finite and at most {MAX_MAGNITUDE:g} in magnitude")
     unit = ":DEGREES" if motion.degrees else ":RADIANS"
     out = [f"# written by kinematics for skeleton {skeleton.name}", ":FULLY-SPECIFIED", unit]
     for frame in range(motion.num_frames):
@@ -97,10 +117,6 @@ def write_amc(path: str | Path, motion: Motion | Posture, skeleton: Skeleton | N
         for name, columns in zip(layout.names, layout.columns, strict=True):
             out.append(" ".join([name, *map(repr, row[columns].tolist())]))
     atomic_write_text(path, "\n".join(out) + "\n")
-
-
-# A line holding only a frame number: where the header ends.
-_FRAME_LINE = re.compile(r"^[ \t]*\d+[ \t]*\r?$", re.MULTILINE)
 
 
 class _Layout:
@@ -166,34 +182,48 @@ class _Layout:
         return table
 
 
-def _read_header(path, lines: list[str], has_frames: bool) -> tuple[bool, int]:
-    """The angle unit and the index of the first frame-number line.
+def _read_header(path, text: str) -> tuple[bool, int, int]:
+    """The angle unit, and the line index and text offset of the first frame line.
 
-    ``lines`` is the text before the first line holding only a frame number,
-    split at LF, so its last (empty) item stands for that line.
+    Walks the lines from the top without splitting the whole text: the header
+    is blank lines, comments and keywords; the first other line must hold a
+    frame number alone.
     """
     degrees = True
-    for index, line in enumerate(lines):
-        text = line.split("#", 1)[0].strip()
-        if not text:
-            continue
-        if text.startswith(":"):
-            keyword = text.split()[0].upper()
-            if keyword == ":RADIANS":
-                degrees = False
-            elif keyword == ":DEGREES":
-                degrees = True
+    offset, index = 0, 0
+    while offset < len(text):
+        end = text.find("\n", offset)
+        end = len(text) if end < 0 else end
+        words = line_tokens(text[offset:end])
+        if words and words[0].startswith(":"):
+            keyword = words[0].upper()
+            if keyword in (":RADIANS", ":DEGREES"):
+                degrees = keyword == ":DEGREES"
             elif keyword != ":FULLY-SPECIFIED":
+                raise FormatError(path, index + 1, f"unknown AMC header keyword {shown(words[0])}")
+        elif words:
+            if not _is_frame_line(words):
                 raise FormatError(
-                    path, index + 1, f"unknown AMC header keyword {text.split()[0]!r}"
+                    path, index + 1, f"expected a frame number, got {shown(' '.join(words))}"
                 )
-            continue
-        if not text.isdigit():
-            raise FormatError(path, index + 1, f"expected a frame number, got {text.split()[0]!r}")
-        return degrees, index
-    if not has_frames:
-        raise FormatError(path, None, "file has no frames")
-    return degrees, len(lines) - 1
+            return degrees, index, offset
+        offset, index = end + 1, index + 1
+    raise FormatError(path, None, "file has no frames")
+
+
+def _is_frame_line(words: list[str]) -> bool:
+    """Whether a line's tokens are a frame number alone (ASCII digits only)."""
+    return len(words) == 1 and words[0].isascii() and words[0].isdigit()
+
+
+def _frame_number(path, line: int, token: str) -> int:
+    """The value of a frame-number token of ASCII digits; FormatError beyond int64."""
+    digits = token.lstrip("0") or "0"
+    if len(digits) > len(str(MAX_FRAME_NUMBER)) or int(digits) > MAX_FRAME_NUMBER:
+        raise FormatError(
+            path, line, f"frame number {shown(token)} exceeds {MAX_FRAME_NUMBER} (int64)"
+        )
+    return int(digits)
 
 
 def _fast_values(body: str, layout: _Layout) -> tuple[int, np.ndarray] | None:
@@ -235,82 +265,74 @@ def _fast_values(body: str, layout: _Layout) -> tuple[int, np.ndarray] | None:
     for begin, stop, index in fallback[:pending].tolist():
         flat[index] = float(data[begin:stop].tobytes())
     values = values[:frames]
-    return (int(numbers[0]), values) if np.isfinite(values).all() else None
+    return (int(numbers[0]), values) if np.all(np.abs(values) <= MAX_MAGNITUDE) else None
 
 
 def _careful_values(path, lines: list[str], start: int, layout: _Layout) -> tuple[int, np.ndarray]:
-    """Parse line by line, raising a located FormatError at the first problem."""
+    """Parse line by line from the first frame line, raising a located FormatError."""
     rows: list[np.ndarray] = []
     seen: list[set[str]] = []
-    first_frame = None
-    row = None
-    frame_line = 0
+    frame_lines: list[int] = []
+    first_frame = 0
     for index in range(start, len(lines)):
         number = index + 1
-        tokens = lines[index].split("#", 1)[0].split()
-        if not tokens:
+        words = line_tokens(lines[index])
+        if not words:
             continue
-        head = tokens[0]
-        if head.isdigit() and len(tokens) == 1:
-            frame = int(head)
-            expected = frame if first_frame is None else first_frame + len(rows)
+        head = words[0]
+        if _is_frame_line(words):
+            frame = _frame_number(path, number, head)
+            expected = first_frame + len(rows) if rows else frame
             if frame != expected:
                 raise FormatError(
                     path, number, f"frame number {frame} out of sequence (expected {expected})"
                 )
-            first_frame = frame if first_frame is None else first_frame
+            first_frame = first_frame if rows else frame
             row = np.full(layout.width, np.nan)
             rows.append(row)
             seen.append(set())
-            frame_line = number
+            frame_lines.append(number)
             continue
         if head.startswith(":"):
-            raise FormatError(path, number, f"header keyword {head!r} after the first frame")
+            raise FormatError(path, number, f"header keyword {shown(head)} after the first frame")
         if head not in layout.count:
             if head in layout.skeleton.bone_names:
                 raise FormatError(
-                    path, number, f"bone {head!r} has no dofs in the skeleton but has values here"
+                    path,
+                    number,
+                    f"bone {shown(head)} has no dofs in the skeleton but has values here",
                 )
             if head[0].isdigit() or head[0] in "+-.":
                 raise FormatError(
                     path,
                     number,
-                    f"expected a bone name or a frame number, got {lines[index].strip()!r}",
+                    f"expected a bone name or a frame number, got {shown(' '.join(words))}",
                 )
-            raise FormatError(path, number, f"unknown bone {head!r}")
+            raise FormatError(path, number, f"unknown bone {shown(head)}")
         if head in seen[-1]:
             raise FormatError(
-                path, number, f"bone {head!r} appears twice in frame starting at line {frame_line}"
+                path,
+                number,
+                f"bone {shown(head)} appears twice in frame starting at line {frame_lines[-1]}",
             )
         count = layout.count[head]
-        if len(tokens) - 1 != count:
+        if len(words) - 1 != count:
             raise FormatError(
-                path, number, f"bone {head!r} needs {count} values, got {len(tokens) - 1}"
+                path, number, f"bone {shown(head)} needs {count} values, got {len(words) - 1}"
             )
         offset = layout.offset[head]
-        for k, token in enumerate(tokens[1:]):
-            row[offset + k] = parse_float(token, path, number, f"dof {k + 1} of bone {head!r}")
+        for k, token in enumerate(words[1:]):
+            row[offset + k] = parse_float(token, path, number, f"dof {k + 1} of bone {shown(head)}")
         seen[-1].add(head)
     values = np.array(rows).reshape(len(rows), layout.width)
     present = [name for name in layout.names if any(name in s for s in seen)]
     for frame, names in enumerate(seen):
         missing = [name for name in present if name not in names]
         if missing:
-            line = _frame_line(lines, start, frame)
             raise FormatError(
-                path, line, f"frame {first_frame + frame} has no values for bone {missing[0]!r}"
+                path,
+                frame_lines[frame],
+                f"frame {first_frame + frame} has no values for bone {shown(missing[0])}",
             )
     values[np.isnan(values)] = 0.0
     return first_frame, values
-
-
-def _frame_line(lines: list[str], start: int, frame: int) -> int:
-    """Line number of the ``frame``-th frame-number line (0-based frame)."""
-    found = -1
-    for index in range(start, len(lines)):
-        text = lines[index].split("#", 1)[0].split()
-        if len(text) == 1 and text[0].isdigit():
-            found += 1
-            if found == frame:
-                return index + 1
-    return start + 1

@@ -1,9 +1,12 @@
-"""Reading and writing Acclaim skeleton (ASF 1.10) files.
+"""Reading Acclaim skeleton (ASF 1.10) files.
 
 The format is described in "Acclaim ASF/AMC" (Acclaim Entertainment, 1994) and
 as used by the CMU Graphics Lab Motion Capture Database: sections ``:version``,
 ``:name``, ``:units``, ``:documentation``, ``:root``, ``:bonedata`` and
-``:hierarchy`` in any order, ``#`` comments anywhere.
+``:hierarchy`` in any order, ``#`` comments anywhere. Encoding, line, token and
+number rules are those of :mod:`kinematics.textfile`; bone names are single
+tokens an AMC file can carry (:func:`kinematics.textfile.name_problem`).
+There is no ASF writer: skeletons are read, motions written (:mod:`kinematics.amc`).
 """
 
 from __future__ import annotations
@@ -15,10 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FormatError
+from .errors import FormatError, cut, shown
 from .rotations import euler_to_matrix, order_from_letters
 from .skeleton import ALL_DOFS, ROTATION_DOFS, Skeleton
-from .textfile import parse_float, read_text
+from .textfile import line_tokens, lines, name_problem, parse_float, read_text
 
 _LIMIT = re.compile(r"\(\s*([^\s()]+)\s+([^\s()]+)\s*\)")
 _SECTIONS = (
@@ -69,11 +72,8 @@ def read_asf(path: str | Path) -> Skeleton:
 class _AsfReader:
     def __init__(self, path: str | Path):
         self.path = path
-        self.lines = [
-            (number, line.split("#", 1)[0].split())
-            for number, line in enumerate(read_text(path).splitlines(), start=1)
-        ]
-        self.lines = [(n, tokens) for n, tokens in self.lines if tokens]
+        numbered = ((n, line_tokens(line)) for n, line in enumerate(lines(read_text(path)), 1))
+        self.lines = [(n, words) for n, words in numbered if words]
         self.position = 0
 
     def error(self, line: int | None, message: str) -> FormatError:
@@ -101,7 +101,7 @@ class _AsfReader:
             keyword = tokens[0]
             if not keyword.startswith(":") or keyword[1:].lower() not in _SECTIONS:
                 raise self.error(
-                    number, f"expected a section keyword such as ':bonedata', got {keyword!r}"
+                    number, f"expected a section keyword such as ':bonedata', got {shown(keyword)}"
                 )
             section = keyword[1:].lower()
             if section in seen:
@@ -134,23 +134,23 @@ class _AsfReader:
             key = tokens[0].lower()
             if len(tokens) != 2:
                 raise self.error(
-                    number, f"units line needs a name and a value, got {' '.join(tokens)!r}"
+                    number, f"units line needs a name and a value, got {shown(' '.join(tokens))}"
                 )
             if key == "angle":
                 unit = tokens[1].lower()
                 if unit not in ("deg", "rad"):
                     raise self.error(
-                        number, f"angle unit must be 'deg' or 'rad', got {tokens[1]!r}"
+                        number, f"angle unit must be 'deg' or 'rad', got {shown(tokens[1])}"
                     )
                 self.units["angle"] = unit
             elif key in ("mass", "length"):
                 value = self.number(tokens[1], number, f"{key} unit")
                 if value <= 0:
-                    raise self.error(number, f"{key} unit must be positive, got {tokens[1]!r}")
+                    raise self.error(number, f"{key} unit must be positive, got {shown(tokens[1])}")
                 self.units[key] = value
             else:
                 raise self.error(
-                    number, f"unknown unit {tokens[0]!r} (expected mass, length or angle)"
+                    number, f"unknown unit {shown(tokens[0])} (expected mass, length or angle)"
                 )
 
     def read_root(self, line: int, body) -> None:
@@ -169,7 +169,8 @@ class _AsfReader:
                 if bad or len(set(dofs)) != len(dofs):
                     raise self.error(
                         number,
-                        f"root order must list distinct TX TY TZ RX RY RZ, got {values}",
+                        "root order must list distinct TX TY TZ RX RY RZ, "
+                        f"got {shown(' '.join(values))}",
                     )
                 root["order"] = dofs
             elif key == "axis":
@@ -179,7 +180,7 @@ class _AsfReader:
             elif key in ("position", "orientation"):
                 root[key] = self.numbers(values, 3, number, f"root {key}")
             else:
-                raise self.error(number, f"unknown root keyword {tokens[0]!r}")
+                raise self.error(number, f"unknown root keyword {shown(tokens[0])}")
         if root["order"] is None:
             raise self.error(line, "root has no 'order' line")
         self.root = root
@@ -187,8 +188,10 @@ class _AsfReader:
     def axis_order(self, token: str, line: int) -> tuple[int, int, int]:
         try:
             return order_from_letters(token)
-        except ValueError as error:
-            raise self.error(line, str(error)) from None
+        except ValueError:
+            raise self.error(
+                line, f"axis order must be a permutation of XYZ, got {shown(token)}"
+            ) from None
 
     def read_bonedata(self, line: int, body) -> None:
         bone: _Bone | None = None
@@ -204,7 +207,9 @@ class _AsfReader:
                 bone, in_limits = _Bone(number), False
                 continue
             if bone is None:
-                raise self.error(number, f"expected 'begin' of a bone block, got {tokens[0]!r}")
+                raise self.error(
+                    number, f"expected 'begin' of a bone block, got {shown(tokens[0])}"
+                )
             if key == "end":
                 self.finish_bone(bone, number)
                 bone = None
@@ -219,13 +224,18 @@ class _AsfReader:
             if key == "name":
                 if len(values) != 1:
                     raise self.error(number, "bone name must be one word")
+                problem = name_problem(values[0])
+                if problem:
+                    raise self.error(number, f"bone name {shown(values[0])} {problem}")
                 bone.name = values[0]
             elif key == "direction":
                 bone.direction = self.numbers(values, 3, number, "bone direction")
             elif key == "length":
                 bone.length = self.numbers(values, 1, number, "bone length")[0]
                 if bone.length < 0:
-                    raise self.error(number, f"bone length must not be negative, got {values[0]}")
+                    raise self.error(
+                        number, f"bone length must not be negative, got {shown(values[0])}"
+                    )
             elif key == "axis":
                 if len(values) != 4:
                     raise self.error(
@@ -238,7 +248,7 @@ class _AsfReader:
                 bad = [v for v in dofs if v not in ALL_DOFS]
                 if bad:
                     raise self.error(
-                        number, f"unknown dof {bad[0]!r} (expected rx ry rz tx ty tz l)"
+                        number, f"unknown dof {shown(bad[0])} (expected rx ry rz tx ty tz l)"
                     )
                 if len(set(dofs)) != len(dofs) or not dofs:
                     raise self.error(number, "dof line must list distinct dofs")
@@ -249,28 +259,24 @@ class _AsfReader:
             elif key in ("bodymass", "cofmass"):
                 self.numbers(values, 1, number, key)
             else:
-                raise self.error(number, f"unknown bone keyword {tokens[0]!r}")
+                raise self.error(number, f"unknown bone keyword {shown(tokens[0])}")
         if bone is not None:
             raise self.error(bone.line, "bone block is not closed with 'end' (file truncated?)")
 
     def add_limits(self, bone: _Bone, text: str, line: int) -> None:
         pairs = _LIMIT.findall(text)
         if not pairs or _LIMIT.sub("", text).strip():
-            raise self.error(line, f"limits must be written as '(lo hi)' pairs, got {text!r}")
+            raise self.error(line, f"limits must be written as '(lo hi)' pairs, got {shown(text)}")
         for low, high in pairs:
             limit = (self.limit(low, line), self.limit(high, line))
             if limit[0] > limit[1]:
-                raise self.error(line, f"limit lower bound {low} exceeds upper bound {high}")
+                raise self.error(
+                    line, f"limit lower bound {shown(low)} exceeds upper bound {shown(high)}"
+                )
             bone.limits.append(limit)
 
     def limit(self, token: str, line: int) -> float:
-        try:
-            value = float(token)
-        except ValueError:
-            raise self.error(line, f"expected a number or inf in limits, got {token!r}") from None
-        if math.isnan(value):
-            raise self.error(line, "limit is NaN")
-        return value
+        return parse_float(token, self.path, line, "limit (a number or inf)", infinite=True)
 
     def finish_bone(self, bone: _Bone, line: int) -> None:
         for what in ("name", "direction", "length"):
@@ -279,10 +285,10 @@ class _AsfReader:
         if bone.limits and len(bone.limits) != len(bone.dofs):
             raise self.error(
                 bone.limits_line,
-                f"bone {bone.name} has {len(bone.dofs)} dofs but {len(bone.limits)} limits",
+                f"bone {shown(bone.name)} has {len(bone.dofs)} dofs but {len(bone.limits)} limits",
             )
         if bone.name == "root" or any(b.name == bone.name for b in self.bones):
-            raise self.error(bone.line, f"bone name {bone.name!r} is defined twice")
+            raise self.error(bone.line, f"bone name {shown(bone.name)} is defined twice")
         self.bones.append(bone)
 
     def read_hierarchy(self, line: int, body) -> None:
@@ -300,17 +306,19 @@ class _AsfReader:
         for number, tokens in self.hierarchy:
             parent, kids = tokens[0], tokens[1:]
             if parent != "root" and parent not in by_name:
-                raise self.error(number, f"unknown bone {parent!r} in hierarchy")
+                raise self.error(number, f"unknown bone {shown(parent)} in hierarchy")
             if not kids:
-                raise self.error(number, f"hierarchy line for {parent!r} lists no children")
+                raise self.error(number, f"hierarchy line for {shown(parent)} lists no children")
             for kid in kids:
                 if kid == "root":
                     raise self.error(number, "root cannot be the child of another bone")
                 if kid not in by_name:
-                    raise self.error(number, f"unknown bone {kid!r} in hierarchy")
+                    raise self.error(number, f"unknown bone {shown(kid)} in hierarchy")
                 if kid in parent_of:
                     raise self.error(
-                        number, f"bone {kid!r} has two parents ({parent_of[kid]!r} and {parent!r})"
+                        number,
+                        f"bone {shown(kid)} has two parents "
+                        f"({shown(parent_of[kid])} and {shown(parent)})",
                     )
                 parent_of[kid], edge_line[kid] = parent, number
                 children.setdefault(parent, []).append(kid)
@@ -332,11 +340,12 @@ class _AsfReader:
         while seen[-1] in parent_of:
             above = parent_of[seen[-1]]
             if above in seen:
-                cycle = " -> ".join(seen[seen.index(above) :] + [above])
-                return self.error(edge_line[seen[-1]], f"hierarchy has a cycle: {cycle}")
+                cycle = " -> ".join(cut(name) for name in seen[seen.index(above) :] + [above])
+                message = f"hierarchy has a cycle: {cut(cycle, 200)}"
+                return self.error(edge_line[seen[-1]], message)
             seen.append(above)
         return self.error(
-            bone.line, f"bone {seen[-1]!r} is not connected to the root in the hierarchy"
+            bone.line, f"bone {shown(seen[-1])} is not connected to the root in the hierarchy"
         )
 
     def arrays(self, order, parent_of, by_name) -> Skeleton:
@@ -359,12 +368,14 @@ class _AsfReader:
         for i, name in enumerate(order[1:], start=1):
             bone = by_name[name]
             vector = np.array(bone.direction)
-            norm = np.linalg.norm(vector)
-            if norm == 0 and bone.length > 0:
+            largest = np.abs(vector).max()
+            if largest == 0 and bone.length > 0:
                 raise self.error(
-                    bone.line, f"bone {name!r} has zero direction but length {bone.length}"
+                    bone.line, f"bone {shown(name)} has zero direction but length {bone.length}"
                 )
-            direction[i] = vector / norm if norm > 0 else vector
+            if 0 < largest < 1e-100:
+                vector = vector / largest  # scaled up first, so the norm does not underflow
+            direction[i] = vector / np.linalg.norm(vector) if largest > 0 else vector
             length[i] = bone.length
             axis_angles[i] = np.array(bone.axis) * scale
             axis_order[i] = bone.axis_order

@@ -1,8 +1,25 @@
-"""The one error type every reader raises for bad input."""
+"""The one error type every reader raises for bad input, and how it quotes tokens."""
 
 from __future__ import annotations
 
 from pathlib import Path
+
+SHOWN_CHARACTERS = 40
+
+
+def shown(text: str, limit: int = SHOWN_CHARACTERS) -> str:
+    """``repr(text)`` for a message, cut to ``limit`` characters with ``...`` after.
+
+    Every reader quotes the offending token through this, so a message stays
+    short however long the token in the file is.
+    """
+    text = str(text)
+    return repr(text) if len(text) <= limit else f"{text[:limit]!r}..."
+
+
+def cut(text: str, limit: int = SHOWN_CHARACTERS) -> str:
+    """``text`` unquoted, cut to ``limit`` characters with ``...`` after."""
+    return text if len(text) <= limit else f"{text[:limit]}..."
 
 
 class FormatError(ValueError):
@@ -13,8 +30,8 @@ class FormatError(ValueError):
     path : str or Path
         The file that was being read.
     line : int or None
-        One-based line number of the offending line, ``None`` when the
-        problem concerns the whole file (for example an empty file).
+        One-based line number of the offending line (lines end at LF), ``None``
+        when the problem concerns the whole file (for example an empty file).
     message : str
         What was wrong, in words a user can act on.
     """

@@ -129,7 +129,8 @@ AMC_CASES = {
     "bad header": (GOOD_AMC.replace(":DEGREES", ":DEGREEZ"), 2, "unknown AMC header"),
     "no frames": (":FULLY-SPECIFIED\n:DEGREES\n", None, "no frames"),
     "binary": (GOOD_AMC[:20] + "\x00\xff\xfe" + GOOD_AMC[20:], 2, "binary data"),
-    "latin garbage": ("\xff\xfe\xfd" * 50, 1, "binary data"),
+    "latin garbage": ("\xff\xfe\xfd" * 50, 1, "byte 0xff is not UTF-8 text"),
+    "latin-1 comment": (GOOD_AMC.replace("1\nroot", "# caf\xe9\n1\nroot"), 3, "byte 0xe9"),
 }
 
 
