@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint assets bench clean clean-cache
+.PHONY: install run test fuzz lint assets bench clean clean-cache
 
 install: $(STAMP)
 
@@ -23,6 +23,11 @@ run: install
 
 test: install
 	$(BIN)/python -m pytest
+
+# The reader fuzz tests with many more seeded mutations (a few minutes).
+FUZZ_EXAMPLES ?= 2000
+fuzz: install
+	KINEMATICS_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -q tests/test_fuzz_readers.py
 
 lint: install
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
