@@ -15,6 +15,7 @@ from .chain import Chain
 from .ik import solve_ik
 from .ik_options import IKOptions
 from .motion import Motion, Posture
+from .reference import character_frame, check_reference, from_character, to_character
 from .skeleton import Skeleton
 
 
@@ -88,10 +89,13 @@ def solve_frames(
     last: int | None = None,
     options: IKOptions | None = None,
     start: Posture | None = None,
+    references=None,
+    placed_at: int | None = None,
 ) -> FramesResult:
     """Solve the (chain, target) pairs on frames ``first`` to ``last`` of a motion.
 
-    Targets stay fixed in the world. Frames are solved in order, each from
+    Each target stays fixed in the world, or follows the character (see
+    :mod:`kinematics.reference`). Frames are solved in order, each from
     :func:`warm_start` of the previous solution. A frame that does not
     converge is left as it was under ``on_failure="revert"`` (and the next
     frame starts from the last solution that was kept); with ``"keep"`` it
@@ -111,6 +115,11 @@ def solve_frames(
         The solver's options; the defaults if omitted.
     start : Posture, optional
         The solution the first frame is warm-started from.
+    references : sequence of {"world", "character"}, optional
+        Each target's frame of reference; all ``"world"`` if omitted.
+    placed_at : int, optional
+        The frame (0-based index) where the targets that follow the character
+        are at the given world points; ``first`` if omitted.
 
     Returns
     -------
@@ -119,8 +128,17 @@ def solve_frames(
     options = options or IKOptions()
     pairs = list(targets)
     chains = [chain for chain, _ in pairs]
+    references = ["world"] * len(pairs) if references is None else list(references)
+    if len(references) != len(pairs):
+        raise ValueError(f"got {len(references)} references for {len(pairs)} targets")
+    following = [check_reference(r) == "character" for r in references]
     last = motion.num_frames - 1 if last is None else last
     first, last = max(min(first, last), 0), min(max(first, last), motion.num_frames - 1)
+    if any(following):
+        placed = character_frame(
+            skeleton, motion.posture(first if placed_at is None else placed_at)
+        )
+        anchors = [to_character(point, placed) for _, point in pairs]
     frames = np.arange(first, last + 1)
     converged = np.zeros(len(frames), dtype=bool)
     iterations = np.zeros(len(frames), dtype=np.int64)
@@ -128,6 +146,12 @@ def solve_frames(
     solved = motion.copy()
     solution = start
     for row, frame in enumerate(frames):
+        if any(following):
+            here = character_frame(skeleton, motion.posture(frame))
+            pairs = [
+                (chain, from_character(anchor, here) if follows else point)
+                for (chain, point), anchor, follows in zip(pairs, anchors, following, strict=True)
+            ]
         result = solve_ik(
             skeleton,
             warm_start(motion.posture(frame), solution, chains),

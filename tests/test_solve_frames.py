@@ -15,6 +15,7 @@ from kinematics import (
     solve_ik,
     warm_start,
 )
+from kinematics.reference import character_frame, from_character, to_character
 
 
 @pytest.fixture(scope="module")
@@ -97,3 +98,44 @@ def test_warm_start_takes_only_the_chains_dofs(walk):
     radians = previous.copy()
     radians.degrees = False
     assert warm_start(frame, radians, [chain]).angles.tolist() == frame.angles.tolist()
+
+
+def test_a_target_following_the_character_moves_and_turns_with_it(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lclavicle", "lhand")
+    placed = forward_kinematics(skeleton, motion.posture(0)).end[chain.effector_index] + [0, 1, 0]
+    result = solve_frames(
+        skeleton, motion, [(chain, placed)], 0, 40, references=["character"], placed_at=0
+    )
+    assert result.converged.all()
+    start = character_frame(skeleton, motion.posture(0))
+    anchor = to_character(placed, start)
+    ends = forward_kinematics(skeleton, result.motion).end[:41, chain.effector_index]
+    for frame in range(41):
+        expected = from_character(anchor, character_frame(skeleton, motion.posture(frame)))
+        assert np.linalg.norm(ends[frame] - expected) < IKOptions().epsilon
+    assert np.linalg.norm(ends[40] - ends[0]) > 1.0, "the hand went along with the walk"
+    with pytest.raises(ValueError, match="frame of reference"):
+        solve_frames(skeleton, motion, [(chain, placed)], 0, 1, references=["hips"])
+
+
+def test_character_frame_is_the_root_heading_about_the_vertical(walk):
+    skeleton, motion = walk
+    posture = motion.posture(0)
+    heading, origin = character_frame(skeleton, posture)
+    np.testing.assert_allclose(heading @ heading.T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(heading[1], [0, 1, 0])
+    np.testing.assert_allclose(heading[:, 1], [0, 1, 0])
+    np.testing.assert_array_equal(origin, posture.translation[0])
+    turned = posture.copy()
+    assert skeleton.dof_mask[0, 1], "the root turns about y"
+    turned.angles[0, 1] += 30.0
+    again, _ = character_frame(skeleton, turned)
+    angle = np.degrees(
+        np.arctan2(again[0, 2], again[2, 2]) - np.arctan2(heading[0, 2], heading[2, 2])
+    )
+    assert abs((angle + 180) % 360 - 180) > 1.0, "turning the root turns the heading"
+    point = np.array([1.0, 2.0, 3.0])
+    np.testing.assert_allclose(
+        from_character(to_character(point, (heading, origin)), (heading, origin)), point
+    )

@@ -17,11 +17,10 @@ from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 
 from .ik_session import PRESETS, IKTarget
 from .motion_edit import save_path
-from .panels import ERROR_COLOR, MUTED_COLOR
+from .panels import ERROR_COLOR, MUTED_COLOR, begin_docked
 from .requests import Requests
 from .state import ViewerState
 
-IK_PANEL_WIDTH = 380
 PLOT_HEIGHT = 130
 MAX_RESTARTS = 20  # the slider's range; the library accepts more
 OK_COLOR = imgui.ImVec4(0.5, 0.9, 0.5, 1.0)
@@ -30,33 +29,22 @@ UNSAVED_TITLE = "Unsaved changes"
 
 
 def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
-    """The "Inverse kinematics" window at the top right (collapsed at first without chains)."""
+    """The "Inverse kinematics" panel docked at the right edge."""
     if state.scene is None:
         return
-    scale = imgui.get_style().font_scale_dpi
-    width = IK_PANEL_WIDTH * scale
-    display = imgui.get_io().display_size
-    imgui.set_next_window_pos(
-        imgui.ImVec2(display.x - 10, 10), imgui.Cond_.first_use_ever, imgui.ImVec2(1.0, 0.0)
-    )
-    imgui.set_next_window_size_constraints(
-        imgui.ImVec2(width, 0), imgui.ImVec2(width, max(display.y - 20, 100))
-    )
-    imgui.set_next_window_collapsed(not state.ik.targets, imgui.Cond_.first_use_ever)
-    expanded, _ = imgui.begin("Inverse kinematics", None, imgui.WindowFlags_.always_auto_resize)
-    left = imgui.get_window_pos().x
-    if expanded and left > display.x * 3 / 4 - width:
-        requests.covered_right = display.x - left
-    if expanded:
-        widget, controls = requests.widget, state.ik_controls
-        state.ik.enabled = widget("enabled", imgui.checkbox("IK enabled", state.ik.enabled))[1]
-        imgui.same_line()
-        shown = imgui.checkbox("Gizmo on selected", controls.show_gizmo)
-        controls.show_gizmo = widget("gizmo", shown)[1]
-        chains_section(state, requests)
-        solver_section(state, requests)
-        convergence_plot(state)
-        bake_section(state, requests)
+    panels = state.panels
+    panels.right_open = begin_docked("Inverse kinematics", "right", panels.right_open, requests)
+    if not panels.right_open:
+        return
+    widget, controls = requests.widget, state.ik_controls
+    state.ik.enabled = widget("enabled", imgui.checkbox("IK enabled", state.ik.enabled))[1]
+    imgui.same_line()
+    shown = imgui.checkbox("Gizmo on selected", controls.show_gizmo)
+    controls.show_gizmo = widget("gizmo", shown)[1]
+    chains_section(state, requests)
+    solver_section(state, requests)
+    convergence_plot(state)
+    bake_section(state, requests)
     imgui.end()
 
 

@@ -9,33 +9,67 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from .layout import covered, dock
 from .requests import Requests
 from .state import MAX_SPEED, MIN_SPEED, ViewerState
 
-PANEL_WIDTH = 340
 VISIBLE_MOTIONS = 4
+DOCKED_FLAGS = (
+    imgui.WindowFlags_.no_title_bar
+    | imgui.WindowFlags_.no_move
+    | imgui.WindowFlags_.no_resize
+    | imgui.WindowFlags_.no_collapse
+    | imgui.WindowFlags_.no_saved_settings
+)
+TITLE_COLOR = imgui.ImVec4(0.16, 0.29, 0.48, 1.0)
 ERROR_COLOR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
 MUTED_COLOR = imgui.ImVec4(0.7, 0.75, 0.8, 1.0)
+
+
+def begin_docked(title: str, side: str, is_open: bool, requests: Requests) -> bool:
+    """Begin a panel docked at the window's ``side`` edge; returns its new open state.
+
+    The panel's title is a header row: a single click opens or closes it. An
+    open panel takes the whole window height and scrolls; a closed one shows
+    only the title. Call ``imgui.end()`` after drawing the contents (only
+    when the returned state is open). How much width the panel hides from the
+    3D view goes into ``requests``.
+    """
+    scale = imgui.get_style().font_scale_dpi
+    io = imgui.get_io()
+    window = (io.display_size.x, io.display_size.y)
+    style = imgui.get_style()
+    title_height = imgui.get_frame_height() + 2 * style.window_padding.y
+    rect = dock(side, window, is_open, title_height, scale)
+    imgui.set_next_window_pos(imgui.ImVec2(rect.x, rect.y), imgui.Cond_.always)
+    imgui.set_next_window_size(imgui.ImVec2(rect.width, rect.height), imgui.Cond_.always)
+    imgui.begin(title, None, DOCKED_FLAGS)
+    imgui.push_style_color(imgui.Col_.header, TITLE_COLOR)
+    imgui.set_next_item_open(is_open, imgui.Cond_.always)
+    now_open = imgui.collapsing_header(f"{title}##title")
+    imgui.pop_style_color()
+    requests.widget(f"{side}_title")
+    width = covered(rect, now_open)
+    if side == "left":
+        requests.covered_left = width
+    else:
+        requests.covered_right = width
+    if not now_open:
+        imgui.end()
+    return now_open
 
 
 def draw_panels(state: ViewerState) -> Requests:
     """Draw the side panel for this frame; returns what it asks the window to do."""
     requests = Requests()
-    scale = imgui.get_style().font_scale_dpi
-    imgui.set_next_window_pos(imgui.ImVec2(10, 10), imgui.Cond_.first_use_ever)
-    imgui.set_next_window_size_constraints(
-        imgui.ImVec2(PANEL_WIDTH * scale, 0), imgui.ImVec2(PANEL_WIDTH * scale, 1e6)
-    )
-    expanded, _ = imgui.begin("Kinematics viewer", None, imgui.WindowFlags_.always_auto_resize)
-    if expanded:
+    panels = state.panels
+    panels.left_open = begin_docked("Kinematics viewer", "left", panels.left_open, requests)
+    if panels.left_open:
         files_panel(state, requests)
-        playback_panel(state)
+        playback_panel(state, requests)
         view_panel(state, requests)
         stats_line(state)
-        left, width = imgui.get_window_pos().x, imgui.get_window_size().x
-        if left < imgui.get_io().display_size.x / 4:
-            requests.covered_left = left + width
-    imgui.end()
+        imgui.end()
     return requests
 
 

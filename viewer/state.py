@@ -13,6 +13,7 @@ from kinematics.motion import CMU_FRAME_RATE
 from .camera import OrbitCamera
 from .ik_controls import IKControls
 from .ik_session import IKSession, IKTarget
+from .layout import PanelState
 from .scene import LoadedMotion, Scene
 
 MIN_SPEED = 0.1
@@ -169,6 +170,8 @@ class ViewerState:
         Target selection, hover and drag, and the IK panel's fields.
     prompt : UnsavedPrompt or None
         The unsaved-changes question shown now, if any.
+    panels : PanelState
+        Which docked panels are open.
     """
 
     scene: Scene | None = None
@@ -183,6 +186,7 @@ class ViewerState:
     ik: IKSession = field(default_factory=IKSession)
     ik_controls: IKControls = field(default_factory=IKControls)
     prompt: UnsavedPrompt | None = None
+    panels: PanelState = field(default_factory=PanelState)
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""
