@@ -125,7 +125,7 @@ def test_viewer_takes_damping_and_limits(assets):
     from viewer.app import add_chains, build_parser, initial_state
 
     args = build_parser().parse_args(["--damping", "0.5", "--limits", "clamp", "--solver", "dls"])
-    state = initial_state([assets / "skeleton.asf", assets / "rest.amc"], 0)
+    state = initial_state([assets / "skeleton.asf", assets / "rest.amc"])
     add_chains(state, args)
     assert state.ik.options == IKOptions(solver="dls", damping=0.5, limits="clamp")
     bad = build_parser().parse_args(["--step", "0"])

@@ -8,6 +8,7 @@ widget rectangles). Skips without Xvfb and xdotool.
 
 from __future__ import annotations
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -40,7 +41,9 @@ def start_viewer(
     trace = tmp_path / "trace.jsonl"
     command = [sys.executable, "-m", "viewer", "--trace", str(trace)]
     command += ["--screenshot", str(tmp_path / "drag.png"), "--size", f"{SIZE[0]}x{SIZE[1]}"]
-    command += ["--chain", chain, *args, str(ASSETS / "skeleton.asf"), str(ASSETS / motion)]
+    for name in ("skeleton.asf", motion):  # saves go next to the motion: keep them in tmp_path
+        shutil.copy(ASSETS / name, tmp_path / name)
+    command += ["--chain", chain, *args, str(tmp_path / "skeleton.asf"), str(tmp_path / motion)]
     process = subprocess.Popen(
         command,
         cwd=tmp_path,
@@ -326,7 +329,9 @@ def test_ik_over_playback_holds_the_hand_while_the_motion_waves_it(
     display, tmp_path, viewer_process
 ):
     """The wave motion swings the right hand; with IK on, it stays on its target."""
-    process, trace, _ = start_viewer(display, tmp_path, motion="wave.amc", chain="rclavicle:rhand")
+    process, trace, _ = start_viewer(
+        display, tmp_path, motion="wave.amc", chain="rclavicle:rhand@world"
+    )
     viewer_process.append(process)
     first = latest(trace)
     records = wait_for(
@@ -344,7 +349,7 @@ def test_ik_over_playback_holds_the_hand_while_the_motion_waves_it(
     hand = Chain.parse(skeleton, "rclavicle:rhand").effector_index
     swing = [
         np.linalg.norm(
-            forward_kinematics(skeleton, wave.posture(r["frame"])).end[hand]
+            forward_kinematics(skeleton, wave.posture(r["frame"] - wave.first_frame)).end[hand]
             - np.array(r["targets"][0]["target"])
         )
         for r in held

@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+import shutil
 from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from kinematics import IKOptions, forward_kinematics, read_amc, read_asf
+from kinematics.reference import character_frame, from_character, to_character
 from viewer.app import build_parser, main
 from viewer.camera import OrbitCamera
 from viewer.frame import bone_colors, markers, update_ik
 from viewer.ik_session import PRESETS, IKSession, default_save_name
-from viewer.motion_edit import bake_selected, save_motion
+from viewer.motion_edit import bake_selected, save_motion, save_selected
 from viewer.picking import cursor_ray, drag_point, pick_sphere, ray_plane
 from viewer.scene import load_files
 from viewer.state import ViewerState
@@ -86,7 +88,7 @@ def test_presets_are_chains_of_the_default_skeleton(assets):
     posture = read_amc(assets / "rest.amc", skeleton).posture(0)
     for text in PRESETS.values():
         session.add(skeleton, text, posture)
-    assert [t.name for t in session.targets] == list(PRESETS.values())
+    assert [t.name for t in session.targets] == [text.split("@")[0] for text in PRESETS.values()]
     colors = {tuple(t.color) for t in session.targets}
     assert len(colors) == len(session.targets), "every target has its own colour"
 
@@ -230,7 +232,7 @@ def walk_state(assets) -> ViewerState:
 def test_ik_over_playback_keeps_the_hand_fixed_in_the_world(assets):
     state = walk_state(assets)
     ik = state.ik
-    target = ik.add(state.scene.skeleton, "lclavicle:lhand", state.posture())
+    target = ik.add(state.scene.skeleton, "lclavicle:lhand@world", state.posture())
     fixed = target.position.copy()
     frame_rate = state.frame_rate()
     moved = []
@@ -245,13 +247,38 @@ def test_ik_over_playback_keeps_the_hand_fixed_in_the_world(assets):
     assert np.linalg.norm(moved[-1] - moved[0]) > 1.0, "the body moved under the fixed hand"
 
 
+def test_a_hand_following_the_character_walks_along(assets):
+    state = walk_state(assets)
+    ik, skeleton = state.ik, state.scene.skeleton
+    target = state.add_target("lclavicle:lhand")
+    assert target.reference == "character"
+    assert state.add_target("rfemur:rfoot").reference == "world"
+    raised = target.position + [0.0, 1.0, 0.0]
+    target.position = raised.copy()
+    update_ik(state)
+    anchor = to_character(raised, character_frame(skeleton, state.posture()))
+    frame_rate = state.frame_rate()
+    for _ in range(40):
+        state.playback.advance(1.0 / frame_rate, frame_rate, state.num_frames())
+        update_ik(state)
+        expected = from_character(anchor, character_frame(skeleton, state.posture()))
+        np.testing.assert_allclose(target.position, expected, atol=1e-9)
+        assert np.linalg.norm(effector_of(state) - expected) < ik.options.epsilon
+    assert np.linalg.norm(target.position - raised) > 1.0, "the target went along"
+    target.set_reference("world")
+    held = target.position.copy()
+    state.playback.advance(5.0 / frame_rate, frame_rate, state.num_frames())
+    update_ik(state)
+    np.testing.assert_allclose(target.position, held)
+
+
 def test_bake_writes_the_range_and_leaves_the_rest(assets):
     state = walk_state(assets)
     ik, skeleton = state.ik, state.scene.skeleton
     motion = state.motion().motion
-    target = ik.add(skeleton, "lclavicle:lhand", state.posture())
+    target = ik.add(skeleton, "lclavicle:lhand@world", state.posture())
     target.position = target.position + [0.0, 1.0, 0.0]
-    result = ik.bake(skeleton, motion, 2, 6)
+    result = ik.bake(skeleton, motion, 2, 6, 0)
     baked = result.motion
     assert result.failed == 0 and baked is not motion
     assert result.frames.tolist() == [2, 3, 4, 5, 6] and result.converged.all()
@@ -264,19 +291,25 @@ def test_bake_writes_the_range_and_leaves_the_rest(assets):
         assert np.linalg.norm(end - target.position) < ik.options.epsilon
 
 
-def test_bake_save_and_reload(assets, tmp_path, monkeypatch):
+def test_bake_save_and_reload_next_to_the_motion(assets, tmp_path, monkeypatch):
+    folder = tmp_path / "motions"
+    folder.mkdir()
+    for name in ("skeleton.asf", "walk.amc"):
+        shutil.copy(assets / name, folder / name)
     monkeypatch.chdir(tmp_path)
-    state = walk_state(assets)
+    state = walk_state(folder)
     ik = state.ik
+    assert not save_selected(state) and state.message_is_error
+    assert "bake" in state.messages["bake"].text and not list(folder.glob("*-ik.amc"))
     target = ik.add(state.scene.skeleton, "lhumerus:lhand", state.posture())
     target.position = target.position + [0.5, 1.0, 0.0]
-    state.ik_controls.bake_range = [0, 3]
+    state.ik_controls.bake_range = [1, 4]
     bake_selected(state)
     assert state.unsaved() == ["walk.amc"]
     loaded = state.motion()
     assert save_motion(state, loaded) and not state.unsaved()
-    path = tmp_path / default_save_name("walk.amc")
-    assert state.message == f"saved {path}"
+    path = folder / default_save_name("walk.amc")
+    assert state.message == f"saved {path}" and state.messages["bake"].text == state.message
     again = read_amc(path, state.scene.skeleton)
     assert again.num_frames == loaded.motion.num_frames
     np.testing.assert_allclose(again.angles, loaded.motion.angles, atol=1e-12)

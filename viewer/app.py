@@ -58,7 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--screenshot", type=Path, help="PNG to write (--headless); F12 target otherwise"
     )
-    parser.add_argument("--frame", type=int, default=0, help="frame to show (0-based)")
+    parser.add_argument(
+        "--frame", type=int, help="frame to show, the motion file's frame number (default: first)"
+    )
     parser.add_argument("--size", type=parse_size, default=DEFAULT_SIZE, help="WIDTHxHEIGHT")
     parser.add_argument(
         "--msaa", type=int, help="MSAA samples (default: 4 on a GPU, 0 on a software renderer)"
@@ -102,7 +104,7 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
             target.position = np.array(args.target[index], dtype=float)
 
 
-def initial_state(files: list[Path], frame: int) -> ViewerState:
+def initial_state(files: list[Path], frame: int | None = None) -> ViewerState:
     """A state with ``files`` (or the defaults) opened and frame ``frame`` shown.
 
     Raises
@@ -115,10 +117,32 @@ def initial_state(files: list[Path], frame: int) -> ViewerState:
     if paths:
         state.open(load_files(paths, None), "opened " + ", ".join(p.name for p in paths))
         state.select(0)
-        state.playback.seek(frame, state.num_frames())
+        if frame is not None:
+            check_frame_number(state, frame)
+            state.seek_number(frame)
     else:
         state.report("no default assets found; open an ASF skeleton", error=True)
     return state
+
+
+def check_frame_number(state: ViewerState, number: int) -> None:
+    """``ValueError`` unless ``number`` is a frame of the selected motion (the file's numbers)."""
+    loaded = state.motion()
+    if loaded is None:
+        raise ValueError(f"--frame {number}: no motion is open")
+    first, last = state.first_frame(), state.last_frame()
+    if not first <= number <= last:
+        raise ValueError(f"--frame {number} is not in {loaded.name} (frames {first}-{last})")
+
+
+def write_headless_trace(state: ViewerState, size: tuple[int, int], path: Path) -> None:
+    """``--trace`` with ``--headless``: the one frame rendered, as one record."""
+    from .trace import TraceWriter, frame_record
+
+    state.rendered_frames += 1
+    writer = TraceWriter(path)
+    writer.write(frame_record(state, size))
+    writer.close()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -134,11 +158,14 @@ def main(argv: list[str] | None = None) -> int:
         print(f"kinematics-viewer: {error}", file=sys.stderr)
         return 2
     state.playback.playing = state.playback.playing and not args.paused
+    state.panels.right_open = bool(state.ik.targets)
     if args.headless:
         from .headless import screenshot
 
         state.playback.playing = False
         screenshot(state, args.size, args.screenshot, args.msaa)
+        if args.trace:
+            write_headless_trace(state, args.size, args.trace)
         return 0
     from .window import ViewerWindow
 

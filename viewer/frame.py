@@ -37,7 +37,7 @@ def update_ik(state: ViewerState) -> None:
         state.ik.solve(state.scene.skeleton, state.posture())
     except ValueError as error:
         state.ik.enabled = False
-        state.report(f"IK switched off: {error}", error=True)
+        state.report(f"IK switched off: {error}", error=True, place="ik")
 
 
 def current_points(state: ViewerState) -> BonePoints | None:

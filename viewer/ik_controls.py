@@ -26,9 +26,10 @@ class IKControls:
     preset : int
         Index into :data:`viewer.ik_session.PRESETS` shown in the panel's combo.
     custom : list of int
-        Base and effector bone indices shown in the panel's custom combos.
+        Base and effector bone indices shown in the panel's custom combos
+        (``None`` until the panel picks its default pair for the skeleton).
     bake_range : list of int
-        First and last frame (0-based, inclusive) to bake.
+        First and last frame to bake, the file's frame numbers, inclusive.
     save_path : str
         Where "Save as AMC" writes; empty for the default name.
     """
@@ -38,8 +39,8 @@ class IKControls:
     dragging: int | None = None
     show_gizmo: bool = True
     preset: int = 0
-    custom: list[int] = field(default_factory=lambda: [0, 0])
-    bake_range: list[int] = field(default_factory=lambda: [0, 0])
+    custom: list[int] | None = None
+    bake_range: list[int] = field(default_factory=lambda: [1, 1])
     save_path: str = ""
 
     def targets_changed(self, count: int) -> None:

@@ -14,14 +14,16 @@ import numpy as np
 from imgui_bundle import imgui, implot
 
 from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
+from kinematics.reference import REFERENCES
 
 from .ik_session import PRESETS, IKTarget
 from .motion_edit import save_path
-from .panels import ERROR_COLOR, MUTED_COLOR, begin_docked
+from .panels import ERROR_COLOR, MUTED_COLOR, begin_docked, button_width, show_message
 from .requests import Requests
 from .state import ViewerState
 
 PLOT_HEIGHT = 130
+REFERENCE_WIDTH = 100  # the world/character combo of a target row, screen points
 MAX_RESTARTS = 20  # the slider's range; the library accepts more
 OK_COLOR = imgui.ImVec4(0.5, 0.9, 0.5, 1.0)
 MIN_PLOTTED_ERROR = 1e-9  # the log axis cannot show 0
@@ -37,10 +39,14 @@ def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
     if not panels.right_open:
         return
     widget, controls = requests.widget, state.ik_controls
-    state.ik.enabled = widget("enabled", imgui.checkbox("IK enabled", state.ik.enabled))[1]
+    changed, enabled = widget("enabled", imgui.checkbox("IK enabled", state.ik.enabled))
+    if changed and enabled:
+        state.resolve("ik")
+    state.ik.enabled = enabled
     imgui.same_line()
     shown = imgui.checkbox("Gizmo on selected", controls.show_gizmo)
     controls.show_gizmo = widget("gizmo", shown)[1]
+    show_message(state, "ik")
     chains_section(state, requests)
     solver_section(state, requests)
     convergence_plot(state)
@@ -55,22 +61,13 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
     ik, controls, skeleton = state.ik, state.ik_controls, state.scene.skeleton
     names = list(PRESETS)
     labels = [f"{name}  ({PRESETS[name]})" for name in names]
-    imgui.set_next_item_width(-80)
+    imgui.set_next_item_width(-button_width("Add") - imgui.get_style().item_spacing.x)
     controls.preset = imgui.combo("##preset", controls.preset, labels)[1]
     imgui.same_line()
     if requests.widget("add_preset", imgui.button("Add##preset")):
         add_chain(state, PRESETS[names[controls.preset]])
-    bones = list(skeleton.bone_names)
-    imgui.set_next_item_width(120 * imgui.get_style().font_scale_dpi)
-    controls.custom[0] = imgui.combo("##base", controls.custom[0], bones)[1]
-    imgui.same_line()
-    imgui.text("to")
-    imgui.same_line()
-    imgui.set_next_item_width(120 * imgui.get_style().font_scale_dpi)
-    controls.custom[1] = imgui.combo("##effector", controls.custom[1], bones)[1]
-    imgui.same_line()
-    if imgui.button("Add##custom"):
-        add_chain(state, f"{bones[controls.custom[0]]}:{bones[controls.custom[1]]}")
+    custom_chain_row(state, requests)
+    show_message(state, "chains")
     if not ik.targets:
         imgui.text_colored(MUTED_COLOR, "No chains: add one, then drag its sphere.")
     for index, target in enumerate(list(ik.targets)):
@@ -81,14 +78,78 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         ik.reset_posture(skeleton, state.posture())
 
 
+def custom_chain_row(state: ViewerState, requests: Requests) -> None:
+    """Any base bone and, to choose from, only the bones below it as effectors; "Add"."""
+    controls, skeleton = state.ik_controls, state.scene.skeleton
+    bases = chain_bases(skeleton)
+    if controls.custom is None or controls.custom[0] not in bases:
+        controls.custom = default_custom_chain(skeleton)
+    effectors = descendants(skeleton, controls.custom[0])
+    spacing = imgui.get_style().item_spacing.x
+    room = imgui.get_content_region_avail().x - imgui.calc_text_size("to").x
+    width = (room - button_width("Add") - 3 * spacing) / 2
+    names = skeleton.bone_names
+    imgui.set_next_item_width(width)
+    chosen = imgui.combo("##base", bases.index(controls.custom[0]), [names[b] for b in bases])
+    if requests.widget("custom_base", chosen)[0]:
+        controls.custom[0] = bases[chosen[1]]
+        effectors = descendants(skeleton, controls.custom[0])
+    if controls.custom[1] not in effectors:
+        controls.custom[1] = limb_end(skeleton, controls.custom[0])
+    imgui.same_line()
+    imgui.text("to")
+    imgui.same_line()
+    imgui.set_next_item_width(width)
+    picked = imgui.combo(
+        "##effector", effectors.index(controls.custom[1]), [names[b] for b in effectors]
+    )
+    if requests.widget("custom_effector", picked)[0]:
+        controls.custom[1] = effectors[picked[1]]
+    imgui.same_line()
+    if requests.widget("add_custom", imgui.button("Add##custom")):
+        add_chain(state, f"{names[controls.custom[0]]}:{names[controls.custom[1]]}")
+
+
+def chain_bases(skeleton) -> list[int]:
+    """Bones that can start a chain: those with bones below them."""
+    return [bone for bone in range(skeleton.num_bones) if skeleton.children(bone)]
+
+
+def descendants(skeleton, bone: int) -> list[int]:
+    """The bones below ``bone``, depth first (each bone before the bones below it)."""
+    found, stack = [], list(reversed(skeleton.children(bone)))
+    while stack:
+        below = stack.pop()
+        found.append(below)
+        stack.extend(reversed(skeleton.children(below)))
+    return found
+
+
+def limb_end(skeleton, bone: int) -> int:
+    """The bone reached from ``bone`` by following first children down to the end."""
+    while skeleton.children(bone):
+        bone = skeleton.children(bone)[0]
+    return bone
+
+
+def default_custom_chain(skeleton) -> list[int]:
+    """The custom pair shown first: the left upper arm to its hand when the bones exist."""
+    names = skeleton.bone_names
+    if "lhumerus" in names and "lhand" in names:
+        return [names.index("lhumerus"), names.index("lhand")]
+    bases = chain_bases(skeleton)
+    base = bases[min(1, len(bases) - 1)]
+    return [base, limb_end(skeleton, base)]
+
+
 def add_chain(state: ViewerState, text: str) -> None:
-    """Add a chain with its target on its effector, or report why it cannot be."""
+    """Add a chain with its target on its effector, or say next to the chain rows why not."""
     try:
         target = state.add_target(text)
     except ValueError as error:
-        state.report(str(error), error=True)
+        state.report(str(error), error=True, place="chains")
         return
-    state.report(f"added chain {target.name}")
+    state.report(f"added chain {target.name} ({target.reference})", place="chains")
 
 
 def target_row(state: ViewerState, index: int, target: IKTarget, requests: Requests) -> None:
@@ -99,8 +160,14 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     imgui.color_button("##color", color, imgui.ColorEditFlags_.no_tooltip)
     imgui.same_line()
     chosen = index == controls.selected_target
-    if imgui.selectable(target.name, chosen, 0, imgui.ImVec2(220, 0))[0]:
+    room = imgui.get_content_region_avail().x - button_width("Remove") - REFERENCE_WIDTH
+    if imgui.selectable(target.name, chosen, 0, imgui.ImVec2(room, 0))[0]:
         controls.selected_target = index
+    imgui.same_line()
+    imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
+    picked = imgui.combo("##reference", REFERENCES.index(target.reference), REFERENCES)
+    if requests.widget(f"reference_{index}", picked)[0]:
+        target.set_reference(REFERENCES[picked[1]])
     imgui.same_line()
     if imgui.small_button("Remove"):
         state.remove_target(index)
@@ -111,11 +178,12 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     else:
         reached = error < ik.options.epsilon
         result = target.result
-        imgui.text_colored(
-            OK_COLOR if reached else ERROR_COLOR,
+        imgui.push_style_color(imgui.Col_.text, OK_COLOR if reached else ERROR_COLOR)
+        imgui.text_wrapped(
             f"{'converged' if reached else 'unreachable'}: {result.iterations} it, "
-            f"error {error:.2g}, {result.seconds * 1000:.2f} ms",
+            f"error {error:.3g}, {result.seconds * 1000:.2f} ms"
         )
+        imgui.pop_style_color()
     imgui.set_next_item_width(-1)
     dragged = imgui.drag_float3("##target", target.position.tolist(), 0.05)
     changed, position = requests.widget(f"target_{index}", dragged)
@@ -180,9 +248,11 @@ def convergence_plot(state: ViewerState) -> None:
     if last is None:
         imgui.text_colored(MUTED_COLOR, "No solve yet.")
         return
-    imgui.text(
-        f"last solve: {'converged' if last.converged else 'not converged'}, "
-        f"{last.iterations} it, {last.restarts} restarts, error {last.error:.2g}"
+    chains = len(state.ik.last_chains)
+    imgui.text_wrapped(
+        f"last solve ({chains} chain{'s' if chains != 1 else ''}): "
+        f"{'converged' if last.converged else 'not converged'}, {last.iterations} it, "
+        f"{last.restarts} restart{'s' if last.restarts != 1 else ''}, error {last.error:.3g}"
     )
     if implot.begin_plot("##convergence", imgui.ImVec2(-1, PLOT_HEIGHT)):
         auto = implot.AxisFlags_.auto_fit
@@ -204,15 +274,17 @@ def bake_section(state: ViewerState, requests: Requests) -> None:
     if loaded is None:
         imgui.text_colored(MUTED_COLOR, "Open a motion to bake IK into it.")
         return
-    last = loaded.motion.num_frames - 1
+    first, last = state.first_frame(), state.last_frame()
+    controls.bake_range = [min(max(number, first), last) for number in controls.bake_range]
     imgui.set_next_item_width(160 * imgui.get_style().font_scale_dpi)
-    controls.bake_range = imgui.drag_int2("Frames", controls.bake_range, 1.0, 0, last)[1]
+    chosen = imgui.drag_int2("Frames", controls.bake_range, 1.0, first, last)
+    controls.bake_range = requests.widget("bake_range", chosen)[1]
     imgui.same_line()
     if imgui.small_button("All"):
-        controls.bake_range = [0, last]
+        controls.bake_range = [first, last]
     imgui.same_line()
     if imgui.small_button("This"):
-        controls.bake_range = [state.playback.frame] * 2
+        controls.bake_range = [state.frame_number()] * 2
     imgui.begin_disabled(not state.ik.targets)
     requests.bake = imgui.button("Bake IK into frames")
     imgui.end_disabled()
@@ -225,6 +297,7 @@ def bake_section(state: ViewerState, requests: Requests) -> None:
     if loaded.modified:
         imgui.same_line()
         imgui.text_colored(ERROR_COLOR, "unsaved changes")
+    show_message(state, "bake")
 
 
 def unsaved_prompt(state: ViewerState, requests: Requests) -> None:

@@ -31,16 +31,25 @@ from kinematics import (
     solve_ik,
     warm_start,
 )
+from kinematics.reference import (
+    character_frame,
+    check_reference,
+    from_character,
+    to_character,
+)
 
 PRESETS = {
-    "left arm": "lclavicle:lhand",
-    "left arm from shoulder": "lhumerus:lhand",
-    "right arm": "rclavicle:rhand",
-    "right arm from shoulder": "rhumerus:rhand",
-    "left leg": "lfemur:lfoot",
-    "right leg": "rfemur:rfoot",
-    "spine to right fingers": "lowerback:rfingers",
+    "left arm": "lclavicle:lhand@character",
+    "left arm from shoulder": "lhumerus:lhand@character",
+    "right arm": "rclavicle:rhand@character",
+    "right arm from shoulder": "rhumerus:rhand@character",
+    "left leg": "lfemur:lfoot@world",
+    "right leg": "rfemur:rfoot@world",
+    "spine to right fingers": "lowerback:rfingers@character",
 }
+"""Chains by name, as ``BASE:EFFECTOR@REFERENCE``: feet pinned in the world, hands with the body."""
+PLANTED = ("foot", "toe")
+"""Effectors whose name holds one of these stay in the world by default; others follow."""
 TARGET_COLORS = np.array(
     [
         [0.15, 0.75, 0.95],  # sky blue
@@ -55,6 +64,25 @@ TARGET_COLORS = np.array(
 )
 
 
+def parse_target_text(skeleton: Skeleton, text: str) -> tuple[Chain, str]:
+    """The chain and frame of reference of ``BASE:EFFECTOR[@world|@character]``.
+
+    Without ``@``, a foot or toe effector stays in the world and any other
+    follows the character (:data:`PLANTED`).
+
+    Raises
+    ------
+    ValueError
+        For a bad chain or an unknown frame of reference.
+    """
+    chain_text, at, reference = text.partition("@")
+    chain = Chain.parse(skeleton, chain_text)
+    if not at:
+        planted = any(word in chain.effector.lower() for word in PLANTED)
+        reference = "world" if planted else "character"
+    return chain, check_reference(reference.strip())
+
+
 @dataclass(eq=False)
 class IKTarget:
     """A chain and the world point its effector should reach.
@@ -63,9 +91,19 @@ class IKTarget:
     ----------
     chain : Chain
     position : ndarray, shape (3,)
-        Target point, file length units.
+        Target point in the world at the shown frame, file length units.
     color : ndarray, shape (3,)
         Display colour, linear RGB in [0, 1].
+    reference : {"world", "character"}
+        Whether the target stays in the world or moves with the character
+        (:mod:`kinematics.reference`).
+    anchor : ndarray, shape (3,) or None
+        The target in the character frame (``reference="character"``).
+    frame : tuple of ndarray or None
+        The character frame ``(heading, origin)`` of the shown frame.
+    placed : ndarray, shape (3,) or None
+        ``position`` as :meth:`follow` last left it: a different ``position``
+        means the target was moved since, and is anchored where it now is.
     result : IKResult or None
         The last solve that included this target.
     result_row : int
@@ -75,8 +113,31 @@ class IKTarget:
     chain: Chain
     position: np.ndarray
     color: np.ndarray
+    reference: str = "world"
+    anchor: np.ndarray | None = None
+    frame: tuple[np.ndarray, np.ndarray] | None = None
+    placed: np.ndarray | None = None
     result: IKResult | None = None
     result_row: int = 0
+
+    def follow(self, frame: tuple[np.ndarray, np.ndarray]) -> None:
+        """Take the character frame of the shown frame; a following target moves with it.
+
+        A target moved since the last call (a drag, the gizmo, a typed value)
+        is first anchored where it was put, in the frame it was put in.
+        """
+        if self.reference == "character":
+            moved = self.placed is None or not np.array_equal(self.position, self.placed)
+            if self.anchor is None or moved:
+                self.anchor = to_character(self.position, self.frame or frame)
+            self.position = from_character(self.anchor, frame)
+            self.placed = self.position.copy()
+        self.frame = frame
+
+    def set_reference(self, reference: str) -> None:
+        """Switch the frame of reference, keeping the target where it is now."""
+        self.reference = check_reference(reference)
+        self.anchor = self.placed = None
 
     @property
     def name(self) -> str:
@@ -111,8 +172,10 @@ class IKSession:
         The last solved posture: the next solve starts from it, and it is
         what the viewer shows while IK is enabled.
     last : IKResult or None
-        The last solve that iterated (all targets together), for the
-        convergence plot.
+        The last solve that iterated, or the first after the chains changed
+        (all targets together), for the convergence plot.
+    last_chains : tuple of str
+        The chains ``last`` solved, ``BASE:EFFECTOR``.
     used : IKOptions or None
         The options of the latest solve.
     solved_inputs : tuple or None
@@ -126,6 +189,7 @@ class IKSession:
     options: IKOptions = field(default_factory=IKOptions)
     solution: Posture | None = None
     last: IKResult | None = None
+    last_chains: tuple[str, ...] = ()
     used: IKOptions | None = None
     solved_inputs: tuple | None = None
 
@@ -142,19 +206,22 @@ class IKSession:
         return [(target.chain, target.position) for target in self.targets]
 
     def add(self, skeleton: Skeleton, text: str, posture: Posture) -> IKTarget:
-        """Add a chain ``BASE:EFFECTOR`` with its target on the effector of ``posture``.
+        """Add ``BASE:EFFECTOR[@REFERENCE]`` with its target on the effector of ``posture``.
+
+        See :func:`parse_target_text` for the frame of reference.
 
         Raises
         ------
         ValueError
             For an unknown bone or a base that is not an ancestor of the effector.
         """
-        chain = Chain.parse(skeleton, text)
+        chain, reference = parse_target_text(skeleton, text)
         position = forward_kinematics(skeleton, self.start_posture(posture)).end[
             chain.effector_index
         ]
         color = TARGET_COLORS[len(self.targets) % len(TARGET_COLORS)]
-        target = IKTarget(chain, position.copy(), color)
+        target = IKTarget(chain, position.copy(), color, reference)
+        target.follow(character_frame(skeleton, posture))
         self.targets.append(target)
         return target
 
@@ -204,6 +271,7 @@ class IKSession:
             The solved posture (with ``on_failure="revert"`` the start
             posture when not converged), also stored as :attr:`solution`.
         """
+        self.follow(skeleton, frame_posture)
         start = self.start_posture(frame_posture)
         inputs = self.solve_inputs(start)
         if self.solution is not None and inputs == self.solved_inputs:
@@ -211,6 +279,13 @@ class IKSession:
         result = self.solve_from(skeleton, start)
         self.solution, self.solved_inputs = result.posture, inputs
         return result.posture
+
+    def follow(self, skeleton: Skeleton, frame_posture: Posture) -> None:
+        """Give every target the character frame of ``frame_posture`` (following ones move)."""
+        if self.targets:
+            frame = character_frame(skeleton, frame_posture)
+            for target in self.targets:
+                target.follow(frame)
 
     def solve_inputs(self, start: Posture) -> tuple:
         """Everything a solve from ``start`` depends on, comparable with ``==``."""
@@ -227,14 +302,19 @@ class IKSession:
         result = solve_ik(skeleton, posture, self.pairs(), **self.options.arguments())
         for row, target in enumerate(self.targets):
             target.result, target.result_row = result, row
-        if result.iterations or self.last is None:
-            self.last = result
+        chains = tuple(target.name for target in self.targets)
+        if result.iterations or self.last is None or chains != self.last_chains:
+            self.last, self.last_chains = result, chains
         return result
 
-    def bake(self, skeleton: Skeleton, motion: Motion, first: int, last: int) -> FramesResult:
+    def bake(
+        self, skeleton: Skeleton, motion: Motion, first: int, last: int, shown: int
+    ) -> FramesResult:
         """:func:`kinematics.solve_frames` of the targets over frames ``first`` to ``last``.
 
         Starts from the current solution and keeps the last frame's solution.
+        Targets that follow the character are where they are now at frame
+        ``shown`` (0-based index).
 
         Parameters
         ----------
@@ -243,6 +323,8 @@ class IKSession:
             Not modified.
         first, last : int
             Frame range, 0-based indices, inclusive; clamped to the motion.
+        shown : int
+            The frame shown now, 0-based index.
 
         Returns
         -------
@@ -250,7 +332,15 @@ class IKSession:
         """
         self.used = self.options
         result = solve_frames(
-            skeleton, motion, self.pairs(), first, last, self.options, self.solution
+            skeleton,
+            motion,
+            self.pairs(),
+            first,
+            last,
+            self.options,
+            self.solution,
+            references=[target.reference for target in self.targets],
+            placed_at=shown,
         )
         self.solution, self.solved_inputs = result.solution, None
         return result

@@ -25,7 +25,7 @@ def handle_keyboard(state: ViewerState, requests: Requests) -> None:
         return
     playback, count = state.playback, state.num_frames()
     if imgui.is_key_pressed(imgui.Key.space, False):
-        playback.playing = not playback.playing
+        playback.toggle(count)
     if imgui.is_key_pressed(imgui.Key.right_arrow):
         playback.step(1, count)
     if imgui.is_key_pressed(imgui.Key.left_arrow):

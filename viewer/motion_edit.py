@@ -19,23 +19,27 @@ def bake_selected(state: ViewerState) -> None:
     """
     loaded, ik = state.motion(), state.ik
     if state.scene is None or loaded is None or not ik.targets:
-        state.report("nothing to bake: open a motion and add an IK chain", error=True)
+        state.report("nothing to bake: open a motion and add an IK chain", error=True, place="bake")
         return
-    first, last = state.ik_controls.bake_range
-    baked = ik.bake(state.scene.skeleton, loaded.motion, first, last)
+    offset = loaded.motion.first_frame
+    first, last = (number - offset for number in state.ik_controls.bake_range)
+    baked = ik.bake(state.scene.skeleton, loaded.motion, first, last, state.playback.frame)
     loaded.motion = baked.motion
     loaded.modified = True
     note = f", {baked.failed} not reached and left as they were" if baked.failed else ""
-    frames = baked.frames
-    state.report(f"baked IK into frames {frames[0] + 1}-{frames[-1] + 1} of {loaded.name}{note}")
+    numbers = baked.frames + offset
+    state.report(
+        f"baked IK into frames {numbers[0]}-{numbers[-1]} of {loaded.name}{note}", place="bake"
+    )
 
 
 def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
     """Where ``loaded`` is saved: the panel's path for the selected motion, else the default."""
     typed = state.ik_controls.save_path.strip()
     if loaded is state.motion() and typed:
-        return Path(typed).expanduser()
-    return Path.cwd() / default_save_name(loaded.name)
+        return Path(typed).expanduser().absolute()
+    folder = loaded.path.parent if loaded.path is not None else Path.cwd()
+    return folder / default_save_name(loaded.name)
 
 
 def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
@@ -49,11 +53,37 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     try:
         write_amc(path, loaded.motion, state.scene.skeleton)
     except OSError as error:
-        state.report(f"could not save {path}: {error}", error=True)
+        state.report(f"could not save {path}: {error}", error=True, place="bake")
         return False
     loaded.modified = False
-    state.report(f"saved {path}")
+    state.report(f"saved {path}", place="bake")
     return True
+
+
+def save_selected(state: ViewerState) -> bool:
+    """ "Save as AMC": save the selected motion if IK was baked into it, else say to bake first.
+
+    Returns
+    -------
+    saved : bool
+    """
+    loaded = state.motion()
+    if loaded is None:
+        return False
+    if not loaded.modified:
+        state.report(
+            f"nothing to save: {loaded.name} has no baked changes (bake IK into frames first)",
+            error=True,
+            place="bake",
+        )
+        return False
+    return save_motion(state, loaded)
+
+
+def output_folder(state: ViewerState) -> Path:
+    """Where files go by default: the folder of the selected motion, else the current one."""
+    loaded = state.motion()
+    return loaded.path.parent if loaded is not None and loaded.path is not None else Path.cwd()
 
 
 def save_unsaved(state: ViewerState) -> bool:

@@ -26,6 +26,30 @@ ERROR_COLOR = imgui.ImVec4(1.0, 0.45, 0.4, 1.0)
 MUTED_COLOR = imgui.ImVec4(0.7, 0.75, 0.8, 1.0)
 
 
+def button_width(label: str) -> float:
+    """The width of a button showing ``label``, screen points."""
+    return imgui.calc_text_size(label).x + 2 * imgui.get_style().frame_padding.x
+
+
+def flow(label: str) -> None:
+    """Put the next button of ``label`` on this line if it fits, else on the next line."""
+    style = imgui.get_style()
+    right = imgui.get_item_rect_max().x + style.item_spacing.x + button_width(label)
+    edge = imgui.get_window_pos().x + imgui.get_window_width() - style.window_padding.x
+    if right <= edge - style.scrollbar_size:
+        imgui.same_line()
+
+
+def show_message(state: ViewerState, place: str) -> None:
+    """The message of ``place`` (see :data:`viewer.state.PLACES`), wrapped, if there is one."""
+    shown = state.messages.get(place)
+    if shown is None:
+        return
+    imgui.push_style_color(imgui.Col_.text, ERROR_COLOR if shown.error else MUTED_COLOR)
+    imgui.text_wrapped(shown.text)
+    imgui.pop_style_color()
+
+
 def begin_docked(title: str, side: str, is_open: bool, requests: Requests) -> bool:
     """Begin a panel docked at the window's ``side`` edge; returns its new open state.
 
@@ -80,7 +104,7 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
     if imgui.button("Open ASF / AMC..."):
         requests.open_dialog = True
     imgui.same_line()
-    imgui.text_colored(MUTED_COLOR, "or drop files here")
+    imgui.text_colored(MUTED_COLOR, "or drop them here")
     scene = state.scene
     imgui.text(
         f"Skeleton: {scene.name} ({scene.skeleton.num_bones} bones)" if scene else "Skeleton: none"
@@ -95,15 +119,11 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
             if imgui.selectable(label, index == state.motion_index)[0]:
                 state.select(index)
         imgui.end_list_box()
-    if state.message:
-        color = ERROR_COLOR if state.message_is_error else MUTED_COLOR
-        imgui.push_style_color(imgui.Col_.text, color)
-        imgui.text_wrapped(state.message)
-        imgui.pop_style_color()
+    show_message(state, "files")
 
 
-def playback_panel(state: ViewerState) -> None:
-    """Play/pause, stepping, the frame slider, speed and loop."""
+def playback_panel(state: ViewerState, requests: Requests) -> None:
+    """Play/pause, stepping, the frame slider (the file's frame numbers), speed and loop."""
     if not imgui.collapsing_header("Playback", imgui.TreeNodeFlags_.default_open):
         return
     playback, count = state.playback, state.num_frames()
@@ -113,21 +133,20 @@ def playback_panel(state: ViewerState) -> None:
     if imgui.button("<"):
         playback.step(-1, count)
     imgui.same_line()
-    if imgui.button("Pause" if playback.playing else "Play", imgui.ImVec2(60, 0)):
-        playback.playing = not playback.playing
+    if requests.widget("play", imgui.button("Pause" if playback.playing else "Play")):
+        playback.toggle(count)
     imgui.same_line()
     if imgui.button(">"):
         playback.step(1, count)
     imgui.same_line()
     if imgui.button(">|"):
         playback.seek(count - 1, count)
-    changed, frame = imgui.slider_int("Frame", playback.frame, 0, max(count - 1, 0))
+    first, last = state.first_frame(), state.last_frame()
+    changed, number = imgui.slider_int("Frame", state.frame_number(), first, last)
+    requests.widget("frame")
     if changed:
-        playback.seek(frame, count)
-    imgui.text(
-        f"frame {playback.frame + 1} / {count}   t = {state.time():.2f} s"
-        f"   ({state.frame_rate():g} fps)"
-    )
+        state.seek_number(number)
+    imgui.text(f"frames {first}-{last}   t = {state.time():.2f} s   ({state.frame_rate():g} fps)")
     changed, speed = imgui.slider_float(
         "Speed", playback.speed, MIN_SPEED, MAX_SPEED, "%.2fx", imgui.SliderFlags_.logarithmic
     )
@@ -148,13 +167,14 @@ def view_panel(state: ViewerState, requests: Requests) -> None:
     display.grid = imgui.checkbox("Grid", display.grid)[1]
     display.follow_root = imgui.checkbox("Follow root", display.follow_root)[1]
     requests.frame_camera = imgui.button("Frame (F)")
-    imgui.same_line()
+    flow("Reset view")
     requests.reset_camera = imgui.button("Reset view")
-    imgui.same_line()
-    requests.screenshot = imgui.button("Screenshot (F12)")
-    imgui.push_style_color(imgui.Col_.text, MUTED_COLOR)
-    imgui.text_wrapped("Drag: orbit. Shift-drag or middle-drag: pan. Wheel: zoom. Space: play.")
-    imgui.pop_style_color()
+    flow("Screenshot (F12)")
+    requests.screenshot = requests.widget("screenshot", imgui.button("Screenshot (F12)"))
+    flow("Keys and mouse (F1)")
+    if requests.widget("help", imgui.button("Keys and mouse (F1)")):
+        state.panels.help_open = not state.panels.help_open
+    show_message(state, "view")
 
 
 def stats_line(state: ViewerState) -> None:

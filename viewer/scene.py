@@ -54,12 +54,15 @@ class LoadedMotion:
         Floor y in metres: under the lowest joint of the first frame.
     modified : bool
         IK was baked into ``motion`` and it was not saved since.
+    path : Path or None
+        The file it was read from (saves go next to it by default).
     """
 
     name: str
     motion: Motion
     floor_height: float
     modified: bool = False
+    path: Path | None = None
 
 
 @dataclass(eq=False)
@@ -117,9 +120,9 @@ class Scene:
         end = self.display_points(posture).end
         return float((end[:, 1] - self.joint_radius).min())
 
-    def with_motion(self, name: str, motion: Motion) -> Scene:
-        """A new scene with ``motion`` appended to the motion list."""
-        loaded = LoadedMotion(name, motion, self.floor_under(motion.posture(0)))
+    def with_motion(self, name: str, motion: Motion, path: Path | None = None) -> Scene:
+        """A new scene with ``motion`` (read from ``path``) appended to the motion list."""
+        loaded = LoadedMotion(name, motion, self.floor_under(motion.posture(0)), path=path)
         return replace(self, motions=[*self.motions, loaded])
 
 
@@ -163,7 +166,7 @@ def load_files(paths: list[str | Path], scene: Scene | None) -> Scene:
         if path.suffix.lower() == MOTION_SUFFIX:
             if scene is None:
                 raise FormatError(path, None, "open a skeleton (ASF) before its motions")
-            scene = scene.with_motion(path.name, read_amc(path, scene.skeleton))
+            scene = scene.with_motion(path.name, read_amc(path, scene.skeleton), path.resolve())
     if scene is None:
         raise ValueError("no skeleton or motion files given")
     return scene

@@ -72,6 +72,12 @@ class Playback:
         """Jump to frame ``frame`` (clamped to the motion)."""
         self.position = float(min(max(frame, 0), max(num_frames - 1, 0)))
 
+    def toggle(self, num_frames: int) -> None:
+        """Play or pause; playing from the last frame without looping starts again at the first."""
+        if not self.playing and not self.loop and self.frame >= num_frames - 1:
+            self.seek(0, num_frames)
+        self.playing = not self.playing
+
     def step(self, frames: int, num_frames: int) -> None:
         """Pause and move by whole ``frames`` (negative steps back), wrapping if looping."""
         self.playing = False
@@ -129,6 +135,25 @@ class FrameStats:
         self.fps = 1000.0 / self.frame_ms
 
 
+PLACES = ("files", "chains", "ik", "bake", "view")
+"""Where the panels show messages: under the files list, the chain rows, the IK switch,
+the bake and save buttons, and the view buttons."""
+
+
+@dataclass(frozen=True)
+class Message:
+    """A line shown next to the control it is about.
+
+    Attributes
+    ----------
+    text : str
+    error : bool
+    """
+
+    text: str
+    error: bool = False
+
+
 @dataclass
 class UnsavedPrompt:
     """A question waiting for the user: what to do with unsaved (baked) motions.
@@ -158,9 +183,11 @@ class ViewerState:
     playback : Playback
     display : DisplayOptions
     camera : OrbitCamera
-    message : str
-        The last status line; for a failed open, its ``FILE:LINE: message``.
-    message_is_error : bool
+    messages : dict of str to Message
+        The latest message of each place of the panels (:data:`PLACES`),
+        shown next to the control it is about.
+    latest : str or None
+        The place of the latest message.
     stats : FrameStats
     rendered_frames : int
         Number of frames drawn since start.
@@ -179,8 +206,8 @@ class ViewerState:
     playback: Playback = field(default_factory=Playback)
     display: DisplayOptions = field(default_factory=DisplayOptions)
     camera: OrbitCamera = field(default_factory=OrbitCamera)
-    message: str = ""
-    message_is_error: bool = False
+    messages: dict[str, Message] = field(default_factory=dict)
+    latest: str | None = None
     stats: FrameStats = field(default_factory=FrameStats)
     rendered_frames: int = 0
     ik: IKSession = field(default_factory=IKSession)
@@ -198,6 +225,28 @@ class ViewerState:
         """Frames in the selected motion (0 without one)."""
         loaded = self.motion()
         return loaded.motion.num_frames if loaded else 0
+
+    def first_frame(self) -> int:
+        """The file's number of the selected motion's first frame (1 without a motion).
+
+        Every frame number the viewer shows or takes (slider, fields, options,
+        messages, trace) is the motion file's own number; ``playback.frame``
+        is the 0-based index.
+        """
+        loaded = self.motion()
+        return loaded.motion.first_frame if loaded else 1
+
+    def frame_number(self) -> int:
+        """The file's number of the frame shown now."""
+        return self.first_frame() + self.playback.frame
+
+    def last_frame(self) -> int:
+        """The file's number of the selected motion's last frame."""
+        return self.first_frame() + max(self.num_frames() - 1, 0)
+
+    def seek_number(self, number: int) -> None:
+        """Show the frame numbered ``number`` in the file (clamped to the motion)."""
+        self.playback.seek(number - self.first_frame(), self.num_frames())
 
     def frame_rate(self) -> float:
         """Frames per second of the selected motion (CMU's 120 without one)."""
@@ -237,9 +286,27 @@ class ViewerState:
         self.motion_index = index
         self.playback.seek(0, self.num_frames())
 
-    def report(self, message: str, error: bool = False) -> None:
-        """Set the status line."""
-        self.message, self.message_is_error = message, error
+    def report(self, message: str, error: bool = False, place: str = "files") -> None:
+        """Show ``message`` at ``place`` (one of :data:`PLACES`), replacing what was there."""
+        self.messages[place] = Message(message, error)
+        self.latest = place
+
+    def resolve(self, place: str) -> None:
+        """Clear an error shown at ``place``: what caused it was put right."""
+        if place in self.messages and self.messages[place].error:
+            del self.messages[place]
+
+    @property
+    def message(self) -> str:
+        """The latest message's text ("" for none); for a failed open ``FILE:LINE: message``."""
+        shown = self.messages.get(self.latest)
+        return shown.text if shown else ""
+
+    @property
+    def message_is_error(self) -> bool:
+        """Whether the latest message is an error."""
+        shown = self.messages.get(self.latest)
+        return bool(shown and shown.error)
 
     def open(self, scene: Scene, message: str) -> None:
         """Switch to a newly loaded scene, selecting its last motion.
@@ -249,6 +316,7 @@ class ViewerState:
         if self.scene is None or scene.skeleton is not self.scene.skeleton:
             self.ik.clear()
             self.ik_controls.targets_changed(0)
+            self.ik_controls.custom = None
         self.scene = scene
         self.select(max(len(scene.motions) - 1, 0))
         self.report(message)

@@ -1,8 +1,13 @@
-"""``--trace FILE``: one JSON object per rendered frame, one per line."""
+"""``--trace FILE``: one JSON object per rendered frame, one per line.
+
+The objects are strict JSON: a value that is not a finite number is written
+as ``null``.
+"""
 
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import TextIO
 
@@ -36,9 +41,10 @@ def frame_record(
     Returns
     -------
     record : dict
-        ``rendered`` (count of frames drawn), ``frame`` (motion frame, 0-based),
+        ``rendered`` (count of frames drawn), ``frame`` (the motion file's frame number),
         ``time`` (s), ``fps``, ``frame_ms``, ``playing``, ``speed``, ``loop``,
-        ``motion`` (name or None), ``message``, ``camera`` (``target`` in
+        ``motion`` (name or None), ``message`` (the latest), ``messages`` (by
+        place, see :data:`viewer.state.PLACES`), ``camera`` (``target`` in
         metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
         ``center_shift``),
         ``dragging`` (bool), ``hovered``, ``selected`` and ``dragged``
@@ -57,7 +63,7 @@ def frame_record(
     last = ik.last
     return {
         "rendered": state.rendered_frames,
-        "frame": state.playback.frame,
+        "frame": state.frame_number(),
         "time": state.time(),
         "fps": round(state.stats.fps, 2),
         "frame_ms": round(state.stats.frame_ms, 3),
@@ -66,6 +72,7 @@ def frame_record(
         "loop": state.playback.loop,
         "motion": loaded.name if loaded else None,
         "message": state.message,
+        "messages": {place: shown.text for place, shown in state.messages.items()},
         "camera": {
             "target": [round(float(v), 4) for v in camera.target],
             "yaw": round(float(camera.yaw), 4),
@@ -113,7 +120,8 @@ def target_record(
         ``chain`` (``BASE:EFFECTOR``), ``target`` and ``effector`` (file
         units; effector None before the first solve), ``target_screen``
         (window points, origin top left), ``converged`` (this effector within
-        epsilon), ``solve_converged`` (the whole solve), ``iterations``,
+        epsilon), ``solve_converged`` (the whole solve), ``reference`` (``world``
+        or ``character``), ``iterations``,
         ``restarts``, ``error`` (this effector's distance, file units), ``seconds`` and
         ``angles`` (the chain's dof values in the shown posture).
     """
@@ -121,6 +129,7 @@ def target_record(
     error = target.error()
     return {
         "chain": target.name,
+        "reference": target.reference,
         "target": [round(float(v), DIGITS) for v in target.position],
         "target_screen": [round(float(v), 2) for v in screen],
         "effector": None if effector is None else [round(float(v), DIGITS) for v in effector],
@@ -132,6 +141,17 @@ def target_record(
         "seconds": None if result is None else result.seconds,
         "angles": [] if posture is None else chain_angles(target, posture),
     }
+
+
+def finite(value):
+    """``value`` with every float that is not finite replaced by None, in nested lists and dicts."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite(item) for item in value]
+    return value
 
 
 class TraceWriter:
@@ -148,7 +168,7 @@ class TraceWriter:
 
     def write(self, record: dict) -> None:
         """Write one record as a JSON line and flush it."""
-        self._file.write(json.dumps(record) + "\n")
+        self._file.write(json.dumps(finite(record), allow_nan=False) + "\n")
         self._file.flush()
 
     def close(self) -> None:

@@ -27,7 +27,7 @@ from .gizmo import gizmo, target_gizmo
 from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .input import handle_keyboard, handle_mouse, hover_target
-from .motion_edit import bake_selected, save_motion, save_unsaved
+from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
 from .panels import draw_panels
 from .paths import shader_directory
 from .renderer import Renderer
@@ -150,12 +150,14 @@ class ViewerWindow:
 
     def run(self) -> int:
         """Run the frame loop until the window closes; returns the exit code."""
-        previous = glfw.get_time()
+        previous = None  # the first frame has no duration yet
         try:
             while not glfw.window_should_close(self.window):
                 now = glfw.get_time()
-                self.state.stats.record(now - previous)
-                self.frame(now - previous)
+                seconds = 0.0 if previous is None else now - previous
+                if previous is not None:
+                    self.state.stats.record(seconds)
+                self.frame(seconds)
                 previous = now
         finally:
             self.close()
@@ -262,8 +264,8 @@ class ViewerWindow:
             self.save_screenshot()
         if requests.bake:
             bake_selected(self.state)
-        if requests.save_motion and self.state.motion() is not None:
-            save_motion(self.state, self.state.motion())
+        if requests.save_motion:
+            save_selected(self.state)
         if requests.answer:
             self._answer(requests.answer)
         if requests.quit and self.state.unsaved():
@@ -283,9 +285,13 @@ class ViewerWindow:
         pixels = np.frombuffer(
             self.ctx.screen.read(viewport=(0, 0, width, height), components=3), dtype=np.uint8
         )
-        path = self.screenshot_path or next_screenshot_path(Path.cwd())
-        save_png(pixels.reshape(height, width, 3)[::-1], path)
-        self.state.report(f"saved {path}")
+        path = self.screenshot_path or next_screenshot_path(output_folder(self.state))
+        try:
+            save_png(pixels.reshape(height, width, 3)[::-1], path)
+        except OSError as error:
+            self.state.report(f"could not save {path}: {error}", error=True, place="view")
+            return path
+        self.state.report(f"saved {path.absolute()}", place="view")
         return path
 
     def close(self) -> None:
