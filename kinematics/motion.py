@@ -66,10 +66,9 @@ class Posture(DofValues):
 
     @classmethod
     def rest(cls, skeleton: Skeleton, degrees: bool = True) -> Posture:
-        """The rest posture: every dof zero, the root at its rest position."""
+        """The rest posture: every rotation zero, translations at ``skeleton.rest_translation``."""
         count = skeleton.num_bones
-        translation = np.zeros((count, 3))
-        translation[0] = skeleton.root_position
+        translation = skeleton.rest_translation.copy()
         return cls(np.zeros((count, 3)), translation, np.zeros(count), degrees, skeleton)
 
 
@@ -93,6 +92,9 @@ class Motion(DofValues):
         Number of the first frame as written in the AMC (usually 1).
     skeleton : Skeleton or None
         The skeleton the motion was read for, when known.
+    frame_time : float or None
+        Seconds per frame as a BVH file gave it (``frame_rate`` is its
+        inverse), kept so that writing gives the same text; None: ``1 / frame_rate``.
     """
 
     angles: np.ndarray
@@ -102,6 +104,7 @@ class Motion(DofValues):
     frame_rate: float = CMU_FRAME_RATE
     first_frame: int = 1
     skeleton: Skeleton | None = field(default=None, repr=False)
+    frame_time: float | None = None
 
     @property
     def num_frames(self) -> int:

@@ -53,6 +53,18 @@ class Skeleton:
         Whether the ASF gave angles (axis, limits) in degrees.
     version : str
     documentation : str
+    helper : ndarray of bool, shape (B,)
+        Bones that are not joints of the source file but fixed segments added
+        to map a BVH joint with several children onto bones (no dofs; see
+        :mod:`kinematics.bvh`). Bone lists for people leave them out.
+        Default: none.
+    end_site : ndarray of bool, shape (B,)
+        Bones whose end point is a named end point (a BVH ``End Site``,
+        called ``<joint>_end``). Default: the bones without children.
+    rest_translation : ndarray, shape (B, 3)
+        Translational dof values of the rest pose, file length units: row 0
+        is ``root_position``; other rows the BVH ``OFFSET`` of joints with
+        position channels (kept for writing). Default: zeros but row 0.
     """
 
     name: str
@@ -72,10 +84,23 @@ class Skeleton:
     degrees: bool = True
     version: str = "1.10"
     documentation: str = ""
+    helper: np.ndarray | None = None
+    end_site: np.ndarray | None = None
+    rest_translation: np.ndarray | None = None
     _index: dict[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._index = {name: i for i, name in enumerate(self.bone_names)}
+        count = len(self.bone_names)
+        if self.helper is None:
+            self.helper = np.zeros(count, dtype=bool)
+        if self.end_site is None:
+            has_child = np.zeros(count, dtype=bool)
+            has_child[self.parent[self.parent >= 0]] = True
+            self.end_site = ~has_child & (np.asarray(self.parent) >= 0)
+        if self.rest_translation is None:
+            self.rest_translation = np.zeros((count, 3))
+            self.rest_translation[0] = self.root_position
 
     @property
     def num_bones(self) -> int:
@@ -86,6 +111,40 @@ class Skeleton:
     def num_rotation_dofs(self) -> int:
         """Number of rotational dofs over all bones."""
         return int(self.dof_mask.sum())
+
+    @cached_property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the points :func:`kinematics.joint_positions` gives, length J.
+
+        Every bone but the helpers (where it starts), and after each bone
+        whose end is an end site that end, named ``<bone>_end`` after the
+        nearest non-helper bone: for a BVH skeleton the joints and End Sites
+        in file order; for an ASF skeleton every bone and each leaf's end.
+        """
+        return tuple(name for name, _, _ in self._joints)
+
+    @cached_property
+    def joint_points(self) -> np.ndarray:
+        """Where each joint is, shape (J, 2): bone index, and 0 for its start or 1 its end."""
+        return np.array([(b, at) for _, b, at in self._joints], dtype=np.intp).reshape(-1, 2)
+
+    @property
+    def visible_bones(self) -> list[int]:
+        """Indices of the bones that are not helpers (the joints of the source file)."""
+        return [int(b) for b in np.flatnonzero(~self.helper)]
+
+    @cached_property
+    def _joints(self) -> list[tuple[str, int, int]]:
+        joints = []
+        for bone, name in enumerate(self.bone_names):
+            if not self.helper[bone]:
+                joints.append((name, bone, 0))
+            if self.end_site[bone]:
+                owner = bone
+                while self.helper[owner] and self.parent[owner] >= 0:
+                    owner = int(self.parent[owner])
+                joints.append((f"{self.bone_names[owner]}_end", bone, 1))
+        return joints
 
     def bone_index(self, name: str) -> int:
         """Index of the bone called ``name``; ``KeyError`` naming it if unknown."""
