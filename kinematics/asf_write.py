@@ -10,6 +10,7 @@ root is always called ``root`` in ASF.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -93,6 +94,16 @@ def write_asf(path: str | Path, skeleton: Skeleton) -> None:
             out.append(f"    {'root' if b == 0 else name} {names}")
     out.append("  end")
     atomic_write_text(path, "\n".join(out) + "\n")
+
+
+def asf_skeleton(skeleton: Skeleton) -> Skeleton:
+    """``skeleton`` with its root called ``root``, as ASF names it (for ``write_amc``).
+
+    A BVH root (``Hips``) becomes ``root``; every other bone and array is shared.
+    """
+    if skeleton.bone_names[0] == "root":
+        return skeleton
+    return dataclasses.replace(skeleton, bone_names=("root", *skeleton.bone_names[1:]))
 
 
 def _numbers(values) -> str:

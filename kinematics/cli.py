@@ -14,12 +14,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .amc import read_amc
-from .asf import read_asf
 from .atomic import atomic_write
+from .cli_convert import is_bvh, read_motion_files
+from .cli_convert import register as register_convert
 from .cli_ik import register as register_ik
 from .errors import FormatError
 from .fk import forward_kinematics
+from .joints import joint_positions
 from .motion import CMU_FRAME_RATE
 from .skeleton import Skeleton
 
@@ -56,14 +57,14 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     info = commands.add_parser("info", help="summarise a skeleton and optionally a motion")
-    info.add_argument("skeleton", type=Path, help="ASF file")
-    info.add_argument("motion", type=Path, nargs="?", help="AMC file")
+    info.add_argument("skeleton", type=Path, help="ASF or BVH file")
+    info.add_argument("motion", type=Path, nargs="?", help="AMC file (with an ASF)")
     add_frame_rate(info)
     info.set_defaults(run=run_info)
 
     fk = commands.add_parser("fk", help="write bone start/end positions of a motion")
-    fk.add_argument("skeleton", type=Path, help="ASF file")
-    fk.add_argument("motion", type=Path, help="AMC file")
+    fk.add_argument("skeleton", type=Path, help="ASF or BVH file")
+    fk.add_argument("motion", type=Path, nargs="?", help="AMC file (with an ASF)")
     fk.add_argument("-o", "--output", type=Path, required=True, help="output .npz (or .csv)")
     fk.add_argument(
         "--frames",
@@ -77,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     fk.set_defaults(run=run_fk)
 
     register_ik(commands)
+    register_convert(commands)
     return parser
 
 
@@ -110,14 +112,13 @@ def frame_slice(text: str) -> slice:
 
 def run_info(args: argparse.Namespace) -> int:
     """Print bones, dofs, limits and (with a motion) frames, rate and duration."""
-    skeleton = read_asf(args.skeleton)
+    skeleton, motion = read_motion_files(args.skeleton, args.motion, args.frame_rate)
     print(describe_skeleton(args.skeleton, skeleton))
-    if args.motion is not None:
-        motion = read_amc(args.motion, skeleton, frame_rate=args.frame_rate)
+    if motion is not None:
         unit = "degrees" if motion.degrees else "radians"
         last = motion.first_frame + motion.num_frames - 1
         print(
-            f"\nmotion {args.motion}: {motion.num_frames} frames "
+            f"\nmotion {args.motion or args.skeleton}: {motion.num_frames} frames "
             f"({motion.first_frame}..{last}) at {motion.frame_rate:g} Hz, "
             f"{motion.duration:.3f} s, angles in {unit}"
         )
@@ -128,33 +129,39 @@ def describe_skeleton(path: Path, skeleton: Skeleton) -> str:
     """A human-readable table of a skeleton's bones."""
     unit = "deg" if skeleton.degrees else "rad"
     lines = [
-        f"skeleton {path}: {skeleton.name or '(unnamed)'}, {skeleton.num_bones} bones, "
+        f"skeleton {path}: {skeleton.name or '(unnamed)'}, {len(skeleton.visible_bones)} bones, "
         f"{skeleton.num_rotation_dofs} rotational dofs, length unit {skeleton.length_unit:g}, "
         f"angles in {unit}",
         f"{'bone':<12} {'parent':<12} {'length':>9}  {'dofs':<18} limits",
     ]
     limited = 0
-    for b, name in enumerate(skeleton.bone_names):
-        parent = skeleton.bone_names[skeleton.parent[b]] if b else "-"
+    for b in skeleton.visible_bones:
+        name = skeleton.bone_names[b]
+        parent = skeleton.bone_names[skeleton.visible_parent(b)] if b else "-"
         limits = " ".join(f"({low:g} {high:g})" for low, high in skeleton.dof_limits[b])
         limited += bool(skeleton.dof_limits[b])
         dofs = " ".join(skeleton.dofs[b]) or "-"
         lines.append(
             f"{name:<12} {parent:<12} {skeleton.length[b]:>9.4f}  {dofs:<18} {limits or '-'}"
         )
-    lines.append(f"{limited} of {skeleton.num_bones - 1} bones have limits")
+    lines.append(f"{limited} of {len(skeleton.visible_bones) - 1} bones have limits")
     return "\n".join(lines)
 
 
 def run_fk(args: argparse.Namespace) -> int:
-    """Write ``bones``, ``frames``, ``start``, ``end`` for the chosen frames."""
-    skeleton = read_asf(args.skeleton)
-    motion = read_amc(args.motion, skeleton, frame_rate=args.frame_rate)
+    """Write ``bones``, ``frames``, ``start``, ``end`` (ASF) or ``joints``, ``positions`` (BVH)."""
+    if args.motion is None and not is_bvh(args.skeleton):
+        raise ValueError("fk needs the AMC motion after the ASF skeleton")
+    skeleton, motion = read_motion_files(args.skeleton, args.motion, args.frame_rate)
     indices = np.arange(motion.num_frames)[args.frames]
     if indices.size == 0:
         raise ValueError(f"--frames selects no frame of the {motion.num_frames} in {args.motion}")
     pose = forward_kinematics(skeleton, motion)
     frames = motion.first_frame + indices
+    if is_bvh(args.skeleton):
+        return write_joint_positions(
+            args, skeleton, frames, joint_positions(skeleton, pose)[indices]
+        )
     start, end = pose.start[indices], pose.end[indices]
     if args.csv or args.output.suffix.lower() == ".csv":
         with atomic_write(args.output) as stream:
@@ -165,6 +172,27 @@ def run_fk(args: argparse.Namespace) -> int:
         with atomic_write(args.output, binary=True) as stream:
             stream.write(buffer.getvalue())
     print(f"wrote {len(frames)} frames x {skeleton.num_bones} bones to {args.output}")
+    return 0
+
+
+def write_joint_positions(
+    args: argparse.Namespace, skeleton: Skeleton, frames: np.ndarray, positions: np.ndarray
+) -> int:
+    """Write ``joints``, ``frames`` and ``positions`` (F x J x 3) as npz, or CSV rows."""
+    joints = skeleton.joint_names
+    if args.csv or args.output.suffix.lower() == ".csv":
+        rows = ["frame,joint,x,y,z"]
+        for f, frame in enumerate(frames):
+            for j, joint in enumerate(joints):
+                rows.append(f"{frame},{joint},{','.join(map(repr, positions[f, j].tolist()))}")
+        with atomic_write(args.output) as stream:
+            stream.write("\n".join(rows) + "\n")
+    else:
+        buffer = io.BytesIO()
+        np.savez(buffer, joints=np.array(joints), frames=frames, positions=positions)
+        with atomic_write(args.output, binary=True) as stream:
+            stream.write(buffer.getvalue())
+    print(f"wrote {len(frames)} frames x {len(joints)} joints to {args.output}")
     return 0
 
 

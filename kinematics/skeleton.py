@@ -146,6 +146,13 @@ class Skeleton:
                 joints.append((f"{self.bone_names[owner]}_end", bone, 1))
         return joints
 
+    def visible_parent(self, bone: int) -> int:
+        """The nearest ancestor of ``bone`` that is not a helper (-1 for the root)."""
+        parent = int(self.parent[bone])
+        while parent >= 0 and self.helper[parent]:
+            parent = int(self.parent[parent])
+        return parent
+
     def bone_index(self, name: str) -> int:
         """Index of the bone called ``name``; ``KeyError`` naming it if unknown."""
         try:

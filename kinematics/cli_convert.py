@@ -1,0 +1,92 @@
+"""The ``convert`` subcommand, and reading the motion files any command is given.
+
+Formats are chosen by extension: ``IN.bvh`` or ``IN.asf [IN.amc]`` in,
+``OUT.bvh``, ``OUT.amc`` (also writing ``OUT.asf`` beside it) or ``OUT.asf``
+(the skeleton only) out.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .amc import read_amc, write_amc
+from .asf import read_asf
+from .asf_write import asf_skeleton, write_asf
+from .bvh import read_bvh
+from .bvh_write import write_bvh
+from .motion import CMU_FRAME_RATE, Motion
+from .skeleton import Skeleton
+
+
+def register(subparsers) -> None:
+    """Add the ``convert`` subcommand to an argparse subparsers object."""
+    convert = subparsers.add_parser(
+        "convert",
+        help="convert between BVH and ASF/AMC (formats by extension)",
+        description="Convert IN.bvh or IN.asf IN.amc to OUT.bvh, OUT.amc (writing OUT.asf "
+        "beside it) or OUT.asf. Forward kinematics of the output equals the input's.",
+    )
+    convert.add_argument("files", nargs="+", type=Path, help="IN.bvh | IN.asf [IN.amc], then OUT")
+    convert.add_argument(
+        "--frame-rate",
+        type=float,
+        default=CMU_FRAME_RATE,
+        help=f"frames per second of an AMC input (default {CMU_FRAME_RATE:g}, CMU)",
+    )
+    convert.set_defaults(run=run_convert)
+
+
+def is_bvh(path: Path) -> bool:
+    """Whether ``path`` names a BVH file (by extension)."""
+    return path.suffix.lower() == ".bvh"
+
+
+def read_motion_files(
+    skeleton_path: Path, motion_path: Path | None, frame_rate: float
+) -> tuple[Skeleton, Motion | None]:
+    """A BVH file, or an ASF with an optional AMC, as a skeleton and its motion."""
+    if is_bvh(skeleton_path):
+        if motion_path is not None:
+            raise ValueError(f"a BVH file holds its motion; unexpected {motion_path}")
+        return read_bvh(skeleton_path)
+    skeleton = read_asf(skeleton_path)
+    if motion_path is None:
+        return skeleton, None
+    return skeleton, read_amc(motion_path, skeleton, frame_rate=frame_rate)
+
+
+def run_convert(args: argparse.Namespace) -> int:
+    """Read the inputs and write the output the extension asks for."""
+    *inputs, output = args.files
+    if not inputs or len(inputs) > 2:
+        raise ValueError("expected IN.bvh OUT or IN.asf [IN.amc] OUT")
+    skeleton, motion = read_motion_files(
+        inputs[0], inputs[1] if len(inputs) > 1 else None, args.frame_rate
+    )
+    kind = output.suffix.lower()
+    if kind in (".bvh", ".amc") and motion is None:
+        raise ValueError(f"{output.name} needs a motion: give the AMC after the ASF")
+    if kind == ".bvh":
+        write_bvh(output, skeleton, motion)
+        print(
+            f"wrote {motion.num_frames} frames of {len(skeleton.visible_bones)} joints "
+            f"at {motion.frame_rate:g} Hz to {output}"
+        )
+    elif kind == ".amc":
+        asf = output.with_suffix(".asf")
+        write_asf(asf, skeleton)
+        write_amc(output, motion, asf_skeleton(skeleton))
+        print(
+            f"wrote {asf} ({skeleton.num_bones} bones) and {output} "
+            f"({motion.num_frames} frames; AMC keeps no frame rate: read it with "
+            f"--frame-rate {motion.frame_rate:g})"
+        )
+    elif kind == ".asf":
+        write_asf(output, skeleton)
+        print(f"wrote {output} ({skeleton.num_bones} bones)")
+    else:
+        raise ValueError(
+            f"unknown output format {output.suffix or output.name!r} (expected .bvh, .amc or .asf)"
+        )
+    return 0
