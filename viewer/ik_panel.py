@@ -18,7 +18,14 @@ from kinematics.reference import REFERENCES
 
 from .ik_session import PRESETS, IKTarget
 from .motion_edit import save_path
-from .panels import ERROR_COLOR, MUTED_COLOR, begin_docked, button_width, show_message
+from .panels import (
+    ERROR_COLOR,
+    MUTED_COLOR,
+    begin_docked,
+    button_width,
+    label_room,
+    show_message,
+)
 from .requests import Requests
 from .state import ViewerState
 
@@ -60,7 +67,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         return
     ik, controls, skeleton = state.ik, state.ik_controls, state.scene.skeleton
     names = list(PRESETS)
-    labels = [f"{name}  ({PRESETS[name]})" for name in names]
+    labels = [f"{name}  ({PRESETS[name].partition('@')[0]})" for name in names]
     imgui.set_next_item_width(-button_width("Add") - imgui.get_style().item_spacing.x)
     controls.preset = imgui.combo("##preset", controls.preset, labels)[1]
     imgui.same_line()
@@ -207,6 +214,7 @@ def solver_section(state: ViewerState, requests: Requests) -> None:
     clamp = imgui.SliderFlags_.always_clamp
     modes, policies = list(LIMIT_MODES), list(FAILURE_POLICIES)
     edits = {}
+    imgui.push_item_width(-label_room("Max iterations"))
 
     def edit(name: str, drawn, choices=None) -> None:
         changed, value = widget(name, drawn)
@@ -234,6 +242,7 @@ def solver_section(state: ViewerState, requests: Requests) -> None:
     edit("restarts", imgui.slider_int("Restarts", options.restarts, 0, MAX_RESTARTS, "%d", clamp))
     if imgui.is_item_hovered():
         imgui.set_tooltip("New starts when a descent stalls short of the target; 0: one descent")
+    imgui.pop_item_width()
     edited = replace(options, **edits)
     if edited != options:
         state.ik.options = edited

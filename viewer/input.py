@@ -13,13 +13,33 @@ from .picking import PICK_RADIUS, cursor_ray, drag_point, pick_sphere, target_po
 from .requests import Requests
 from .state import ViewerState
 
+SHORTCUTS = (
+    ("Space", "play / pause (from the start again at the end without Loop)"),
+    ("Left / Right", "step one frame back / forward (held: repeat)"),
+    ("Home / End", "first / last frame"),
+    ("F", "frame the character"),
+    ("F1", "show / hide this list"),
+    ("F12", "screenshot (PNG next to the motion)"),
+    ("Escape", "quit (asking first about unsaved changes)"),
+)
+"""Every shortcut key and what it does, as the "Keys and mouse" window lists them."""
+
+MOUSE_ACTIONS = (
+    ("Left-drag on empty space", "orbit the camera"),
+    ("Middle-drag, or Shift + left-drag", "pan"),
+    ("Wheel", "zoom towards the cursor"),
+    ("Left-drag a target sphere", "move the target in the plane facing the camera"),
+    ("Drag a gizmo arrow or square", "move the selected target along an axis or plane"),
+    ("Click a panel's title", "open or close the panel"),
+    ("Drop files on the window", "open skeletons (.asf) and motions (.amc)"),
+)
+"""Every mouse action, as the "Keys and mouse" window lists them."""
+
 
 def handle_keyboard(state: ViewerState, requests: Requests) -> None:
     """Apply this frame's shortcut keys to the playback and ``requests``.
 
-    Space plays/pauses, left/right step a frame (repeating when held),
-    Home/End go to the start/end, F frames the character, F12 saves a
-    screenshot and Escape quits.
+    The keys are those of :data:`SHORTCUTS`.
     """
     if imgui.get_io().want_capture_keyboard:
         return
@@ -38,6 +58,8 @@ def handle_keyboard(state: ViewerState, requests: Requests) -> None:
         requests.frame_camera = True
     if imgui.is_key_pressed(imgui.Key.f12, False):
         requests.screenshot = True
+    if imgui.is_key_pressed(imgui.Key.f1, False):
+        state.panels.help_open = not state.panels.help_open
     if imgui.is_key_pressed(imgui.Key.escape, False):
         requests.quit = True
 

@@ -31,6 +31,11 @@ def button_width(label: str) -> float:
     return imgui.calc_text_size(label).x + 2 * imgui.get_style().frame_padding.x
 
 
+def label_room(label: str) -> float:
+    """The width to leave right of a widget for the label ``label``, screen points."""
+    return imgui.calc_text_size(label).x + 2 * imgui.get_style().item_inner_spacing.x
+
+
 def flow(label: str) -> None:
     """Put the next button of ``label`` on this line if it fits, else on the next line."""
     style = imgui.get_style()
@@ -101,7 +106,7 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
     """Skeleton name, the motion list, the open button and the status line."""
     if not imgui.collapsing_header("Files", imgui.TreeNodeFlags_.default_open):
         return
-    if imgui.button("Open ASF / AMC..."):
+    if requests.widget("open_files", imgui.button("Open ASF / AMC...")):
         requests.open_dialog = True
     imgui.same_line()
     imgui.text_colored(MUTED_COLOR, "or drop them here")
@@ -152,7 +157,7 @@ def playback_panel(state: ViewerState, requests: Requests) -> None:
     )
     if changed:
         playback.speed = speed
-    playback.loop = imgui.checkbox("Loop", playback.loop)[1]
+    playback.loop = requests.widget("loop", imgui.checkbox("Loop", playback.loop))[1]
 
 
 def view_panel(state: ViewerState, requests: Requests) -> None:
@@ -175,6 +180,37 @@ def view_panel(state: ViewerState, requests: Requests) -> None:
     if requests.widget("help", imgui.button("Keys and mouse (F1)")):
         state.panels.help_open = not state.panels.help_open
     show_message(state, "view")
+
+
+def help_window(state: ViewerState, requests: Requests) -> None:
+    """The "Keys and mouse" window (F1): every shortcut and mouse action."""
+    from .input import MOUSE_ACTIONS, SHORTCUTS
+
+    if not state.panels.help_open:
+        return
+    display = imgui.get_io().display_size
+    imgui.set_next_window_pos(
+        imgui.ImVec2(display.x / 2, display.y / 2), imgui.Cond_.appearing, imgui.ImVec2(0.5, 0.5)
+    )
+    imgui.set_next_window_size_constraints(
+        imgui.ImVec2(200, 100), imgui.ImVec2(display.x - 20, display.y - 20)
+    )
+    flags = imgui.WindowFlags_.always_auto_resize | imgui.WindowFlags_.no_saved_settings
+    expanded, still_open = imgui.begin("Keys and mouse", True, flags)
+    requests.window("help_window")
+    if expanded:
+        for title, rows in (("Keys", SHORTCUTS), ("Mouse", MOUSE_ACTIONS)):
+            imgui.separator_text(title)
+            if imgui.begin_table(f"##{title}", 2, imgui.TableFlags_.row_bg):
+                for what, action in rows:
+                    imgui.table_next_row()
+                    imgui.table_next_column()
+                    imgui.text(what)
+                    imgui.table_next_column()
+                    imgui.text(action)
+                imgui.end_table()
+    imgui.end()
+    state.panels.help_open = bool(still_open)
 
 
 def stats_line(state: ViewerState) -> None:

@@ -32,6 +32,8 @@ class Requests:
         Bake the IK targets into the bake range of the selected motion.
     save_motion : bool
         Save the selected motion as AMC.
+    open_paths : list of Path
+        Files picked in the in-window browser, to open.
     answer : {"save", "discard", "cancel"} or None
         The reply to the unsaved-changes prompt.
     widgets : dict of str to list of float
@@ -48,6 +50,7 @@ class Requests:
     covered_right: float = 0.0
     bake: bool = False
     save_motion: bool = False
+    open_paths: list = field(default_factory=list)
     answer: str | None = None
     widgets: dict[str, list[float]] = field(default_factory=dict)
 
@@ -62,3 +65,10 @@ class Requests:
         low, high = imgui.get_item_rect_min(), imgui.get_item_rect_max()
         self.widgets[name] = [low.x, low.y, high.x - low.x, high.y - low.y]
         return drawn
+
+    def window(self, name: str) -> None:
+        """Record the current ImGui window's rectangle under ``name``."""
+        from imgui_bundle import imgui
+
+        low, size = imgui.get_window_pos(), imgui.get_window_size()
+        self.widgets[name] = [low.x, low.y, size.x, size.y]

@@ -11,6 +11,7 @@ from kinematics import Posture
 from kinematics.motion import CMU_FRAME_RATE
 
 from .camera import OrbitCamera
+from .file_browser import FileBrowser
 from .ik_controls import IKControls
 from .ik_session import IKSession, IKTarget
 from .layout import PanelState
@@ -199,6 +200,8 @@ class ViewerState:
         The unsaved-changes question shown now, if any.
     panels : PanelState
         Which docked panels are open.
+    browser : FileBrowser or None
+        The in-window file browser, while it is shown.
     """
 
     scene: Scene | None = None
@@ -214,6 +217,7 @@ class ViewerState:
     ik_controls: IKControls = field(default_factory=IKControls)
     prompt: UnsavedPrompt | None = None
     panels: PanelState = field(default_factory=PanelState)
+    browser: FileBrowser | None = None
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""

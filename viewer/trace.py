@@ -51,7 +51,8 @@ def frame_record(
         (target indices or None), ``ik`` (``enabled``, the solver parameters
         passed to the latest solve and the last iterating solve's ``errors``), ``targets``
         (see :func:`target_record`), ``unsaved`` (motion names), ``prompt``
-        (the pending unsaved-changes question or None) and ``widgets``.
+        (the pending unsaved-changes question or None), ``panels`` (which are
+        open, and the in-window browser's folder or None) and ``widgets``.
     """
     loaded = state.motion()
     camera = state.camera
@@ -95,6 +96,12 @@ def frame_record(
         ],
         "unsaved": state.unsaved(),
         "prompt": None if state.prompt is None else state.prompt.action,
+        "panels": {
+            "left_open": state.panels.left_open,
+            "right_open": state.panels.right_open,
+            "help_open": state.panels.help_open,
+            "browser": None if state.browser is None else str(state.browser.folder),
+        },
         "widgets": widgets or {},
     }
 

@@ -22,13 +22,15 @@ import glfw
 import moderngl
 import numpy as np
 
+from .browser_panel import draw_browser
+from .file_browser import FileBrowser
 from .frame import current_points, frame_camera, update_ik, upload_points
 from .gizmo import gizmo, target_gizmo
 from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .input import handle_keyboard, handle_mouse, hover_target
 from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
-from .panels import draw_panels
+from .panels import draw_panels, help_window
 from .paths import shader_directory
 from .renderer import Renderer
 from .requests import Requests
@@ -190,6 +192,8 @@ class ViewerWindow:
             self.renderer.render(state.camera, self.ctx.screen, state.display)
         panel_requests = draw_panels(state)
         draw_ik_panel(state, panel_requests)
+        help_window(state, panel_requests)
+        draw_browser(state, panel_requests)
         unsaved_prompt(state, panel_requests)
         imgui.render()
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
@@ -248,14 +252,15 @@ class ViewerWindow:
     def _carry_out(self, requests: Requests, points: BonePoints | None) -> None:
         """Do what the panels or shortcut keys asked for."""
         if requests.open_dialog and not file_dialog_available():
-            self.state.report(
-                "no file dialog here (install zenity or kdialog); drop files on the window",
-                error=True,
-            )
+            self.state.browser = self.state.browser or FileBrowser(output_folder(self.state))
         elif requests.open_dialog and self._dialog is None:
             self._dialog = pfd.open_file(
-                "Open skeleton or motions", str(Path.cwd()), FILE_FILTERS, pfd.opt.multiselect
+                "Open skeleton or motions",
+                str(output_folder(self.state)),
+                FILE_FILTERS,
+                pfd.opt.multiselect,
             )
+        self._dropped.extend(str(path) for path in requests.open_paths)
         if points is not None and requests.frame_camera:
             self.state.camera.frame(points.end)
         if points is not None and requests.reset_camera:
