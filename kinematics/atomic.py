@@ -26,16 +26,28 @@ def atomic_write(path: str | Path, binary: bool = False) -> Iterator[IO]:
         Open in binary mode instead of UTF-8 text with LF line endings.
     """
     path = Path(path)
+    check_writable(path)
     mode = _target_mode(path)
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        handle, temporary = tempfile.mkstemp(
+            prefix=f".{path.name}.", suffix=".tmp", dir=path.parent
+        )
+    except OSError as error:
+        raise _cannot_write(path, error) from None
     try:
         os.chmod(temporary, mode)
         options = {"mode": "wb"} if binary else {"mode": "w", "encoding": "utf-8", "newline": "\n"}
         with os.fdopen(handle, **options) as stream:
             yield stream
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
+            try:
+                stream.flush()
+                os.fsync(stream.fileno())
+            except OSError as error:
+                raise _cannot_write(path, error) from None
+        try:
+            os.replace(temporary, path)
+        except OSError as error:
+            raise _cannot_write(path, error) from None
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
@@ -45,6 +57,32 @@ def atomic_write_text(path: str | Path, text: str) -> None:
     """Write ``text`` to ``path`` atomically (see :func:`atomic_write`)."""
     with atomic_write(path) as stream:
         stream.write(text)
+
+
+def check_writable(path: str | Path) -> None:
+    """Check that a file can be written at ``path``, before any work that would produce it.
+
+    Raises
+    ------
+    OSError
+        ``cannot write PATH: REASON`` naming the user's path: it is a directory,
+        its folder does not exist or is not writable.
+    """
+    path = Path(path)
+    folder = path.parent
+    if path.is_dir():
+        raise IsADirectoryError(f"cannot write {path}: it is a directory")
+    if not folder.is_dir():
+        reason = "is not a folder" if folder.exists() else "does not exist"
+        raise FileNotFoundError(f"cannot write {path}: the folder {folder} {reason}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise PermissionError(f"cannot write {path}: no permission to write in the folder {folder}")
+
+
+def _cannot_write(path: Path, error: OSError) -> OSError:
+    """``error`` said of the user's ``path`` (not the temporary file), as the same kind of error."""
+    reason = error.strerror or str(error)
+    return type(error)(f"cannot write {path}: {reason[:1].lower()}{reason[1:]}")
 
 
 def _target_mode(path: Path) -> int:

@@ -10,18 +10,20 @@ import argparse
 import io
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_write
+from .atomic import atomic_write, check_writable
 from .cli_convert import is_bvh, read_motion_files
 from .cli_convert import register as register_convert
 from .cli_ik import register as register_ik
+from .cli_options import ArgumentParser, add_version, plural, target_arguments
 from .errors import FormatError
 from .fk import forward_kinematics
 from .joints import joint_positions
-from .motion import CMU_FRAME_RATE
+from .motion import CMU_FRAME_RATE, Motion
 from .skeleton import Skeleton
 
 
@@ -29,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI on ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
     parser = build_parser()
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(target_arguments(sys.argv[1:] if argv is None else argv))
     except SystemExit as stop:
         return int(stop.code or 0)
     try:
@@ -51,9 +53,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand registered."""
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="kinematics", description="Acclaim ASF/AMC motion capture: inspect, FK, IK."
     )
+    add_version(parser)
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     info = commands.add_parser("info", help="summarise a skeleton and optionally a motion")
@@ -68,10 +71,13 @@ def build_parser() -> argparse.ArgumentParser:
     fk.add_argument("-o", "--output", type=Path, required=True, help="output .npz (or .csv)")
     fk.add_argument(
         "--frames",
-        type=frame_slice,
-        default=slice(None),
-        metavar="START:STOP:STEP",
-        help="0-based frame indices in Python slice notation (default: all)",
+        type=frame_range,
+        default=FrameRange(),
+        metavar="FIRST:LAST[:STEP]",
+        help="frame numbers as in the file (an AMC's own, a BVH's from 1), LAST included: "
+        "1:100, 50 (one frame), "
+        "1:2751:10 (every tenth); FIRST or LAST left out: the motion's first or last "
+        "(default: all)",
     )
     fk.add_argument("--csv", action="store_true", help="write CSV instead of npz")
     add_frame_rate(fk)
@@ -92,22 +98,59 @@ def add_frame_rate(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def frame_slice(text: str) -> slice:
-    """Parse ``START:STOP:STEP`` (each part optional) into a slice."""
-    parts = text.split(":")
+@dataclass(frozen=True)
+class FrameRange:
+    """Frames ``first`` to ``last`` (AMC frame numbers, ``last`` included) every ``step``.
+
+    ``None`` for ``first`` or ``last`` means the motion's first or last frame.
+    """
+
+    first: int | None = None
+    last: int | None = None
+    step: int = 1
+
+    def indices(self, motion: Motion, name: str) -> np.ndarray:
+        """The 0-based frame indices into ``motion`` (read from ``name``).
+
+        Raises
+        ------
+        ValueError
+            When a frame number is not in the motion, naming the motion's frames.
+        """
+        low = motion.first_frame
+        high = motion.first_frame + motion.num_frames - 1
+        first = low if self.first is None else self.first
+        last = high if self.last is None else self.last
+        for number in (first, last):
+            if not low <= number <= high:
+                raise ValueError(
+                    f"--frames: frame {number} is not in {name}, which holds frames {low}..{high}"
+                )
+        if first > last:
+            raise ValueError(f"--frames: the first frame {first} comes after the last {last}")
+        return np.arange(first - low, last - low + 1, self.step)
+
+
+def frame_range(text: str) -> FrameRange:
+    """Parse ``FIRST:LAST[:STEP]`` or ``FRAME`` (AMC frame numbers) into a :class:`FrameRange`."""
+    parts = [part.strip() for part in text.split(":")]
     if len(parts) > 3:
-        raise argparse.ArgumentTypeError(f"expected START:STOP:STEP, got {text!r}")
+        raise argparse.ArgumentTypeError(f"frames are written FIRST:LAST[:STEP], got {text!r}")
     try:
-        numbers = [int(p) if p.strip() else None for p in parts]
+        numbers = [int(part) if part else None for part in parts]
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"frame range parts must be integers, got {text!r}"
+            f"frame numbers must be integers (FIRST:LAST[:STEP]), got {text!r}"
         ) from None
     if len(numbers) == 1:
-        numbers = [numbers[0], None if numbers[0] is None else numbers[0] + 1]
-    if len(numbers) == 3 and numbers[2] == 0:
-        raise argparse.ArgumentTypeError("frame step must not be 0")
-    return slice(*numbers)
+        if numbers[0] is None:
+            raise argparse.ArgumentTypeError("--frames needs a frame number or FIRST:LAST[:STEP]")
+        numbers = [numbers[0], numbers[0]]
+    first, last, *rest = numbers
+    step = rest[0] if rest and rest[0] is not None else 1
+    if step < 1:
+        raise argparse.ArgumentTypeError(f"the frame step must be 1 or more, got {step}")
+    return FrameRange(first, last, step)
 
 
 def run_info(args: argparse.Namespace) -> int:
@@ -118,7 +161,7 @@ def run_info(args: argparse.Namespace) -> int:
         unit = "degrees" if motion.degrees else "radians"
         last = motion.first_frame + motion.num_frames - 1
         print(
-            f"\nmotion {args.motion or args.skeleton}: {motion.num_frames} frames "
+            f"\nmotion {args.motion or args.skeleton}: {plural(motion.num_frames, 'frame')} "
             f"({motion.first_frame}..{last}) at {motion.frame_rate:g} Hz, "
             f"{motion.duration:.3f} s, angles in {unit}"
         )
@@ -129,9 +172,10 @@ def describe_skeleton(path: Path, skeleton: Skeleton) -> str:
     """A human-readable table of a skeleton's bones."""
     unit = "deg" if skeleton.degrees else "rad"
     lines = [
-        f"skeleton {path}: {skeleton.name or '(unnamed)'}, {len(skeleton.visible_bones)} bones, "
-        f"{skeleton.num_rotation_dofs} rotational dofs, length unit {skeleton.length_unit:g}, "
-        f"angles in {unit}",
+        f"skeleton {path}: {skeleton.name or '(unnamed)'}, "
+        f"{plural(len(skeleton.visible_bones), 'bone')}, "
+        f"{plural(skeleton.num_rotation_dofs, 'rotational dof')}, "
+        f"length unit {skeleton.length_unit:g}, angles in {unit}",
         f"{'bone':<12} {'parent':<12} {'length':>9}  {'dofs':<18} limits",
     ]
     limited = 0
@@ -144,7 +188,9 @@ def describe_skeleton(path: Path, skeleton: Skeleton) -> str:
         lines.append(
             f"{name:<12} {parent:<12} {skeleton.length[b]:>9.4f}  {dofs:<18} {limits or '-'}"
         )
-    lines.append(f"{limited} of {len(skeleton.visible_bones) - 1} bones have limits")
+    others = len(skeleton.visible_bones) - 1
+    verb = "has" if limited == 1 else "have"
+    lines.append(f"{limited} of {plural(others, 'bone')} {verb} limits")
     return "\n".join(lines)
 
 
@@ -152,10 +198,9 @@ def run_fk(args: argparse.Namespace) -> int:
     """Write ``bones``, ``frames``, ``start``, ``end`` (ASF) or ``joints``, ``positions`` (BVH)."""
     if args.motion is None and not is_bvh(args.skeleton):
         raise ValueError("fk needs the AMC motion after the ASF skeleton")
+    check_writable(args.output)
     skeleton, motion = read_motion_files(args.skeleton, args.motion, args.frame_rate)
-    indices = np.arange(motion.num_frames)[args.frames]
-    if indices.size == 0:
-        raise ValueError(f"--frames selects no frame of the {motion.num_frames} in {args.motion}")
+    indices = args.frames.indices(motion, str(args.motion or args.skeleton))
     pose = forward_kinematics(skeleton, motion)
     frames = motion.first_frame + indices
     if is_bvh(args.skeleton):
@@ -171,7 +216,10 @@ def run_fk(args: argparse.Namespace) -> int:
         np.savez(buffer, bones=np.array(skeleton.bone_names), frames=frames, start=start, end=end)
         with atomic_write(args.output, binary=True) as stream:
             stream.write(buffer.getvalue())
-    print(f"wrote {len(frames)} frames x {skeleton.num_bones} bones to {args.output}")
+    print(
+        f"wrote {plural(len(frames), 'frame')} x {plural(skeleton.num_bones, 'bone')} "
+        f"to {args.output}"
+    )
     return 0
 
 
@@ -192,7 +240,7 @@ def write_joint_positions(
         np.savez(buffer, joints=np.array(joints), frames=frames, positions=positions)
         with atomic_write(args.output, binary=True) as stream:
             stream.write(buffer.getvalue())
-    print(f"wrote {len(frames)} frames x {len(joints)} joints to {args.output}")
+    print(f"wrote {plural(len(frames), 'frame')} x {plural(len(joints), 'joint')} to {args.output}")
     return 0
 
 

@@ -15,6 +15,7 @@ from .asf import read_asf
 from .asf_write import asf_skeleton, write_asf
 from .bvh import read_bvh
 from .bvh_write import write_bvh
+from .cli_options import plural
 from .motion import CMU_FRAME_RATE, Motion
 from .skeleton import Skeleton
 
@@ -70,7 +71,8 @@ def run_convert(args: argparse.Namespace) -> int:
     if kind == ".bvh":
         write_bvh(output, skeleton, motion)
         print(
-            f"wrote {motion.num_frames} frames of {len(skeleton.visible_bones)} joints "
+            f"wrote {plural(motion.num_frames, 'frame')} of "
+            f"{plural(len(skeleton.visible_bones), 'joint')} "
             f"at {motion.frame_rate:g} Hz to {output}"
         )
     elif kind == ".amc":
@@ -78,13 +80,13 @@ def run_convert(args: argparse.Namespace) -> int:
         write_asf(asf, skeleton)
         write_amc(output, motion, asf_skeleton(skeleton))
         print(
-            f"wrote {asf} ({skeleton.num_bones} bones) and {output} "
-            f"({motion.num_frames} frames; AMC keeps no frame rate: read it with "
+            f"wrote {asf} ({plural(skeleton.num_bones, 'bone')}) and {output} "
+            f"({plural(motion.num_frames, 'frame')}; AMC keeps no frame rate: read it with "
             f"--frame-rate {motion.frame_rate:g})"
         )
     elif kind == ".asf":
         write_asf(output, skeleton)
-        print(f"wrote {output} ({skeleton.num_bones} bones)")
+        print(f"wrote {output} ({plural(skeleton.num_bones, 'bone')})")
     else:
         raise ValueError(
             f"unknown output format {output.suffix or output.name!r} (expected .bvh, .amc or .asf)"

@@ -5,20 +5,53 @@ from __future__ import annotations
 import argparse
 import json
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
 from .amc import read_amc, write_amc
 from .asf import read_asf
+from .atomic import check_writable
 from .chain import Chain
-from .cli_options import add_solver_options, solver_options
+from .cli_options import add_solver_options, add_target_option, solver_options
 from .ik import solve_ik
-from .ik_options import SOLVER_NAMES
+from .ik_options import SOLVER_NAMES, IKOptions
 from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
-from .study_plot import draw_study
+from .study_plot import PLOT_FORMATS, draw_study
 
 STUDY_OPTIONS = ("limits", "damping", "restarts")
 """The solver options of ``study`` that are not part of its grid."""
+
+
+def _words(text: str) -> tuple[str, ...]:
+    return tuple(word.strip() for word in text.split(",") if word.strip())
+
+
+def _comma_separated(kind, what: str):
+    """An argparse type for ``A,B,C`` lists of ``kind`` values (``what`` names them in errors)."""
+
+    def parse(text: str) -> tuple:
+        try:
+            values = tuple(kind(word) for word in _words(text))
+        except ValueError:
+            values = ()
+        if not values:
+            raise argparse.ArgumentTypeError(f"expected comma-separated {what}, got {text!r}")
+        return values
+
+    return parse
+
+
+_numbers = _comma_separated(float, "numbers")
+_integers = _comma_separated(int, "integers")
+
+
+GRID = (
+    ("--steps", "step", _numbers, (0.05, 0.1, 0.2, 0.5, 1.0), "step values"),
+    ("--epsilons", "epsilon", _numbers, (1e-2, 1e-3, 1e-4), "convergence distances, length units"),
+    ("--max-iterations", "max_iterations", _integers, (100, 1000), "iteration budgets"),
+)
+"""The numeric axes of the study grid: option, IKOptions field, parser, defaults, what they are."""
 
 
 def register(subparsers) -> None:
@@ -30,14 +63,8 @@ def register(subparsers) -> None:
         "one-frame AMC and print a JSON summary. Exit status 0 when converged, 1 when not.",
     )
     _add_common(ik)
-    ik.add_argument(
-        "--target",
-        action="append",
-        nargs=3,
-        type=float,
-        metavar=("X", "Y", "Z"),
-        required=True,
-        help="target point of the matching --chain's effector (file length units)",
+    add_target_option(
+        ik, "target point of the matching --chain's effector (file length units)", required=True
     )
     add_solver_options(ik)
     ik.add_argument("-o", "--output", required=True, help="AMC file to write")
@@ -47,19 +74,45 @@ def register(subparsers) -> None:
         "study",
         help="measure solvers over seeded targets and a parameter grid",
         description="Over seeded reachable and unreachable targets and a grid of solvers, steps, "
-        "epsilons and iteration limits, print a table and optionally write a PNG plot.",
+        "epsilons and iteration limits, print a table and optionally plot the error per "
+        "iteration and the iterations per epsilon.",
     )
     _add_common(study)
-    study.add_argument("--solvers", type=_words, default=SOLVER_NAMES, help="comma-separated")
-    study.add_argument("--steps", type=_numbers, default=(0.05, 0.1, 0.2, 0.5, 1.0))
-    study.add_argument("--epsilons", type=_numbers, default=(1e-2, 1e-3, 1e-4))
-    study.add_argument("--max-iterations", type=_integers, default=(100, 1000))
-    study.add_argument("--reachable", type=int, default=10, help="number of reachable targets")
-    study.add_argument("--unreachable", type=int, default=4, help="number of unreachable targets")
-    study.add_argument("--spread", type=float, default=30.0, help="degrees per dof for targets")
-    study.add_argument("--random-seed", type=int, default=0, help="seed of the random targets")
+    study.add_argument(
+        "--solvers",
+        type=_words,
+        default=SOLVER_NAMES,
+        help=f"solvers to compare, comma-separated (default {','.join(SOLVER_NAMES)})",
+    )
+    for option, _, parse, default, what in GRID:
+        study.add_argument(
+            option,
+            type=parse,
+            default=default,
+            help=f"{what}, comma-separated (default {','.join(f'{v:g}' for v in default)})",
+        )
+    study.add_argument(
+        "--reachable", type=int, default=10, help="number of reachable targets (default 10)"
+    )
+    study.add_argument(
+        "--unreachable", type=int, default=4, help="number of unreachable targets (default 4)"
+    )
+    study.add_argument(
+        "--spread",
+        type=float,
+        default=30.0,
+        help="a reachable target turns each chain dof by up to this many degrees, "
+        "more than 0 and at most 180 (default 30)",
+    )
+    study.add_argument(
+        "--random-seed", type=int, default=0, help="seed of the random targets (default 0)"
+    )
     add_solver_options(study, STUDY_OPTIONS)
-    study.add_argument("--plot", help="PNG file for the error and epsilon plots")
+    study.add_argument(
+        "--plot",
+        help=f"file for the error and epsilon plots: {', '.join(PLOT_FORMATS)} "
+        "(one file per chain, numbered, for several chains)",
+    )
     study.set_defaults(run=run_study_command)
 
 
@@ -74,6 +127,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
 
 def run_ik(args: argparse.Namespace) -> int:
     """The ``ik`` subcommand; returns 0 when converged, 1 when not."""
+    check_writable(args.output)
     skeleton, posture, chains = _load(args)
     if len(args.target) != len(chains):
         raise ValueError(
@@ -109,11 +163,9 @@ def run_ik(args: argparse.Namespace) -> int:
 
 def run_study_command(args: argparse.Namespace) -> int:
     """The ``study`` subcommand; prints one table per chain, returns 0."""
+    _check_study(args)
     skeleton, posture, chains = _load(args)
     options = solver_options(args, STUDY_OPTIONS)
-    for solver in args.solvers:
-        if solver not in SOLVER_NAMES:
-            raise ValueError(f"unknown solver {solver!r}; solvers are {', '.join(SOLVER_NAMES)}")
     for chain in chains:
         targets, reachable = study_targets(
             skeleton,
@@ -137,7 +189,8 @@ def run_study_command(args: argparse.Namespace) -> int:
             options=options,
         )
         print(
-            f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable targets"
+            f"chain {chain}: {reachable.sum()} reachable, {(~reachable).sum()} unreachable "
+            f"{'target' if len(targets) == 1 else 'targets'}"
         )
         print(format_table(rows))
         if args.plot:
@@ -165,9 +218,46 @@ def run_study_command(args: argparse.Namespace) -> int:
                 f"{chain}: error per iteration ({args.solvers[0]}), "
                 f"iterations per epsilon (step {step:g})"
             )
-            draw_study(path, curves, series, title)
+            draw_study(path, curves, series, title, epsilon=min(args.epsilons))
             print(f"wrote {path}")
     return 0
+
+
+def _check_study(args: argparse.Namespace) -> None:
+    """Check the study's options and its plot file before the long run.
+
+    Raises
+    ------
+    ValueError, OSError
+        Naming the option (or the plot file) and what it must be.
+    """
+    for solver in args.solvers:
+        if solver not in SOLVER_NAMES:
+            raise ValueError(f"unknown solver {solver!r}; solvers are {', '.join(SOLVER_NAMES)}")
+    for option, field, *_ in GRID:
+        for value in getattr(args, option[2:].replace("-", "_")):
+            try:
+                IKOptions(**{field: value})
+            except ValueError as error:
+                reason = str(error).split(" ", 1)[1]
+                raise ValueError(f"{option}: each value {reason}") from None
+    for option in ("reachable", "unreachable"):
+        count = getattr(args, option)
+        if count < 0:
+            raise ValueError(f"--{option} must be a number of targets, 0 or more; got {count}")
+    if args.reachable + args.unreachable == 0:
+        raise ValueError("--reachable and --unreachable are both 0: the study needs a target")
+    if not (0 < args.spread <= 180):  # also false for nan
+        raise ValueError(
+            f"--spread must be between 0 and 180 degrees (more than 0); got {args.spread:g}"
+        )
+    if args.plot:
+        if Path(args.plot).suffix.lower() not in PLOT_FORMATS:
+            raise ValueError(
+                f"--plot {args.plot}: the plot is written as {', '.join(PLOT_FORMATS)}; "
+                "give a file name ending in one of them"
+            )
+        check_writable(args.plot)
 
 
 def _load(args: argparse.Namespace):
@@ -187,25 +277,3 @@ def _load(args: argparse.Namespace):
 def _numbered(path: str, suffix: str) -> str:
     stem, dot, extension = path.rpartition(".")
     return f"{stem}-{suffix}.{extension}" if dot else f"{path}-{suffix}"
-
-
-def _words(text: str) -> tuple[str, ...]:
-    return tuple(word.strip() for word in text.split(",") if word.strip())
-
-
-def _comma_separated(kind, what: str):
-    """An argparse type for ``A,B,C`` lists of ``kind`` values (``what`` names them in errors)."""
-
-    def parse(text: str) -> tuple:
-        try:
-            return tuple(kind(word) for word in _words(text))
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"expected comma-separated {what}, got {text!r}"
-            ) from None
-
-    return parse
-
-
-_numbers = _comma_separated(float, "numbers")
-_integers = _comma_separated(int, "integers")

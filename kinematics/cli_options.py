@@ -1,13 +1,18 @@
-"""Command-line options shared by ``kinematics`` and ``kinematics-viewer``, built from IKOptions.
+"""Command-line options shared by ``kinematics`` and ``kinematics-viewer``.
 
 Each solver option's name, default, choices and help are written once here
 from :class:`kinematics.IKOptions`, so both programs spell and document
-them alike.
+them alike; so are ``--target``, ``--version``, the one-line error of a bad
+argument and the plural of a count.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import re
+from importlib import metadata
+from pathlib import Path
 
 from .ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES, IKOptions
 
@@ -74,3 +79,122 @@ def solver_options(args: argparse.Namespace, names=tuple(OPTION_HELP)) -> IKOpti
             if message.startswith(name + " "):
                 message = "--" + name.replace("_", "-") + message[len(name) :]
         raise ValueError(message) from None
+
+
+DISTRIBUTION = "kinematics-viewer"
+"""The name the project is installed under (``pyproject.toml``)."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose errors are one line: ``PROG: error: ...``.
+
+    Subparsers made by it are of this class too.
+    """
+
+    def error(self, message: str):
+        """Print ``PROG: error: MESSAGE (see PROG --help)`` on stderr and exit with status 2."""
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def add_version(parser: argparse.ArgumentParser) -> None:
+    """Add ``--version``, printing the program's name and the installed version."""
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}")
+
+
+def version() -> str:
+    """The installed distribution's version; ``pyproject.toml``'s in a source tree that is not."""
+    try:
+        return metadata.version(DISTRIBUTION)
+    except metadata.PackageNotFoundError:
+        pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+        found = re.search(r'^version = "(.+)"$', _read(pyproject), flags=re.M)
+        return found.group(1) if found else "(unknown version)"
+
+
+def _read(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError:
+        return ""
+
+
+def add_target_option(parser, help: str, required: bool = False) -> None:
+    """Add ``--target`` (repeatable), written ``X,Y,Z`` or ``X Y Z``, to ``parser``.
+
+    ``args.target`` is then a list of ``(x, y, z)`` float tuples. The parser
+    must be given :func:`target_arguments` of the command line, which joins
+    ``X Y Z`` into one word and lets a point start with ``-``.
+    """
+    parser.add_argument(
+        "--target",
+        action="append",
+        type=parse_point,
+        required=required,
+        default=None if required else [],
+        metavar="X,Y,Z",
+        help=help + "; written X,Y,Z or X Y Z",
+    )
+
+
+def target_arguments(argv: list[str]) -> list[str]:
+    """``argv`` with each ``--target X Y Z`` or ``--target X,Y,Z`` as one ``--target=X,Y,Z``.
+
+    argparse takes a word starting with ``-`` that is not a plain negative
+    number (``-2,1,3``, ``-1e3``) for an option; joined to ``--target=`` it
+    is the option's value. Words that are not numbers are left alone, for
+    argparse to report.
+    """
+    words = list(argv)
+    result = []
+    while words:
+        word = words.pop(0)
+        if word == "--":
+            result += [word, *words]
+            break
+        if word != "--target" or not words:
+            result.append(word)
+        elif all(_is_number(w) for w in words[:3]) and len(words) >= 3:
+            result.append("--target=" + ",".join(words[:3]))
+            del words[:3]
+        elif _is_point(words[0]):
+            result.append("--target=" + words.pop(0))
+        else:
+            result.append(word)
+    return result
+
+
+def _is_number(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def _is_point(word: str) -> bool:
+    parts = word.split(",")
+    return len(parts) == 3 and all(_is_number(part) for part in parts)
+
+
+def parse_point(text: str) -> tuple[float, float, float]:
+    """Parse ``X,Y,Z`` (or ``X Y Z`` in one word) into three finite floats.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else, saying how a point is written.
+    """
+    words = [word for word in re.split(r"[,\s]+", text.strip()) if word]
+    if len(words) != 3 or not all(_is_number(word) for word in words):
+        raise argparse.ArgumentTypeError(
+            f"a point is three numbers X,Y,Z or X Y Z, e.g. -2,1,3; got {text!r}"
+        )
+    point = tuple(float(word) for word in words)
+    if not all(math.isfinite(value) for value in point):
+        raise argparse.ArgumentTypeError(f"a point's coordinates must be finite; got {text!r}")
+    return point
+
+
+def plural(count: int, noun: str, plural_noun: str | None = None) -> str:
+    """``"1 frame"``, ``"2 frames"``: ``count`` and ``noun``, plural unless ``count`` is 1."""
+    return f"{count} {noun if count == 1 else plural_noun or noun + 's'}"

@@ -1,8 +1,10 @@
-"""A PNG figure of the IK parameter study, drawn with pillow.
+"""The figure of the IK parameter study, drawn with matplotlib (Agg, no window).
 
-Left panel: error against iteration (log error axis) for several step values.
-Right panel: median iterations against epsilon (log epsilon axis), one line
-per solver.
+Left panel: the distance to the target against iteration (log distance
+axis), one line per step value. Right panel: the median iterations against
+epsilon (log epsilon axis), one line per solver. Lines that overlap stay
+visible: each series has its own marker, line style and a small sideways
+shift on the page (the data are not changed).
 """
 
 from __future__ import annotations
@@ -10,95 +12,157 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from PIL import Image, ImageDraw
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator, NullLocator
+from matplotlib.transforms import ScaledTranslation
 
-WIDTH, HEIGHT = 1100, 460
-PANEL = 500
-MARGIN = 60
-COLOURS = (
-    (31, 119, 180),
-    (255, 127, 14),
-    (44, 160, 44),
-    (214, 39, 40),
-    (148, 103, 189),
-    (140, 86, 75),
-)
+from .atomic import atomic_write
+
+PLOT_FORMATS = (".png", ".pdf", ".svg")
+"""File name extensions :func:`draw_study` writes, each in its own format."""
+
+SIZE = (11.0, 4.6)
+"""Figure width and height, inches; 1100 x 460 pixels in PNG at :data:`DPI`."""
+
+DPI = 100
+MARKERS = ("o", "s", "^", "D", "v", "P", "X")
+LINE_STYLES = ("-", "--", "-.", ":")
+SHIFT = 4.0
+"""Sideways shift on the page between neighbouring series, points: equal values stay visible."""
 
 
-def draw_study(path: str | Path, curves: dict, series: dict, title: str = "") -> None:
-    """Write the two-panel study figure as a PNG.
+def draw_study(
+    path: str | Path,
+    curves: dict,
+    series: dict,
+    title: str = "",
+    epsilon: float | None = None,
+) -> None:
+    """Write the two-panel study figure; the format is ``path``'s extension.
 
     Parameters
     ----------
     path : str or Path
+        Ends in one of :data:`PLOT_FORMATS`.
     curves : dict of float -> ndarray, shape (n + 1,)
-        Error history (length units) per step value.
+        Distance to the target (file length units) before each iteration, per step value.
     series : dict of str -> list of (epsilon, iterations)
-        Median iterations per epsilon, per solver.
+        Median iterations per epsilon (file length units), per solver.
     title : str
         Printed above the panels.
+    epsilon : float, optional
+        Convergence distance of the curves, drawn as a dashed line on the left panel.
+
+    Raises
+    ------
+    ValueError
+        For an extension not in :data:`PLOT_FORMATS`.
+    OSError
+        When the file cannot be written (naming ``path``).
     """
-    image = Image.new("RGB", (WIDTH, HEIGHT), "white")
-    draw = ImageDraw.Draw(image)
-    draw.text((MARGIN, 10), title, fill="black")
-    left = (MARGIN, 40, MARGIN + PANEL, HEIGHT - MARGIN)
-    right = (2 * MARGIN + PANEL, 40, 2 * MARGIN + 2 * PANEL - 20, HEIGHT - MARGIN)
-    lines = {
-        f"step {step:g}": [(i, e) for i, e in enumerate(errors) if e > 0]
-        for step, errors in curves.items()
-    }
-    _panel(draw, left, lines, "iteration", "error (log)", log_x=False)
-    points = {
-        solver: [(e, n) for e, n in values if e > 0 and math.isfinite(n)]
-        for solver, values in series.items()
-    }
-    _panel(draw, right, points, "epsilon (log)", "median iterations", log_x=True)
-    image.save(path, format="PNG")
+    extension = Path(path).suffix.lower()
+    if extension not in PLOT_FORMATS:
+        raise ValueError(f"{path}: a plot is written as {', '.join(PLOT_FORMATS)}")
+    figure = Figure(figsize=SIZE, dpi=DPI, layout="constrained")
+    FigureCanvasAgg(figure)
+    errors, iterations = figure.subplots(1, 2)
+    _error_panel(errors, curves, epsilon)
+    _epsilon_panel(iterations, series)
+    if title:
+        figure.suptitle(title)
+    with atomic_write(path, binary=True) as stream:
+        figure.savefig(stream, format=extension[1:], dpi=DPI)
 
 
-def _panel(
-    draw: ImageDraw.ImageDraw, box, lines: dict, x_label: str, y_label: str, log_x: bool
-) -> None:
-    """Axes, ticks, polylines and a legend for one panel (error panel: log y)."""
-    x0, y0, x1, y1 = box
-    draw.rectangle(box, outline="black")
-    draw.text((x0 + (x1 - x0) // 2 - 40, y1 + 25), x_label, fill="black")
-    draw.text((x0, y0 - 14), y_label, fill="black")
-    log_y = not log_x
-    values = [point for line in lines.values() for point in line]
-    if not values:
-        draw.text((x0 + 10, y0 + 10), "no data", fill="black")
-        return
-    xs = [math.log10(x) if log_x else x for x, _ in values]
-    ys = [math.log10(y) if log_y else y for _, y in values]
-    low_x, high_x = min(xs), max(xs) if max(xs) > min(xs) else min(xs) + 1
-    low_y, high_y = min(ys), max(ys) if max(ys) > min(ys) else min(ys) + 1
-
-    def to_pixel(x: float, y: float) -> tuple[float, float]:
-        x = math.log10(x) if log_x else x
-        y = math.log10(y) if log_y else y
-        return (
-            x0 + 5 + (x - low_x) / (high_x - low_x) * (x1 - x0 - 10),
-            y1 - 5 - (y - low_y) / (high_y - low_y) * (y1 - y0 - 10),
+def _error_panel(axes, curves: dict, epsilon: float | None) -> None:
+    """Distance to the target against iteration, log distance axis, one line per step."""
+    axes.set_title("Error per iteration")
+    axes.set_xlabel("iteration")
+    axes.set_ylabel("error: distance to the target (file length units)")
+    axes.set_yscale("log")
+    axes.xaxis.set_major_locator(MaxNLocator(integer=True))
+    drawn = 0
+    for index, (step, errors) in enumerate(curves.items()):
+        points = [(i, e) for i, e in enumerate(errors) if math.isfinite(e) and e > 0]
+        if not points:
+            continue
+        x, y = zip(*points, strict=True)
+        (line,) = axes.plot(
+            x, y, label=f"step {step:g}", markevery=max(1, len(points) // 12), **_style(index)
         )
-
-    for fraction in (0.0, 0.5, 1.0):
-        x_value = low_x + fraction * (high_x - low_x)
-        y_value = low_y + fraction * (high_y - low_y)
-        px, _ = to_pixel(10**x_value if log_x else x_value, 10**low_y if log_y else low_y)
-        _, py = to_pixel(10**low_x if log_x else low_x, 10**y_value if log_y else y_value)
-        draw.line((px, y1, px, y1 + 5), fill="black")
-        draw.text((px - 15, y1 + 8), f"{10**x_value if log_x else x_value:.3g}", fill="black")
-        draw.line((x0 - 5, py, x0, py), fill="black")
-        draw.text((x0 - 55, py - 6), f"{10**y_value if log_y else y_value:.3g}", fill="black")
-    for index, (name, line) in enumerate(lines.items()):
-        colour = COLOURS[index % len(COLOURS)]
-        pixels = [to_pixel(x, y) for x, y in line]
-        if len(pixels) > 1:
-            draw.line(pixels, fill=colour, width=2)
-        for px, py in pixels if len(pixels) <= 20 else pixels[-1:]:
-            draw.ellipse((px - 3, py - 3, px + 3, py + 3), fill=colour)
-        draw.line(
-            (x1 - 120, y0 + 14 + 16 * index, x1 - 100, y0 + 14 + 16 * index), fill=colour, width=3
+        _shift(line, index, len(curves))
+        drawn += 1
+    if epsilon is not None and drawn:
+        axes.axhline(epsilon, color="grey", linestyle=(0, (4, 3)), linewidth=1)
+        axes.annotate(
+            f"epsilon {epsilon:g}",
+            (1.0, epsilon),
+            xycoords=("axes fraction", "data"),
+            xytext=(-4, -3),
+            textcoords="offset points",
+            ha="right",
+            va="top",
+            color="grey",
         )
-        draw.text((x1 - 95, y0 + 8 + 16 * index), name, fill="black")
+    _finish(axes, drawn, "step")
+
+
+def _epsilon_panel(axes, series: dict) -> None:
+    """Median iterations against epsilon, log epsilon axis, one line per solver."""
+    axes.set_title("Iterations to converge per epsilon")
+    axes.set_xlabel("epsilon (file length units)")
+    axes.set_ylabel("median iterations (reachable targets)")
+    axes.set_xscale("log")
+    epsilons = sorted({e for points in series.values() for e, n in points if e > 0})
+    drawn = 0
+    for index, (solver, points) in enumerate(series.items()):
+        points = [(e, n) for e, n in points if e > 0 and math.isfinite(n)]
+        if not points:
+            continue
+        x, y = zip(*points, strict=True)
+        # One epsilon: a lone marker per solver, its value written in the legend.
+        label = f"{solver}: {y[0]:g} iterations" if len(epsilons) == 1 else solver
+        (line,) = axes.plot(x, y, label=label, **_style(index))
+        _shift(line, index, len(series))
+        drawn += 1
+    if epsilons:
+        axes.set_xticks(epsilons, [f"{e:g}" for e in epsilons])
+        axes.xaxis.set_minor_locator(NullLocator())
+        if len(epsilons) == 1:
+            axes.set_xlim(epsilons[0] / 3, epsilons[0] * 3)
+    axes.set_ylim(bottom=0)
+    axes.yaxis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 2.5, 5, 10]))
+    _finish(axes, drawn, "solver")
+
+
+def _style(index: int) -> dict:
+    """Marker, line style and transparency of the ``index``-th series of a panel.
+
+    Open markers, each smaller than the one before, so that equal points nest.
+    """
+    return {
+        "marker": MARKERS[index % len(MARKERS)],
+        "linestyle": LINE_STYLES[index % len(LINE_STYLES)],
+        "markersize": max(4.0, 10.0 - 1.5 * index),
+        "markerfacecolor": "none",
+        "markeredgewidth": 1.5,
+        "linewidth": 1.6,
+        "alpha": 0.85,
+    }
+
+
+def _shift(line, index: int, count: int) -> None:
+    """Move series ``index`` of ``count`` sideways on the page (after the axes took its limits)."""
+    shift = (index - (count - 1) / 2) * SHIFT / 72
+    axes = line.axes
+    line.set_transform(axes.transData + ScaledTranslation(shift, 0, axes.figure.dpi_scale_trans))
+
+
+def _finish(axes, drawn: int, legend_title: str) -> None:
+    """Grid and legend, or a "no data" note for an empty panel."""
+    axes.grid(True, which="major", alpha=0.3)
+    if drawn:
+        axes.legend(title=legend_title, fontsize="small")
+    else:
+        axes.text(0.5, 0.5, "no data", transform=axes.transAxes, ha="center", va="center")
