@@ -249,7 +249,7 @@ def _check_study(args: argparse.Namespace) -> None:
         raise ValueError("--reachable and --unreachable are both 0: the study needs a target")
     if not (0 < args.spread <= 180):  # also false for nan
         raise ValueError(
-            f"--spread must be between 0 and 180 degrees (more than 0); got {args.spread:g}"
+            f"--spread must be between 0 and 180 degrees (0 excluded); got {args.spread:g}"
         )
     if args.plot:
         if Path(args.plot).suffix.lower() not in PLOT_FORMATS:

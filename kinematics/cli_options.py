@@ -121,7 +121,7 @@ def _read(path: Path) -> str:
 def add_target_option(parser, help: str, required: bool = False) -> None:
     """Add ``--target`` (repeatable), written ``X,Y,Z`` or ``X Y Z``, to ``parser``.
 
-    ``args.target`` is then a list of ``(x, y, z)`` float tuples. The parser
+    ``args.target`` is then a list of ``[x, y, z]`` float lists. The parser
     must be given :func:`target_arguments` of the command line, which joins
     ``X Y Z`` into one word and lets a point start with ``-``.
     """
@@ -176,8 +176,8 @@ def _is_point(word: str) -> bool:
     return len(parts) == 3 and all(_is_number(part) for part in parts)
 
 
-def parse_point(text: str) -> tuple[float, float, float]:
-    """Parse ``X,Y,Z`` (or ``X Y Z`` in one word) into three finite floats.
+def parse_point(text: str) -> list[float]:
+    """Parse ``X,Y,Z`` (or ``X Y Z`` in one word) into a list of three finite floats.
 
     Raises
     ------
@@ -189,7 +189,7 @@ def parse_point(text: str) -> tuple[float, float, float]:
         raise argparse.ArgumentTypeError(
             f"a point is three numbers X,Y,Z or X Y Z, e.g. -2,1,3; got {text!r}"
         )
-    point = tuple(float(word) for word in words)
+    point = [float(word) for word in words]
     if not all(math.isfinite(value) for value in point):
         raise argparse.ArgumentTypeError(f"a point's coordinates must be finite; got {text!r}")
     return point

@@ -165,6 +165,7 @@ def test_study_prints_a_table_and_writes_a_png(sample, tmp_path, capsys):
     assert len(rows) == 8 and {row[0] for row in rows} == {"pinv", "ccd"}
     assert all(float(row[5]) == 0.0 for row in rows)  # no unreachable target converges
     assert Image.open(plot).size == (1100, 460)
+    assert lines[-1] == f"wrote {plot}"
 
 
 def test_study_rejects_unknown_solver(sample, capsys):
@@ -174,3 +175,135 @@ def test_study_rejects_unknown_solver(sample, capsys):
         == 2
     )
     assert "unknown solver" in capsys.readouterr().err
+
+
+def synthetic_files(tmp_path):
+    """An ASF skeleton and a one-frame AMC posture of it, and the ``spine:hand`` effector there."""
+    asf, amc = tmp_path / "s.asf", tmp_path / "s.amc"
+    asf.write_text(SYNTHETIC_ASF)
+    skeleton = read_asf(asf)
+    posture = Posture.rest(skeleton)
+    posture.angles[skeleton.dof_mask] = 10.0
+    write_amc(amc, posture, skeleton)
+    return asf, amc
+
+
+@pytest.mark.parametrize(
+    "target",
+    [
+        ["-1.5,2.5,-0.5"],
+        ["-1.5", "2.5", "-0.5"],
+        ["-1.5,2.5,-0.5"],
+        ["--target=-1.5,2.5,-0.5"],
+        ["-1.5 2.5 -0.5"],
+        ["-1.5e0", "2.5", "-5e-1"],
+    ],
+)
+def test_ik_target_is_x_y_z_or_x_comma_y_comma_z_also_negative(tmp_path, capsys, target):
+    asf, amc = synthetic_files(tmp_path)
+    option = [] if target[0].startswith("--target=") else ["--target"]
+    argv = ["ik", str(asf), str(amc), "--chain", "spine:hand", *option, *target]
+    assert main([*argv, "--solver", "ccd", "-o", str(tmp_path / "out.amc")]) in (0, 1)
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["effectors"][0]["target"] == [-1.5, 2.5, -0.5]
+
+
+@pytest.mark.parametrize(
+    "target, message",
+    [
+        (["nan,1,2"], "a point's coordinates must be finite; got 'nan,1,2'"),
+        (["1", "inf", "2"], "must be finite"),
+        (["1,2"], "a point is three numbers X,Y,Z or X Y Z"),
+        (["1,2,3,4"], "a point is three numbers"),
+        (["-1,2"], "expected one argument"),
+        ([], "expected one argument"),
+    ],
+)
+def test_ik_bad_target_is_one_line_exit_2(tmp_path, capsys, target, message):
+    asf, amc = synthetic_files(tmp_path)
+    argv = ["ik", str(asf), str(amc), "--chain", "spine:hand", "-o", str(tmp_path / "out.amc")]
+    assert main([*argv, "--target", *target]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out.amc").exists()
+
+
+def test_ik_output_checked_before_solving(tmp_path, capsys, monkeypatch):
+    import kinematics.cli_ik
+
+    monkeypatch.setattr(kinematics.cli_ik, "solve_ik", None)  # calling it would fail
+    asf, amc = synthetic_files(tmp_path)
+    argv = ["ik", str(asf), str(amc), "--chain", "spine:hand", "--target", "1", "2", "0"]
+    assert main([*argv, "-o", str(tmp_path / "no" / "out.amc")]) == 2
+    assert capsys.readouterr().err == (
+        f"kinematics ik: error: cannot write {tmp_path / 'no' / 'out.amc'}: "
+        f"the folder {tmp_path / 'no'} does not exist\n"
+    )
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--spread", "-10"], "--spread must be between 0 and 180 degrees (0 excluded); got -10"),
+        (["--spread", "0"], "--spread must be between 0 and 180 degrees"),
+        (["--spread", "181"], "--spread must be between 0 and 180 degrees"),
+        (["--spread", "nan"], "--spread must be between 0 and 180 degrees"),
+        (["--spread", "inf"], "--spread must be between 0 and 180 degrees"),
+        (["--reachable", "-1"], "--reachable must be a number of targets, 0 or more; got -1"),
+        (["--unreachable", "-3"], "--unreachable must be a number of targets, 0 or more"),
+        (["--reachable", "0", "--unreachable", "0"], "the study needs a target"),
+        (["--plot", "p.txt"], "the plot is written as .png, .pdf, .svg"),
+        (["--plot", "{tmp}/missing/p.png"], "cannot write {tmp}/missing/p.png: the folder"),
+        (["--plot", "{tmp}"], "the plot is written as"),
+        (["--plot", "{tmp}/folder.png"], "cannot write {tmp}/folder.png: it is a directory"),
+        (["--steps", "0.1,-1"], "--steps: each value must be finite and > 0"),
+        (["--epsilons", "0"], "--epsilons: each value must be finite and > 0"),
+        (["--max-iterations", "0"], "--max-iterations: each value must be an integer >= 1"),
+        (["--epsilons", ","], "expected comma-separated numbers"),
+        (["--solvers", "pinv,magic"], "unknown solver 'magic'"),
+        (["--damping", "-1"], "--damping must be finite and > 0"),
+    ],
+)
+def test_study_checks_its_options_before_the_run(tmp_path, capsys, monkeypatch, extra, message):
+    import kinematics.cli_ik
+
+    def no_study(*args, **kwargs):
+        raise AssertionError("the study ran")
+
+    monkeypatch.setattr(kinematics.cli_ik, "run_study", no_study)
+    (tmp_path / "folder.png").mkdir()
+    asf, amc = synthetic_files(tmp_path)
+    argv = ["study", str(asf), str(amc), "--chain", "spine:hand"]
+    assert main([*argv, *(word.format(tmp=tmp_path) for word in extra)]) == 2
+    err = capsys.readouterr().err
+    assert message.format(tmp=tmp_path) in err, err
+    assert "Traceback" not in err and len(err.splitlines()) == 1
+
+
+def test_study_help_gives_every_grid_option_a_default(capsys):
+    assert main(["study", "--help"]) == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for expected in (
+        "--steps STEPS step values, comma-separated (default 0.05,0.1,0.2,0.5,1)",
+        "--epsilons EPSILONS convergence distances, length units, comma-separated "
+        "(default 0.01,0.001,0.0001)",
+        "--max-iterations MAX_ITERATIONS iteration budgets, comma-separated (default 100,1000)",
+        "(default pinv,dls,transpose,ccd,sdls)",
+        "--damping DAMPING damped least squares lambda",
+        ".png, .pdf, .svg",
+    ):
+        assert expected in text
+
+
+@pytest.mark.parametrize("extension", [".png", ".pdf", ".svg"])
+def test_study_plot_in_each_format(tmp_path, capsys, extension):
+    asf, amc = synthetic_files(tmp_path)
+    plot = tmp_path / f"study{extension}"
+    argv = ["study", str(asf), str(amc), "--chain", "spine:hand", "--solvers", "pinv,dls"]
+    argv += ["--steps", "0.5", "--epsilons", "0.01", "--max-iterations", "50"]
+    assert main([*argv, "--reachable", "2", "--unreachable", "1", "--plot", str(plot)]) == 0
+    start = plot.read_bytes()[:8]
+    assert {".png": start == b"\x89PNG\r\n\x1a\n", ".pdf": start.startswith(b"%PDF")}.get(
+        extension, b"<svg" in plot.read_bytes()[:2000] or b"<?xml" in start
+    )
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []

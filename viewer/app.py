@@ -8,40 +8,58 @@ from pathlib import Path
 
 import numpy as np
 
-from kinematics.cli_options import add_solver_options, solver_options
+from kinematics.atomic import check_writable
+from kinematics.cli_options import (
+    ArgumentParser,
+    add_solver_options,
+    add_target_option,
+    add_version,
+    solver_options,
+    target_arguments,
+)
 
 from .paths import default_files
 from .scene import load_files
 from .state import ViewerState
 
 DEFAULT_SIZE = (1280, 720)
+MAX_SIZE = 16384
+"""The largest image or window width and height, pixels (OpenGL's usual texture limit)."""
+
+MSAA_SAMPLES = (0, 2, 4, 8, 16)
+"""The multisampling sample counts ``--msaa`` takes (0: off)."""
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """Parse ``WIDTHxHEIGHT`` such as ``1280x720``."""
+    """Parse ``WIDTHxHEIGHT`` such as ``1280x720``, each 1 to :data:`MAX_SIZE`."""
     try:
         width, height = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise argparse.ArgumentTypeError(f"size must look like 1280x720, got {text!r}") from None
     if width < 1 or height < 1:
         raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+    if width > MAX_SIZE or height > MAX_SIZE:
+        raise argparse.ArgumentTypeError(f"the largest size is {MAX_SIZE}x{MAX_SIZE}, got {text!r}")
     return width, height
 
 
-def parse_point(text: str) -> list[float]:
-    """Parse ``X,Y,Z`` such as ``7.1,15.4,6.4``."""
+def parse_samples(text: str) -> int:
+    """Parse a multisampling sample count, one of :data:`MSAA_SAMPLES`."""
+    counts = ", ".join(map(str, MSAA_SAMPLES))
     try:
-        point = [float(v) for v in text.split(",")]
+        samples = int(text)
     except ValueError:
-        point = []
-    if len(point) != 3:
-        raise argparse.ArgumentTypeError(f"a point is written X,Y,Z, got {text!r}")
-    return point
+        samples = None
+    if samples not in MSAA_SAMPLES:
+        raise argparse.ArgumentTypeError(
+            f"the sample counts that work are {counts} (0: off); got {text!r}"
+        )
+    return samples
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The command line interface."""
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="kinematics-viewer",
         description=(
             "Play Acclaim ASF/AMC motion capture with forward kinematics and bend chains "
@@ -54,6 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         help="a skeleton (.asf) and motions (.amc); default: the bundled skeleton and walk",
     )
+    add_version(parser)
     parser.add_argument("--headless", action="store_true", help="render offscreen and exit")
     parser.add_argument(
         "--screenshot", type=Path, help="PNG to write (--headless); F12 target otherwise"
@@ -61,9 +80,17 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--frame", type=int, help="frame to show, the motion file's frame number (default: first)"
     )
-    parser.add_argument("--size", type=parse_size, default=DEFAULT_SIZE, help="WIDTHxHEIGHT")
     parser.add_argument(
-        "--msaa", type=int, help="MSAA samples (default: 4 on a GPU, 0 on a software renderer)"
+        "--size",
+        type=parse_size,
+        default=DEFAULT_SIZE,
+        help=f"WIDTHxHEIGHT, at most {MAX_SIZE}x{MAX_SIZE} (default 1280x720)",
+    )
+    parser.add_argument(
+        "--msaa",
+        type=parse_samples,
+        help=f"MSAA samples per pixel: {', '.join(map(str, MSAA_SAMPLES))} "
+        "(default: 4 on a GPU, 0 on a software renderer)",
     )
     parser.add_argument("--trace", type=Path, help="write one JSON line per rendered frame")
     ik = parser.add_argument_group("inverse kinematics")
@@ -74,14 +101,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="BASE:EFFECTOR",
         help="start with an IK chain, its target on the effector (repeatable)",
     )
-    ik.add_argument(
-        "--target",
-        type=parse_point,
-        action="append",
-        default=[],
-        metavar="X,Y,Z",
-        help="initial target of the n-th --chain, file length units (repeatable)",
-    )
+    add_target_option(ik, "initial target of the n-th --chain, file length units (repeatable)")
     add_solver_options(ik)
     ik.add_argument("--paused", action="store_true", help="start with playback paused")
     return parser
@@ -148,9 +168,18 @@ def write_headless_trace(state: ViewerState, size: tuple[int, int], path: Path) 
 def main(argv: list[str] | None = None) -> int:
     """Run the viewer (or render one image with ``--headless``); return the exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(target_arguments(sys.argv[1:] if argv is None else argv))
     if args.headless and args.screenshot is None:
         parser.error("--headless needs --screenshot OUT.png")
+    try:
+        for output in (args.screenshot, args.trace):
+            if output is not None:
+                check_writable(output)
+        if args.headless and args.msaa:
+            check_samples(args.msaa, offscreen_max_samples())
+    except (OSError, ValueError) as error:
+        print(f"kinematics-viewer: error: {error}", file=sys.stderr)
+        return 2
     try:
         state = initial_state(args.files, args.frame)
         add_chains(state, args)
@@ -174,4 +203,34 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as error:  # no display or no OpenGL 3.3
         print(f"kinematics-viewer: {error}; try --headless --screenshot OUT.png", file=sys.stderr)
         return 1
+    if args.msaa and window.renderer.samples < args.msaa:
+        window.close()
+        print(
+            f"kinematics-viewer: error: {samples_error(args.msaa, window.renderer.samples)}",
+            file=sys.stderr,
+        )
+        return 2
     return window.run()
+
+
+def offscreen_max_samples() -> int:
+    """The most MSAA samples per pixel the offscreen (EGL) renderer supports."""
+    from .headless import create_offscreen_context
+
+    ctx = create_offscreen_context()
+    try:
+        return ctx.max_samples
+    finally:
+        ctx.release()
+
+
+def check_samples(samples: int, most: int) -> None:
+    """``ValueError`` when ``samples`` (``--msaa``) is more than the renderer's ``most``."""
+    if samples > most:
+        raise ValueError(samples_error(samples, most))
+
+
+def samples_error(samples: int, most: int) -> str:
+    """The message for ``--msaa samples`` on a renderer supporting at most ``most``."""
+    counts = ", ".join(str(n) for n in MSAA_SAMPLES if n <= most)
+    return f"--msaa {samples}: this renderer supports at most {most} samples per pixel ({counts})"
