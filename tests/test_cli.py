@@ -209,3 +209,27 @@ def test_counts_are_singular_for_one(tmp_path, tiny_asf, capsys):
     out_path = tmp_path / "fk.npz"
     assert main(["fk", str(tiny_asf), str(amc), "-o", str(out_path)]) == 0
     assert capsys.readouterr().out.startswith("wrote 1 frame x ")
+
+
+def test_readme_says_how_to_run_the_commands_and_shows_real_syntax():
+    text = (ROOT / "README.md").read_text()
+    quick_start = re.search(r"## Quick start\n\n```sh\n(.*?)```", text, re.S).group(1)
+    assert [line.split()[:2] for line in quick_start.splitlines()] == [
+        ["make", "run"],
+        ["make", "test"],
+    ]
+    assert "source .venv/bin/activate" in text and ".venv/bin/kinematics" in text
+    from kinematics.cli import build_parser
+
+    skeleton, motion = "assets/skeleton.asf", "assets/rest.amc"
+    study = ["study", skeleton, motion, "--chain", "lhumerus:lhand"]
+    synopsis = re.search(r"\nkinematics study (.*?)```", text, re.S).group(1)
+    for option in ("--solvers", "--steps", "--epsilons", "--max-iterations"):
+        values = re.findall(rf"{option} ([^\s\]`]+)", synopsis)
+        assert values, option
+        for value in values:
+            build_parser().parse_args([*study, option, value])
+    from kinematics.ik_options import SOLVER_NAMES
+
+    for value in re.findall(r"--solvers ([^\s\]`]+)", text):
+        assert set(value.split(",")) <= set(SOLVER_NAMES), value
