@@ -458,7 +458,7 @@ def test_cli_convert_both_ways_and_fk(tmp_path, assets, capsys):
     assert main(["convert", str(assets / "skeleton.asf"), str(assets / "walk.amc"), str(bvh)]) == 0
     assert main(["convert", str(bvh), str(tmp_path / "back.amc")]) == 0
     assert (tmp_path / "back.asf").is_file()
-    assert main(["fk", str(bvh), "-o", str(tmp_path / "fk.npz"), "--frames", "0:10"]) == 0
+    assert main(["fk", str(bvh), "-o", str(tmp_path / "fk.npz"), "--frames", "1:10"]) == 0
     data = np.load(tmp_path / "fk.npz")
     skeleton, motion = k.read_bvh(bvh)
     assert list(data["joints"]) == list(skeleton.joint_names)

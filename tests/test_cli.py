@@ -76,9 +76,9 @@ def test_fk_frames_are_amc_frame_numbers_last_included(assets, tmp_path, frames,
         np.testing.assert_array_equal(data["end"], pose.end[np.subtract(numbers, 1)])
 
 
-def test_fk_help_describes_amc_frame_numbers(capsys):
+def test_fk_help_describes_the_files_frame_numbers(capsys):
     assert main(["fk", "--help"]) == 0
-    assert "AMC frame numbers" in capsys.readouterr().out
+    assert "frame numbers as in the file" in capsys.readouterr().out
 
 
 def test_fk_csv(assets, tmp_path):
