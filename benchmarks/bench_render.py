@@ -6,10 +6,17 @@ Prints, as medians over frames and runs:
   instance buffer writes;
 - GPU per frame: submitting the draw calls and waiting for them to finish
   (on Mesa llvmpipe the "GPU" is the CPU too), without and with 4x MSAA;
+- the same frame split into the renderer's passes (``Renderer.passes``), each
+  timed alone between two ``glFinish`` (so their sum is a little more than
+  the whole frame, which overlaps them);
 - startup to the first frame: ``kinematics-viewer --headless --screenshot``
   as a fresh process, the in-process steps of it, and (when Xvfb is
   installed) the real window on a private Xvfb server up to its first
   traced frame.
+
+The baseline is the renderer before the single-pass floor and planar shadow
+(commit bc00824, shadow map and separate floor and sky passes), measured with
+this script's pass split on the same machine: BASELINE_MS below.
 
 Usage: ``python benchmarks/bench_render.py [SKELETON.asf MOTION.amc]``; the
 CMU sample walk (``KINEMATICS_SAMPLE_DATA`` or ``../shared/mocap``) by default.
@@ -32,6 +39,18 @@ SAMPLE_DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", REPO.parent / "share
 SIZE = (1280, 720)
 FRAMES = 100
 RUNS = 5
+# Median ms per pass at 1280x720 without MSAA on the development machine's llvmpipe
+# (2 cores), renderer of commit bc00824, and its whole frame (GPU part).
+BASELINE_MS = {
+    "shadow map": 2.41,
+    "clear": 0.58,
+    "bones": 1.11,
+    "joints": 1.30,
+    "floor": 3.94,
+    "sky": 1.21,
+    "blit": 0.28,
+    "whole frame": 10.54,
+}
 
 
 def startup_seconds(files: list[Path]) -> float:
@@ -96,6 +115,24 @@ def frame_times(view, state) -> tuple[float, float]:
     return statistics.median(cpu_runs) * 1000, statistics.median(gpu_runs) * 1000
 
 
+def pass_times(view, state) -> dict[str, float]:
+    """Median milliseconds of each renderer pass over RUNS x FRAMES frames."""
+    from viewer.frame import current_pose, upload_pose
+
+    renderer, ctx, count = view.renderer, view.ctx, state.num_frames()
+    times: dict[str, list[float]] = {}
+    for frame in range(RUNS * FRAMES):
+        state.playback.seek(frame % count, count)
+        upload_pose(renderer, state, current_pose(state))
+        ctx.finish()
+        for name, draw in renderer.passes(state.camera, view.target, state.display):
+            began = time.perf_counter()
+            draw()
+            ctx.finish()
+            times.setdefault(name, []).append(time.perf_counter() - began)
+    return {name: statistics.median(t) * 1000 for name, t in times.items()}
+
+
 def main() -> None:
     files = [Path(a) for a in sys.argv[1:]] or [
         SAMPLE_DATA / "skeleton.asf",
@@ -125,6 +162,7 @@ def main() -> None:
         f"renderer: {ctx.info['GL_RENDERER']}, {SIZE[0]}x{SIZE[1]}, {bones} bones, "
         f"median over {RUNS} runs x {FRAMES} frames"
     )
+    baseline = BASELINE_MS["whole frame"]
     for samples in (view.renderer.samples, 4):
         measured = view if samples == view.renderer.samples else OffscreenView(SIZE, ctx, samples)
         cpu_ms, gpu_ms = frame_times(measured, state)
@@ -134,6 +172,25 @@ def main() -> None:
             f" GPU (submit + finish) {gpu_ms:6.2f} ms, total {total:6.2f} ms"
             f" = {1000 / total:.0f} fps"
         )
+        print(
+            f"    passes, each between two glFinish (baseline bc00824, 0x MSAA:"
+            f" {baseline:.2f} ms = {1000 / baseline:.0f} fps):"
+        )
+        measured_passes = pass_times(measured, state)
+        rows = max(len(measured_passes), len(BASELINE_MS) - 1)
+        now_rows = list(measured_passes.items())
+        before_rows = [item for item in BASELINE_MS.items() if item[0] != "whole frame"]
+        for row in range(rows):
+            now = (
+                f"{now_rows[row][0]:>14} {now_rows[row][1]:6.2f} ms" if row < len(now_rows) else ""
+            )
+            before = (
+                f"{before_rows[row][0]:>14} {before_rows[row][1]:6.2f} ms"
+                if row < len(before_rows)
+                else ""
+            )
+            print(f"      {now:<26} | {before}")
+        print(f"      {'sum':>14} {sum(measured_passes.values()):6.2f} ms{'':8}|")
     print(
         f"startup in process: imports {imported - began:.3f} s, EGL context + programs"
         f" {context_ready - imported:.3f} s, file loading {loaded - context_ready:.3f} s,"

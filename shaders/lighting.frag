@@ -1,11 +1,7 @@
-#version 330 core
-// Shared lighting: the renderer puts this file in front of lit.frag,
-// floor.frag and background.frag, which call shade(), shadow_factor() and sky().
+// Shared lighting, included by the fragment shaders: sky(), shade() and to_srgb().
 
 uniform vec3 u_light_direction;  // unit vector towards the light
 uniform vec3 u_eye;
-uniform sampler2DShadow u_shadow_map;
-uniform float u_shadow_strength;  // 0 disables shadows
 
 const vec3 SUN_COLOR = vec3(1.0, 0.95, 0.85);
 const vec3 SKY_AMBIENT = vec3(0.30, 0.36, 0.45);
@@ -18,28 +14,15 @@ vec3 sky(float screen_height) {
     return mix(SKY_HORIZON, SKY_ZENITH, smoothstep(0.0, 1.0, screen_height));
 }
 
-// Fraction of sunlight reaching a point whose light clip coordinates are
-// ``light_clip`` (from light_clip_position() in the vertex shader): one
-// bilinear depth-compare tap, i.e. hardware PCF over 2x2 texels.
-float shadow_factor(vec4 light_clip) {
-    vec3 coords = light_clip.xyz / light_clip.w * 0.5 + 0.5;
-    if (u_shadow_strength == 0.0 || any(lessThan(coords, vec3(0.0)))
-            || any(greaterThan(coords, vec3(1.0)))) {
-        return 1.0;
-    }
-    return mix(1.0, texture(u_shadow_map, coords), u_shadow_strength);
-}
-
 // Hemisphere ambient plus a Blinn-Phong sun; returns linear colour.
-vec3 shade(vec3 albedo, vec3 world, vec3 normal, vec4 light_clip, float shininess,
-           float specular) {
+vec3 shade(vec3 albedo, vec3 world, vec3 normal, float shininess, float specular) {
     vec3 n = normalize(normal);
     vec3 v = normalize(u_eye - world);
     if (dot(n, v) < 0.0) {
         n = -n;
     }
-    vec3 l = normalize(u_light_direction);
-    float sun = max(dot(n, l), 0.0) * shadow_factor(light_clip);
+    vec3 l = u_light_direction;
+    float sun = max(dot(n, l), 0.0);
     vec3 ambient = mix(GROUND_AMBIENT, SKY_AMBIENT, 0.5 + 0.5 * n.y);
     vec3 h = normalize(l + v);
     float highlight = pow(max(dot(n, h), 0.0), shininess) * specular * sun;

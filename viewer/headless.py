@@ -62,9 +62,11 @@ class OffscreenView:
         self.renderer.resize(size)
         if self.target is not None:
             self.target.color_attachments[0].release()
+            self.target.depth_attachment.release()
             self.target.release()
         color = self.ctx.texture(self.renderer.size, 3)
-        self.target = self.ctx.framebuffer(color_attachments=[color])
+        depth = self.ctx.depth_renderbuffer(self.renderer.size)
+        self.target = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
 
     def render(self, state: ViewerState) -> np.ndarray:
         """Draw the frame ``state`` shows.

@@ -2,30 +2,38 @@
 
 Programs, buffers and vertex arrays are made once in the constructor. Per
 frame, :meth:`Renderer.update_pose` writes the instance buffers and
-:meth:`Renderer.render` issues a fixed list of draw calls: one instanced draw
-for all bones and one for all joints (twice: shadow map and colour pass), one
-for the marker spheres (IK targets and effectors, colour pass only), the
-floor, and last the background where nothing else was drawn.
+:meth:`Renderer.render` runs a fixed list of passes (:meth:`Renderer.passes`):
+one instanced draw for all bones, one for all joints, one for the marker
+spheres (IK targets and effectors), the floor, the shadow as the bones and
+joints once more squashed along the light onto the floor, the sky where
+nothing else was drawn, and with MSAA the resolve into the target.
+
+On a software rasterizer (Mesa llvmpipe) every pixel the fragment shaders run
+on costs CPU time, so each pixel is shaded about once: only depth is cleared
+(the sky fills every pixel left), the shadow is exact for the flat floor and
+touches only the pixels in shadow, and without MSAA the scene is drawn
+straight into the target.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import moderngl
 import numpy as np
 
-from .camera import OrbitCamera, look_at
+from .camera import OrbitCamera
 from .figure import BONE_COLOR, END_RADIUS_RATIO, JOINT_COLOR
 from .meshes import cylinder, sphere
+from .shader_source import expand
 
 if TYPE_CHECKING:
     from .state import DisplayOptions
 
 MAX_BONES = 256
 MAX_MARKERS = 32
-SHADOW_MAP_SIZE = 1024
 DEFAULT_SAMPLES = 4
 SOFTWARE_RASTERIZERS = ("llvmpipe", "softpipe", "swrast", "swiftshader")
 LIGHT_DIRECTION = np.array([-0.6, 1.1, 0.45]) / np.linalg.norm([-0.6, 1.1, 0.45])
@@ -33,6 +41,7 @@ FLOOR_MARGIN = 6.0
 BONE_FLOATS = 10  # start (3), end (3), radius (1), colour (3)
 JOINT_FLOATS = 7  # centre (3), radius (1), colour (3)
 FLOOR_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1]], dtype="f4")
+SHADOW_DEPTH_OFFSET = (-1.0, -4.0)  # glPolygonOffset factor, units: the shadow over the floor
 
 
 def default_samples(ctx: moderngl.Context) -> int:
@@ -46,22 +55,13 @@ def default_samples(ctx: moderngl.Context) -> int:
     return min(DEFAULT_SAMPLES, ctx.max_samples)
 
 
-def orthographic(half_width: float, near: float, far: float) -> np.ndarray:
-    """Symmetric orthographic projection of a square box, shape (4, 4)."""
-    projection = np.eye(4)
-    projection[0, 0] = projection[1, 1] = 1.0 / half_width
-    projection[2, 2] = -2.0 / (far - near)
-    projection[2, 3] = -(far + near) / (far - near)
-    return projection
-
-
 def gl_matrix(matrix: np.ndarray) -> bytes:
     """A row-major (4, 4) matrix as the column-major float32 bytes GLSL reads."""
     return np.ascontiguousarray(matrix.T, dtype="f4").tobytes()
 
 
 class Renderer:
-    """Draws the scene into an offscreen target (multisampled if enabled), then resolves it.
+    """Draws the scene into a target framebuffer, through a multisampled one with MSAA.
 
     Parameters
     ----------
@@ -85,22 +85,20 @@ class Renderer:
         self.ctx = ctx
         wanted = default_samples(ctx) if samples is None else samples
         self.samples = min(max(wanted, 0), ctx.max_samples)
-        source = {p.name: p.read_text() for p in Path(shader_dir).glob("*.*")}
-        lighting = source["lighting.frag"]
+        shader_dir = Path(shader_dir)
 
         def program(vertex: str, fragment: str) -> moderngl.Program:
-            # GLSL has no #include: the shaded passes are appended to the shared lighting code.
-            frag = source[fragment]
-            if fragment in ("lit.frag", "floor.frag", "background.frag"):
-                frag = lighting + "\n" + frag
-            return ctx.program(vertex_shader=source[vertex], fragment_shader=frag)
+            return ctx.program(
+                vertex_shader=expand(shader_dir / vertex),
+                fragment_shader=expand(shader_dir / fragment),
+            )
 
         self.bone_program = program("bone.vert", "lit.frag")
         self.joint_program = program("joint.vert", "lit.frag")
-        self.bone_depth_program = program("bone.vert", "depth.frag")
-        self.joint_depth_program = program("joint.vert", "depth.frag")
+        self.bone_shadow_program = program("bone_shadow.vert", "shadow.frag")
+        self.joint_shadow_program = program("joint_shadow.vert", "shadow.frag")
         self.floor_program = program("floor.vert", "floor.frag")
-        self.background_program = program("background.vert", "background.frag")
+        self.sky_program = program("sky.vert", "sky.frag")
 
         cylinder_vertices, cylinder_indices = cylinder()
         sphere_vertices, sphere_indices = sphere()
@@ -132,22 +130,17 @@ class Renderer:
         self.bone_vao = mesh_vao(self.bone_program, cylinder_vbo, cylinder_ibo, bone_layout)
         self.joint_vao = mesh_vao(self.joint_program, sphere_vbo, sphere_ibo, joint_layout)
         self.marker_vao = mesh_vao(self.joint_program, sphere_vbo, sphere_ibo, marker_layout)
-        self.bone_depth_vao = mesh_vao(
-            self.bone_depth_program, cylinder_vbo, cylinder_ibo, bone_layout
+        self.bone_shadow_vao = mesh_vao(
+            self.bone_shadow_program, cylinder_vbo, cylinder_ibo, bone_layout
         )
-        self.joint_depth_vao = mesh_vao(
-            self.joint_depth_program, sphere_vbo, sphere_ibo, joint_layout
+        self.joint_shadow_vao = mesh_vao(
+            self.joint_shadow_program, sphere_vbo, sphere_ibo, joint_layout
         )
         floor_vbo = ctx.buffer(FLOOR_CORNERS.tobytes())
         self.floor_vao = ctx.vertex_array(self.floor_program, [(floor_vbo, "2f", "in_corner")])
-        self.background_vao = ctx.vertex_array(self.background_program, [])
-        for prog in (self.bone_program, self.bone_depth_program):
+        self.sky_vao = ctx.vertex_array(self.sky_program, [])
+        for prog in (self.bone_program, self.bone_shadow_program):
             prog["u_end_radius_ratio"].value = END_RADIUS_RATIO
-
-        self.shadow_map = ctx.depth_texture((SHADOW_MAP_SIZE, SHADOW_MAP_SIZE))
-        self.shadow_map.compare_func = "<="
-        self.shadow_map.repeat_x = self.shadow_map.repeat_y = False
-        self.shadow_fbo = ctx.framebuffer(depth_attachment=self.shadow_map)
 
         self.bone_count = 0
         self.marker_count = 0
@@ -158,9 +151,12 @@ class Renderer:
         self.resize(size)
 
     def resize(self, size: tuple[int, int]) -> None:
-        """Reallocate the multisampled colour and depth targets for ``size`` pixels."""
+        """Draw ``size`` pixels from now on (reallocating the multisampled target with MSAA)."""
         size = (max(int(size[0]), 1), max(int(size[1]), 1))
         if size == self.size:
+            return
+        self.size = size
+        if not self.samples:
             return
         if self.scene_fbo is not None:
             for attachment in (*self.scene_fbo.color_attachments, self.scene_fbo.depth_attachment):
@@ -169,7 +165,6 @@ class Renderer:
         color = self.ctx.renderbuffer(size, 4, samples=self.samples)
         depth = self.ctx.depth_renderbuffer(size, samples=self.samples)
         self.scene_fbo = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
-        self.size = size
 
     def update_pose(
         self,
@@ -232,15 +227,102 @@ class Renderer:
         self.marker_instances.write(markers.tobytes())
         self.marker_count = count
 
-    def light_view_projection(self) -> np.ndarray:
-        """World to light clip space fitted around the skeleton and its shadow, (4, 4)."""
-        low, high = self._bounds
-        centre = (low + high) / 2.0
-        centre[1] = (self.floor_height + high[1]) / 2.0
-        radius = max(float(np.linalg.norm(high - low)) / 2.0, 0.5) + (high[1] - low[1])
-        eye = centre + LIGHT_DIRECTION * radius * 2.0
-        view = look_at(eye, centre, np.array([0.0, 0.0, 1.0]))
-        return orthographic(radius, radius * 0.5, radius * 3.5) @ view
+    def passes(
+        self,
+        camera: OrbitCamera,
+        target: moderngl.Framebuffer,
+        options: DisplayOptions,
+    ) -> list[tuple[str, Callable[[], None]]]:
+        """The steps of :meth:`render` in order, each as a (name, draw) pair.
+
+        Running every ``draw()`` in turn is :meth:`render`; the render benchmark
+        times them one by one.
+        """
+        ctx = self.ctx
+        width, height = self.size
+        view_projection = camera.view_projection(width / height)
+        matrix = gl_matrix(view_projection)
+        count = self.bone_count
+        light = tuple(float(v) for v in LIGHT_DIRECTION)
+        centre = (self._bounds[0] + self._bounds[1]) / 2.0
+        floor = {
+            "u_floor_center": (float(centre[0]), float(centre[2])),
+            "u_floor_extent": float(np.linalg.norm(self._bounds[1] - self._bounds[0]))
+            + FLOOR_MARGIN,
+            "u_floor_height": self.floor_height,
+            "u_grid_strength": 1.0 if options.grid else 0.0,
+            "u_viewport_height": float(height),
+        }
+        drawn_into = target if self.scene_fbo is None else self.scene_fbo
+
+        def clear() -> None:
+            drawn_into.use()
+            ctx.viewport = (0, 0, width, height)
+            ctx.scissor = None
+            drawn_into.clear(depth=1.0, color=None)
+
+        def floor_pass() -> None:
+            ctx.enable_only(moderngl.DEPTH_TEST)
+            prog = self.floor_program
+            prog["u_view_projection"].write(matrix)
+            prog["u_light_direction"].value = light
+            for name, value in floor.items():
+                prog[name].value = value
+            self.floor_vao.render()
+
+        def sky() -> None:
+            ctx.enable_only(moderngl.DEPTH_TEST)
+            self.sky_vao.render(mode=moderngl.TRIANGLES, vertices=3)
+
+        def lit(vao: moderngl.VertexArray, instances: int) -> Callable[[], None]:
+            def draw() -> None:
+                ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+                prog = vao.program
+                prog["u_view_projection"].write(matrix)
+                prog["u_light_direction"].value = light
+                prog["u_eye"].value = tuple(float(v) for v in camera.eye())
+                vao.render(instances=instances)
+
+            return draw
+
+        def shadow() -> None:
+            # Only the light-facing triangles: seen from above the floor they keep
+            # their counter-clockwise winding, so back-face culling drops the rest.
+            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+            ctx.blend_equation = moderngl.MIN
+            ctx.polygon_offset = SHADOW_DEPTH_OFFSET
+            drawn_into.depth_mask = False
+            vaos = [self.bone_shadow_vao] + ([self.joint_shadow_vao] if options.joints else [])
+            for vao in vaos:
+                prog = vao.program
+                prog["u_view_projection"].write(matrix)
+                prog["u_light_direction"].value = light
+                for name, value in floor.items():
+                    prog[name].value = value
+                vao.render(instances=count)
+            drawn_into.depth_mask = True
+            ctx.polygon_offset = (0.0, 0.0)
+            ctx.blend_equation = moderngl.FUNC_ADD
+
+        def resolve() -> None:
+            ctx.enable_only(moderngl.NOTHING)
+            ctx.copy_framebuffer(target, self.scene_fbo)
+            target.use()
+
+        steps = [("clear depth", clear)]
+        if count:
+            steps.append(("bones", lit(self.bone_vao, count)))
+            if options.joints:
+                steps.append(("joints", lit(self.joint_vao, count)))
+        if self.marker_count:
+            steps.append(("markers", lit(self.marker_vao, self.marker_count)))
+        steps.append(("floor", floor_pass))
+        if count and options.shadows:
+            steps.append(("shadow", shadow))
+        steps.append(("sky", sky))
+        if self.scene_fbo is not None:
+            steps.append(("MSAA resolve", resolve))
+        return steps
 
     def render(
         self,
@@ -248,7 +330,7 @@ class Renderer:
         target: moderngl.Framebuffer,
         options: DisplayOptions,
     ) -> None:
-        """Draw the scene and resolve it into ``target`` (same size as :attr:`size`).
+        """Draw the scene into ``target`` (same size as :attr:`size`).
 
         ``target`` is left bound, so overlays (ImGui) can be drawn on top.
 
@@ -257,59 +339,11 @@ class Renderer:
         camera : OrbitCamera
             The viewpoint.
         target : moderngl.Framebuffer
-            Where the final image goes (``ctx.screen`` or an offscreen framebuffer).
+            Where the final image goes (``ctx.screen`` or an offscreen
+            framebuffer); without MSAA it needs a depth buffer, which a
+            window's default framebuffer has.
         options : DisplayOptions
             What to draw.
         """
-        ctx = self.ctx
-        ctx.scissor = None
-        view_projection = gl_matrix(camera.view_projection(self.size[0] / self.size[1]))
-        light = gl_matrix(self.light_view_projection())
-        count = self.bone_count
-
-        self.shadow_fbo.use()
-        self.shadow_fbo.clear(depth=1.0)
-        if options.shadows and count:
-            ctx.enable_only(moderngl.DEPTH_TEST)
-            self.bone_depth_program["u_view_projection"].write(light)
-            self.bone_depth_vao.render(instances=count)
-            if options.joints:
-                self.joint_depth_program["u_view_projection"].write(light)
-                self.joint_depth_vao.render(instances=count)
-
-        self.scene_fbo.use()
-        self.scene_fbo.clear(0.0, 0.0, 0.0, 1.0, depth=1.0)
-        self.shadow_map.use(location=0)
-        eye = tuple(float(v) for v in camera.eye())
-        shadow_strength = 1.0 if options.shadows else 0.0
-        for prog in (self.bone_program, self.joint_program, self.floor_program):
-            prog["u_view_projection"].write(view_projection)
-            prog["u_light_view_projection"].write(light)
-            prog["u_light_direction"].value = tuple(LIGHT_DIRECTION)
-            prog["u_shadow_map"].value = 0
-            prog["u_shadow_strength"].value = shadow_strength
-        for prog in (self.bone_program, self.joint_program):
-            prog["u_eye"].value = eye
-
-        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        if count:
-            self.bone_vao.render(instances=count)
-            if options.joints:
-                self.joint_vao.render(instances=count)
-        if self.marker_count:
-            self.marker_vao.render(instances=self.marker_count)
-
-        ctx.enable_only(moderngl.DEPTH_TEST)
-        centre = (self._bounds[0] + self._bounds[1]) / 2.0
-        extent = float(np.linalg.norm(self._bounds[1] - self._bounds[0])) + FLOOR_MARGIN
-        self.floor_program["u_floor_center"].value = (float(centre[0]), float(centre[2]))
-        self.floor_program["u_floor_extent"].value = extent
-        self.floor_program["u_floor_height"].value = self.floor_height
-        self.floor_program["u_grid_strength"].value = 1.0 if options.grid else 0.0
-        self.floor_program["u_viewport_height"].value = float(self.size[1])
-        self.floor_vao.render()
-        self.background_vao.render(mode=moderngl.TRIANGLES, vertices=3)
-
-        ctx.enable_only(moderngl.NOTHING)
-        ctx.copy_framebuffer(target, self.scene_fbo)
-        target.use()
+        for _name, draw in self.passes(camera, target, options):
+            draw()

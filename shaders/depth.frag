@@ -1,5 +1,0 @@
-#version 330 core
-// Shadow pass: only depth is written.
-
-void main() {
-}
