@@ -64,7 +64,7 @@ class OffscreenView:
             self.target.color_attachments[0].release()
             self.target.depth_attachment.release()
             self.target.release()
-        color = self.ctx.texture(self.renderer.size, 3)
+        color = self.ctx.texture(self.renderer.size, 4)
         depth = self.ctx.depth_renderbuffer(self.renderer.size)
         self.target = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
 

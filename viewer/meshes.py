@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def cylinder(segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
+def cylinder(segments: int = 16) -> tuple[np.ndarray, np.ndarray]:
     """A closed cylinder of radius 1 from y = 0 to y = 1.
 
     Parameters
@@ -45,7 +45,7 @@ def cylinder(segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
     return vertices.astype(np.float32), indices.astype(np.uint32)
 
 
-def sphere(rings: int = 12, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
+def sphere(rings: int = 8, segments: int = 16) -> tuple[np.ndarray, np.ndarray]:
     """A UV sphere of radius 1 around the origin.
 
     Parameters

@@ -256,10 +256,13 @@ class Renderer:
         drawn_into = target if self.scene_fbo is None else self.scene_fbo
 
         def clear() -> None:
+            drawn_into.color_mask = (False, False, False, False)
+            drawn_into.use()
+            drawn_into.clear(depth=1.0)
+            drawn_into.color_mask = (True, True, True, True)
             drawn_into.use()
             ctx.viewport = (0, 0, width, height)
             ctx.scissor = None
-            drawn_into.clear(depth=1.0, color=None)
 
         def floor_pass() -> None:
             ctx.enable_only(moderngl.DEPTH_TEST)
