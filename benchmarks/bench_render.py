@@ -9,14 +9,16 @@ Prints, as medians over frames and runs:
 - the same frame split into the renderer's passes (``Renderer.passes``), each
   timed alone between two ``glFinish`` (so their sum is a little more than
   the whole frame, which overlaps them);
+- ImGui: the viewer's panels (main and inverse kinematics) drawn over the
+  frame by the OpenGL 3 backend, as the window does each frame;
 - startup to the first frame: ``kinematics-viewer --headless --screenshot``
   as a fresh process, the in-process steps of it, and (when Xvfb is
   installed) the real window on a private Xvfb server up to its first
   traced frame.
 
-The baseline is the renderer before the single-pass floor and planar shadow
-(commit bc00824, shadow map and separate floor and sky passes), measured with
-this script's pass split on the same machine: BASELINE_MS below.
+The baseline is the renderer before the planar shadow (commit bc00824: a
+shadow map, every pass into an offscreen target blitted to the screen),
+measured the same way on the same machine: BASELINE_MS below.
 
 Usage: ``python benchmarks/bench_render.py [SKELETON.asf MOTION.amc]``; the
 CMU sample walk (``KINEMATICS_SAMPLE_DATA`` or ``../shared/mocap``) by default.
@@ -39,8 +41,10 @@ SAMPLE_DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", REPO.parent / "share
 SIZE = (1280, 720)
 FRAMES = 100
 RUNS = 5
-# Median ms per pass at 1280x720 without MSAA on the development machine's llvmpipe
-# (2 cores), renderer of commit bc00824, and its whole frame (GPU part).
+# The renderer of commit bc00824 (shadow map, floor, sky, blit), measured with this
+# script's method on the development machine (llvmpipe, 2 cores), 1280x720, 0x MSAA:
+# median ms per pass, and the whole frame (submit + finish).
+BASELINE = "bc00824"
 BASELINE_MS = {
     "shadow map": 2.41,
     "clear": 0.58,
@@ -49,8 +53,8 @@ BASELINE_MS = {
     "floor": 3.94,
     "sky": 1.21,
     "blit": 0.28,
-    "whole frame": 10.54,
 }
+BASELINE_FRAME_MS = 10.54
 
 
 def startup_seconds(files: list[Path]) -> float:
@@ -133,6 +137,59 @@ def pass_times(view, state) -> dict[str, float]:
     return {name: statistics.median(t) * 1000 for name, t in times.items()}
 
 
+def imgui_ms(view, state) -> float:
+    """Median milliseconds to draw the viewer's panels with ImGui over the scene."""
+    from imgui_bundle import imgui, implot
+
+    from viewer.ik_panel import draw_ik_panel
+    from viewer.panels import draw_panels
+
+    imgui.create_context()
+    implot.create_context()
+    io = imgui.get_io()
+    io.set_ini_filename("")
+    io.display_size = SIZE
+    imgui.backends.opengl3_init("#version 330")
+    times = []
+    for frame in range(FRAMES):
+        view.render(state)
+        imgui.backends.opengl3_new_frame()
+        imgui.new_frame()
+        draw_ik_panel(state, draw_panels(state))
+        imgui.render()
+        view.target.use()
+        view.ctx.finish()
+        began = time.perf_counter()
+        imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
+        view.ctx.finish()
+        if frame:  # the first frame uploads the font atlas
+            times.append(time.perf_counter() - began)
+    imgui.backends.opengl3_shutdown()
+    implot.destroy_context()
+    imgui.destroy_context()
+    return statistics.median(times) * 1000
+
+
+def print_passes(now: dict[str, float], before: dict[str, float] | None) -> None:
+    """The pass split as a table, with the baseline's beside it when given."""
+    print("    passes, each between two glFinish" + (f" | baseline {BASELINE}" if before else ""))
+    now_rows, before_rows = list(now.items()), list((before or {}).items())
+    for row in range(max(len(now_rows), len(before_rows))):
+        left = f"{now_rows[row][0]:>14} {now_rows[row][1]:6.2f} ms" if row < len(now_rows) else ""
+        right = (
+            f" | {before_rows[row][0]:>14} {before_rows[row][1]:6.2f} ms"
+            if row < len(before_rows)
+            else (" |" if before else "")
+        )
+        print(f"      {left:<25}{right}")
+    left = f"{'sum':>14} {sum(now.values()):6.2f} ms"
+    right = f" | {'sum':>14} {sum(before.values()):6.2f} ms" if before else ""
+    print(f"      {left:<25}{right}")
+    if before:
+        frame = BASELINE_FRAME_MS
+        print(f"      {'':25} | {'whole frame':>14} {frame:6.2f} ms = {1000 / frame:.0f} fps")
+
+
 def main() -> None:
     files = [Path(a) for a in sys.argv[1:]] or [
         SAMPLE_DATA / "skeleton.asf",
@@ -162,7 +219,6 @@ def main() -> None:
         f"renderer: {ctx.info['GL_RENDERER']}, {SIZE[0]}x{SIZE[1]}, {bones} bones, "
         f"median over {RUNS} runs x {FRAMES} frames"
     )
-    baseline = BASELINE_MS["whole frame"]
     for samples in (view.renderer.samples, 4):
         measured = view if samples == view.renderer.samples else OffscreenView(SIZE, ctx, samples)
         cpu_ms, gpu_ms = frame_times(measured, state)
@@ -172,25 +228,8 @@ def main() -> None:
             f" GPU (submit + finish) {gpu_ms:6.2f} ms, total {total:6.2f} ms"
             f" = {1000 / total:.0f} fps"
         )
-        print(
-            f"    passes, each between two glFinish (baseline bc00824, 0x MSAA:"
-            f" {baseline:.2f} ms = {1000 / baseline:.0f} fps):"
-        )
-        measured_passes = pass_times(measured, state)
-        rows = max(len(measured_passes), len(BASELINE_MS) - 1)
-        now_rows = list(measured_passes.items())
-        before_rows = [item for item in BASELINE_MS.items() if item[0] != "whole frame"]
-        for row in range(rows):
-            now = (
-                f"{now_rows[row][0]:>14} {now_rows[row][1]:6.2f} ms" if row < len(now_rows) else ""
-            )
-            before = (
-                f"{before_rows[row][0]:>14} {before_rows[row][1]:6.2f} ms"
-                if row < len(before_rows)
-                else ""
-            )
-            print(f"      {now:<26} | {before}")
-        print(f"      {'sum':>14} {sum(measured_passes.values()):6.2f} ms{'':8}|")
+        print_passes(pass_times(measured, state), BASELINE_MS if samples == 0 else None)
+    print(f"  ImGui panels over the 0x MSAA frame: {imgui_ms(view, state):6.2f} ms")
     print(
         f"startup in process: imports {imported - began:.3f} s, EGL context + programs"
         f" {context_ready - imported:.3f} s, file loading {loaded - context_ready:.3f} s,"

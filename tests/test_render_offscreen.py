@@ -17,6 +17,7 @@ from PIL import Image
 
 from viewer.frame import frame_camera
 from viewer.headless import OffscreenView, create_offscreen_context
+from viewer.renderer import LIGHT_DIRECTION
 from viewer.scene import load_files
 from viewer.state import ViewerState
 
@@ -101,6 +102,54 @@ def test_shadow_darkens_the_floor(view, state):
     unshadowed = view.render(state).astype(int)
     darker = (unshadowed - lit).sum(axis=-1) > 45
     assert darker.mean() > 0.002, "switching shadows off brightens some floor pixels"
+    assert not (lit - unshadowed > 2).any(), "the shadow only darkens"
+
+
+def test_shadow_lies_under_the_feet(view, state):
+    """The planar shadow starts where a foot touches the floor, along the light."""
+    lit = view.render(state).astype(int)
+    state.display.shadows = False
+    unshadowed = view.render(state).astype(int)
+    darker = (unshadowed - lit).sum(axis=-1) > 45
+    _, end = state.scene.display_pose(state.posture())
+    lowest = end[np.argmin(end[:, 1])]
+    floor = state.floor_height()
+    on_floor = lowest - LIGHT_DIRECTION * (lowest[1] - floor) / LIGHT_DIRECTION[1]
+    x, y = np.round(state.camera.project(on_floor[None], SIZE)[0]).astype(int)
+    assert darker[y - 6 : y + 7, x - 6 : x + 7].any(), f"no shadow near the lowest foot ({x}, {y})"
+    ys, xs = np.nonzero(darker)
+    away = LIGHT_DIRECTION * [-1, 0, -1]  # the shadow falls away from the light
+    far = state.camera.project((on_floor + away)[None], SIZE)[0] - [x, y]
+    assert ((np.c_[xs, ys] - [x, y]) @ far > 0).mean() > 0.8, "the shadow falls away from the light"
+
+
+def test_overlapping_parts_do_not_darken_twice(view, state):
+    """Each shadow pixel is the floor without the sun, never darker (MIN blending)."""
+    lit = view.render(state).astype(int)
+    state.display.shadows = False
+    unshadowed = view.render(state).astype(int)
+    darker = (unshadowed - lit).sum(axis=-1) > 45
+    # Fully shadowed floor: sqrt(albedo * sky ambient), about 0.25 on a grid line.
+    assert lit[darker].min() >= 0.22 * 255
+
+
+def test_grid_lines_on_the_floor(view, state):
+    with_grid = view.render(state).astype(int)
+    state.display.grid = False
+    plain = view.render(state).astype(int)
+    lines = (plain - with_grid).sum(axis=-1) > 30
+    assert lines[SIZE[1] // 2 :].mean() > 0.03, "grid lines darken the floor"
+    assert not lines[: SIZE[1] // 4].any(), "no grid in the sky"
+
+
+def test_msaa_image_matches_the_plain_one(view, state):
+    """4x MSAA goes through a multisampled target and a resolve; same scene, smoother edges."""
+    plain = view.render(state).astype(int)
+    smooth_view = OffscreenView(SIZE, view.ctx, samples=4)
+    smooth = smooth_view.render(state).astype(int)
+    assert smooth_view.renderer.samples == 4
+    assert np.abs(plain - smooth).mean() < 3
+    assert (warm(plain) == warm(smooth)).mean() > 0.98
 
 
 def test_resize(view, state):

@@ -61,11 +61,13 @@ class OffscreenView:
         """Render at ``size`` (width, height) pixels from now on."""
         self.renderer.resize(size)
         if self.target is not None:
-            self.target.color_attachments[0].release()
-            self.target.depth_attachment.release()
+            for attachment in (*self.target.color_attachments, self.target.depth_attachment):
+                if attachment is not None:
+                    attachment.release()
             self.target.release()
         color = self.ctx.texture(self.renderer.size, 4)
-        depth = self.ctx.depth_renderbuffer(self.renderer.size)
+        # Without MSAA the renderer draws straight into the target, which then needs depth.
+        depth = None if self.renderer.samples else self.ctx.depth_renderbuffer(self.renderer.size)
         self.target = self.ctx.framebuffer(color_attachments=[color], depth_attachment=depth)
 
     def render(self, state: ViewerState) -> np.ndarray:
