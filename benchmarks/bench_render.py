@@ -121,13 +121,13 @@ def frame_times(view, state) -> tuple[float, float]:
 
 def pass_times(view, state) -> dict[str, float]:
     """Median milliseconds of each renderer pass over RUNS x FRAMES frames."""
-    from viewer.frame import current_pose, upload_pose
+    from viewer.frame import current_points, upload_points
 
     renderer, ctx, count = view.renderer, view.ctx, state.num_frames()
     times: dict[str, list[float]] = {}
     for frame in range(RUNS * FRAMES):
         state.playback.seek(frame % count, count)
-        upload_pose(renderer, state, current_pose(state))
+        upload_points(renderer, state, current_points(state))
         ctx.finish()
         for name, draw in renderer.passes(state.camera, view.target, state.display):
             began = time.perf_counter()

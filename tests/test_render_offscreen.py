@@ -111,7 +111,7 @@ def test_shadow_lies_under_the_feet(view, state):
     state.display.shadows = False
     unshadowed = view.render(state).astype(int)
     darker = (unshadowed - lit).sum(axis=-1) > 45
-    _, end = state.scene.display_pose(state.posture())
+    _, end = state.scene.display_points(state.posture())
     lowest = end[np.argmin(end[:, 1])]
     floor = state.floor_height()
     on_floor = lowest - LIGHT_DIRECTION * (lowest[1] - floor) / LIGHT_DIRECTION[1]
