@@ -1,5 +1,6 @@
 """A regular (non-editable) install ships the shaders and assets as package data."""
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -8,6 +9,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_non_editable_install_finds_data(tmp_path):
+    # Install from a copy: setuptools' build folder in the checkout would keep removed files.
+    source = tmp_path / "source"
+    shutil.copytree(
+        ROOT, source, ignore=shutil.ignore_patterns(".git", ".venv", "build", "*.egg-info")
+    )
     target = tmp_path / "site"
     subprocess.run(
         [
@@ -19,7 +25,7 @@ def test_non_editable_install_finds_data(tmp_path):
             "--no-deps",
             "--target",
             str(target),
-            str(ROOT),
+            str(source),
         ],
         check=True,
         capture_output=True,
