@@ -41,9 +41,7 @@ def programs_called() -> dict[str, set[str]]:
             for word in words:
                 found.setdefault(word, set()).add(path.name)
         for command in (n for n in ast.walk(tree) if isinstance(n, ast.JoinedStr)):
-            text = "".join(
-                part.value for part in command.values if isinstance(part, ast.Constant)
-            )
+            text = "".join(part.value for part in command.values if isinstance(part, ast.Constant))
             for word in re.findall(r" \| ([A-Za-z][\w.-]*)", text):
                 found.setdefault(word, set()).add(path.name)
     return found

@@ -311,5 +311,10 @@ def test_custom_chain_adds_the_default_pair_and_the_reference_switches(session, 
     assert added["targets"][0]["chain"] == "lhumerus:lhand"
     assert added["targets"][0]["reference"] == "character"
     assert added["messages"]["chains"].startswith("added chain lhumerus:lhand")
+    click(display, window, added["widgets"]["reference_0"])
+    listed = later(trace, lambda r: "reference_0_world" in r["widgets"], "the reference list")
+    click(display, window, listed["widgets"]["reference_0_world"])
+    later(trace, lambda r: r["targets"][0]["reference"] == "world", "the switch to world")
+    assert read_trace(trace)[0]["fps"] == 0.0, "the first frame has no frame rate yet"
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0

@@ -172,9 +172,15 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
         controls.selected_target = index
     imgui.same_line()
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
-    picked = imgui.combo("##reference", REFERENCES.index(target.reference), REFERENCES)
-    if requests.widget(f"reference_{index}", picked)[0]:
-        target.set_reference(REFERENCES[picked[1]])
+    opened = imgui.begin_combo("##reference", target.reference)
+    requests.widget(f"reference_{index}")
+    if opened:
+        for reference in REFERENCES:
+            chosen = imgui.selectable(reference, reference == target.reference)[0]
+            requests.widget(f"reference_{index}_{reference}")
+            if chosen and reference != target.reference:
+                target.set_reference(reference)
+        imgui.end_combo()
     imgui.same_line()
     if imgui.small_button("Remove"):
         state.remove_target(index)
