@@ -16,7 +16,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from xwindow import PATIENCE, environment, find_window, read_trace, run_script, wait_for, xdotool
+from xwindow import (
+    PATIENCE,
+    after_frames,
+    click,
+    environment,
+    find_window,
+    latest_when,
+    read_trace,
+    run_script,
+    wait_for,
+    xdotool,
+)
 
 from kinematics import Chain, forward_kinematics, read_amc, read_asf
 from viewer.camera import OrbitCamera
@@ -59,7 +70,7 @@ def start_viewer(
 
 def settled(records: list[dict]) -> bool:
     """Whether the last frames show the first target solved at one place on screen."""
-    if len(records) < 5 or records[-1]["targets"][0]["converged"] is None:
+    if len(records) < 3 or records[-1]["targets"][0]["converged"] is None:
         return False
     places = [r["targets"][0]["target_screen"] for r in records[-3:]]
     return all(place == places[0] for place in places)
@@ -80,17 +91,6 @@ def latest(trace: Path) -> dict:
     return read_trace(trace)[-1]
 
 
-def after_frames(trace: Path, condition, what: str) -> dict:
-    """The first record, from the next frame on, that satisfies ``condition``."""
-    count = len(read_trace(trace))
-
-    def found():
-        records = read_trace(trace)[count:]
-        return next((r for r in records if condition(r)), None)
-
-    return wait_for(found, what)
-
-
 def near(record: dict, cursor: tuple[float, float], tolerance: float = 1.5) -> bool:
     screen = np.array(record["targets"][0]["target_screen"])
     return bool(np.linalg.norm(screen - np.array(cursor)) <= tolerance)
@@ -107,16 +107,6 @@ def steady_widget(trace: Path, name: str) -> list[float]:
         return rects[0] if rects[0] and rects.count(rects[0]) == 3 else None
 
     return wait_for(steady, f"the {name} widget to settle")
-
-
-def centre(rect: list[float]) -> tuple[int, int]:
-    return round(rect[0] + rect[2] / 2), round(rect[1] + rect[3] / 2)
-
-
-def click(display: str, window: str, rect: list[float]) -> None:
-    x, y = centre(rect)
-    xdotool(display, "mousemove", "--window", window, str(x), str(y))
-    xdotool(display, "click", "1")
 
 
 def rest_effector() -> np.ndarray:
@@ -184,7 +174,9 @@ def test_unreachable_drag_reports_it_and_revert_keeps_the_posture(
     process, trace, window = start_viewer(display, tmp_path, "--paused", "--on-failure", "revert")
     viewer_process.append(process)
     x, y = grab(display, window, trace)
-    held = after_frames(trace, lambda r: r["targets"][0]["converged"], "the grabbed target solved")
+    held = latest_when(
+        trace, lambda r: r["dragging"] and r["targets"][0]["converged"], "the grabbed target solved"
+    )
     start = held["targets"][0]  # grabbing may nudge the target by the cursor's rounding
     for offset in (300, 360):
         cursor = (x + offset, y)
@@ -211,9 +203,16 @@ def test_typing_into_the_epsilon_slider_changes_the_solver(display, tmp_path, vi
     target = rest_effector() + [1.0, 1.0, 0.0]
     process, trace, window = start_viewer(display, tmp_path, "--target", ",".join(map(str, target)))
     viewer_process.append(process)
-    first = after_frames(trace, lambda r: r["targets"][0]["converged"], "the first solve")
+    first = wait_for(
+        lambda: (r := latest(trace))["targets"][0]["converged"] and r, "the first solve"
+    )
     assert first["ik"]["epsilon"] == pytest.approx(EPSILON)
-    x, y = centre(first["widgets"]["epsilon"])
+    x, y = (
+        round(v)
+        for v in np.add(
+            first["widgets"]["epsilon"][:2], np.divide(first["widgets"]["epsilon"][2:], 2)
+        )
+    )
     xdotool(display, "mousemove", "--window", window, str(x), str(y))
     xdotool(display, "keydown", "ctrl", "click", "1", "keyup", "ctrl")
     xdotool(display, "key", "ctrl+a")
@@ -239,7 +238,7 @@ def test_bake_save_reload_and_the_unsaved_prompt(display, tmp_path, viewer_proce
         display, tmp_path, "--paused", "--target", ",".join(map(str, goal))
     )
     viewer_process.append(process)
-    solved = after_frames(trace, lambda r: r["targets"][0]["converged"], "the solve")
+    solved = wait_for(lambda: (r := latest(trace))["targets"][0]["converged"] and r, "the solve")
     click(display, window, solved["widgets"]["bake"])
     baked = after_frames(trace, lambda r: r["unsaved"] == ["rest.amc"], "the bake")
     assert baked["message"].startswith("baked IK into frames 1-1")

@@ -14,7 +14,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 from PIL import Image
-from xwindow import environment, find_window, read_trace, wait_for, xdotool
+from xwindow import (
+    after_frames,
+    click,
+    environment,
+    find_window,
+    latest_when,
+    read_trace,
+    wait_for,
+    wait_idle,
+    xdotool,
+)
 
 from viewer.app import main
 from viewer.file_browser import FileBrowser
@@ -183,7 +193,7 @@ def session(display, tmp_path):
             text=True,
         )
         started.append(process)
-        wait_for(lambda: len(read_trace(trace)) >= 5 or process.poll() is not None, "frames")
+        wait_for(lambda: len(read_trace(trace)) >= 2 or process.poll() is not None, "frames")
         assert process.poll() is None, process.stderr.read()
         return process, trace, find_window(display)
 
@@ -194,20 +204,6 @@ def session(display, tmp_path):
             process.wait()
 
 
-def later(trace: Path, condition, what: str) -> dict:
-    """The first record from the next frame on that satisfies ``condition``."""
-    count = len(read_trace(trace))
-    return wait_for(
-        lambda: next((r for r in read_trace(trace)[count:] if condition(r)), None), what
-    )
-
-
-def click(display: str, window: str, rect: list[float]) -> None:
-    x, y = round(rect[0] + rect[2] / 2), round(rect[1] + rect[3] / 2)
-    xdotool(display, "mousemove", "--window", window, str(x), str(y))
-    xdotool(display, "click", "1")
-
-
 def inside(rect: list[float], size: tuple[int, int]) -> bool:
     x, y, width, height = rect
     return x >= 0 and y >= 0 and x + width <= size[0] + 0.5 and y + height <= size[1] + 0.5
@@ -216,24 +212,26 @@ def inside(rect: list[float], size: tuple[int, int]) -> bool:
 @pytest.mark.parametrize("size", [(900, 560), MIN_WINDOW])
 def test_panels_fit_small_windows_and_a_click_on_a_title_closes_and_opens(session, display, size):
     process, trace, window = session("--chain", "lhumerus:lhand", "--paused", size=size)
-    record = later(trace, lambda r: "right_title" in r["widgets"], "the panels")
+    record = latest_when(trace, lambda r: "right_title" in r["widgets"], "the panels")
     for name in ("left_title", "right_title", "open_files", "enabled", "add_preset"):
         assert inside(record["widgets"][name], size), (name, record["widgets"][name])
     assert record["panels"]["right_open"] and record["camera"]["center_shift"] != 0
     click(display, window, record["widgets"]["right_title"])
-    closed = later(trace, lambda r: not r["panels"]["right_open"], "the IK panel to close")
+    closed = after_frames(trace, lambda r: not r["panels"]["right_open"], "the IK panel to close")
     assert "enabled" not in closed["widgets"]
     click(display, window, closed["widgets"]["right_title"])
-    later(trace, lambda r: r["panels"]["right_open"] and "enabled" in r["widgets"], "reopening")
+    after_frames(
+        trace, lambda r: r["panels"]["right_open"] and "enabled" in r["widgets"], "reopening"
+    )
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0
 
 
 def test_panels_reflow_when_the_window_is_resized(session, display):
     process, trace, window = session("--chain", "lhumerus:lhand", "--paused")
-    before = later(trace, lambda r: "right_title" in r["widgets"], "the panels")["widgets"]
+    before = latest_when(trace, lambda r: "right_title" in r["widgets"], "the panels")["widgets"]
     xdotool(display, "windowsize", window, "820", "520")
-    after = later(
+    after = after_frames(
         trace,
         lambda r: r["widgets"].get("right_title", [0])[0] < before["right_title"][0],
         "reflow",
@@ -247,11 +245,11 @@ def test_panels_reflow_when_the_window_is_resized(session, display):
 def test_keys_window_lists_the_shortcuts(session, display, tmp_path):
     process, trace, window = session("--paused")
     xdotool(display, "key", "F1")
-    shown = later(trace, lambda r: r["panels"]["help_open"], "the keys window")
+    shown = latest_when(trace, lambda r: r["panels"]["help_open"], "the keys window")
     assert inside(shown["widgets"]["help_window"], (1280, 800))
     xdotool(display, "key", "F12")
     path = Path(
-        later(trace, lambda r: r["messages"].get("view", "").startswith("saved"), "F12")[
+        after_frames(trace, lambda r: r["messages"].get("view", "").startswith("saved"), "F12")[
             "messages"
         ]["view"][len("saved ") :]
     )
@@ -261,21 +259,21 @@ def test_keys_window_lists_the_shortcuts(session, display, tmp_path):
     box = image[y + 30 : y + height - 5, x + 5 : x + width - 5]
     assert box.mean() < 80 and (box.max(axis=2) > 180).mean() > 0.02, "a dark window with text"
     xdotool(display, "key", "F1")
-    later(trace, lambda r: not r["panels"]["help_open"], "F1 to close it")
+    after_frames(trace, lambda r: not r["panels"]["help_open"], "F1 to close it")
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0
 
 
 def test_open_files_without_a_native_dialog_uses_the_in_window_browser(session, display):
     process, trace, window = session("--paused", env_extra={"PATH": "/nonexistent"})
-    record = later(trace, lambda r: "open_files" in r["widgets"], "the Files panel")
+    record = latest_when(trace, lambda r: "open_files" in r["widgets"], "the Files panel")
     click(display, window, record["widgets"]["open_files"])
-    shown = later(trace, lambda r: "browser_entry:wave.amc" in r["widgets"], "the browser")
+    shown = after_frames(trace, lambda r: "browser_entry:wave.amc" in r["widgets"], "the browser")
     assert shown["panels"]["browser"] is not None
     click(display, window, shown["widgets"]["browser_entry:wave.amc"])
-    picked = later(trace, lambda r: "browser_open" in r["widgets"], "the Open button")
+    picked = after_frames(trace, lambda r: "browser_open" in r["widgets"], "the Open button")
     click(display, window, picked["widgets"]["browser_open"])
-    opened = later(trace, lambda r: r["motion"] == "wave.amc", "wave.amc to open")
+    opened = after_frames(trace, lambda r: r["motion"] == "wave.amc", "wave.amc to open")
     assert opened["panels"]["browser"] is None and not opened["messages"]["files"].startswith("no")
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0
@@ -283,19 +281,21 @@ def test_open_files_without_a_native_dialog_uses_the_in_window_browser(session, 
 
 def test_space_at_the_end_restarts_and_save_before_bake_says_so(session, display):
     process, trace, window = session("--chain", "lhumerus:lhand", "--paused")
-    record = later(trace, lambda r: "loop" in r["widgets"] and "save" in r["widgets"], "panels")
+    record = latest_when(
+        trace, lambda r: "loop" in r["widgets"] and "save" in r["widgets"], "panels"
+    )
     click(display, window, record["widgets"]["loop"])
-    later(trace, lambda r: not r["loop"], "Loop off")
+    after_frames(trace, lambda r: not r["loop"], "Loop off")
     xdotool(display, "mousemove", "--window", window, "640", "700")
     xdotool(display, "key", "End")
-    end = later(trace, lambda r: r["frame"] == 360, "End")
+    end = after_frames(trace, lambda r: r["frame"] == 360, "End")
     assert not end["playing"]
     xdotool(display, "key", "space")
-    again = later(trace, lambda r: r["playing"], "Space to play")
+    again = after_frames(trace, lambda r: r["playing"], "Space to play")
     assert again["frame"] < 100, "played from the first frame again"
     xdotool(display, "key", "space")
     click(display, window, again["widgets"]["save"])
-    said = later(trace, lambda r: "bake" in r["messages"], "the save message")
+    said = after_frames(trace, lambda r: "bake" in r["messages"], "the save message")
     assert "nothing to save" in said["messages"]["bake"] and said["unsaved"] == []
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0
@@ -303,18 +303,19 @@ def test_space_at_the_end_restarts_and_save_before_bake_says_so(session, display
 
 def test_custom_chain_adds_the_default_pair_and_the_reference_switches(session, display):
     process, trace, window = session("--paused")
-    record = later(trace, lambda r: "right_title" in r["widgets"], "the panels")
+    record = latest_when(trace, lambda r: "right_title" in r["widgets"], "the panels")
     click(display, window, record["widgets"]["right_title"])
-    shown = later(trace, lambda r: "add_custom" in r["widgets"], "the IK panel")
+    shown = after_frames(trace, lambda r: "add_custom" in r["widgets"], "the IK panel")
     click(display, window, shown["widgets"]["add_custom"])
-    added = later(trace, lambda r: r["targets"], "the custom chain")
+    added = after_frames(trace, lambda r: r["targets"], "the custom chain")
     assert added["targets"][0]["chain"] == "lhumerus:lhand"
     assert added["targets"][0]["reference"] == "character"
     assert added["messages"]["chains"].startswith("added chain lhumerus:lhand")
     click(display, window, added["widgets"]["reference_0"])
-    listed = later(trace, lambda r: "reference_0_world" in r["widgets"], "the reference list")
-    click(display, window, listed["widgets"]["reference_0_world"])
-    later(trace, lambda r: r["targets"][0]["reference"] == "world", "the switch to world")
+    after_frames(trace, lambda r: "reference_0_world" in r["widgets"], "the reference list")
+    wait_idle(trace)  # a popup is measured in its first frame and placed in the next
+    click(display, window, read_trace(trace)[-1]["widgets"]["reference_0_world"])
+    after_frames(trace, lambda r: r["targets"][0]["reference"] == "world", "the switch to world")
     assert read_trace(trace)[0]["fps"] == 0.0, "the first frame has no frame rate yet"
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0

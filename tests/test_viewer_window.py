@@ -23,6 +23,7 @@ from xwindow import (
     run_script,
     screen_image,
     wait_for,
+    wait_idle,
     xdotool,
 )
 
@@ -132,13 +133,19 @@ def test_window_plays_responds_to_keys_and_closes(display, viewer, tmp_path):
     paused = wait_for(
         lambda: [r for r in read_trace(trace) if not r["playing"]], "space to pause playback"
     )
-    count = len(read_trace(trace))
-    wait_for(lambda: len(read_trace(trace)) > count + 3, "more frames while paused")
+    count = wait_idle(trace)  # paused and untouched: render on demand draws nothing
     frame = read_trace(trace)[-1]["frame"]
     assert frame == paused[0]["frame"], "a paused clock does not move"
 
     xdotool(display, "key", "Right")
-    wait_for(lambda: read_trace(trace)[-1]["frame"] == frame + 1, "Right to step one frame")
+    stepped = wait_for(
+        lambda: next((r for r in read_trace(trace)[count:] if r["frame"] == frame + 1), None),
+        "Right to step one frame",
+    )
+    woken = read_trace(trace)[count]
+    assert woken["waits"] > read_trace(trace)[count - 1]["waits"] and woken["waited"] > 0.5
+    assert woken["last_ms"] == 0.0, "no frame time across the wait"
+    assert stepped["frame"] == frame + 1
 
     xdotool(display, "key", "F12")
     wait_for(lambda: shot.exists() and "saved" in read_trace(trace)[-1]["message"], "F12")
@@ -148,10 +155,10 @@ def test_window_plays_responds_to_keys_and_closes(display, viewer, tmp_path):
     panel = image[40:200, 20:200].astype(int)
     assert panel.mean() < 90, "the dark ImGui panel is drawn at the top left"
 
+    count = len(read_trace(trace))
     xdotool(display, "windowsize", window, "640", "480")
     shot.unlink()
-    count = len(read_trace(trace))
-    wait_for(lambda: len(read_trace(trace)) > count + 3, "frames after resizing")
+    wait_for(lambda: len(read_trace(trace)) > count, "a frame after resizing")
     xdotool(display, "key", "F12")
     wait_for(lambda: shot.exists(), "F12 after resizing")
     resized = wait_for(lambda: image_when_complete(shot), "the resized screenshot")

@@ -26,6 +26,8 @@ REPO = Path(__file__).resolve().parents[1]
 TITLE = "Kinematics viewer"
 PATIENCE = 60.0  # seconds to wait for the viewer to react before failing (llvmpipe is slow)
 SCRIPTS = Path(__file__).with_name("window_scripts.py")
+LAST_ACTION = {"clock": 0.0}
+"""When the last xdotool action started (the system's monotonic clock, as the trace's ``clock``)."""
 
 
 def wait_for(condition, what: str):
@@ -72,7 +74,12 @@ def environment(display: str) -> dict:
 
 
 def xdotool(display: str, *args: str) -> str:
-    """Run ``xdotool ARGS`` on ``display``; its standard output, stripped."""
+    """Run ``xdotool ARGS`` on ``display``; its standard output, stripped.
+
+    Remembers when it started, so that :func:`after_frames` looks only at the
+    frames drawn since (the viewer may draw all it has to before this returns).
+    """
+    LAST_ACTION["clock"] = time.monotonic()
     result = subprocess.run(
         ["xdotool", *args],
         env={**os.environ, "DISPLAY": display},
@@ -96,6 +103,47 @@ def read_trace(path: Path) -> list[dict]:
         return []
     lines = path.read_text().splitlines()
     return [json.loads(line) for line in lines if line.endswith("}")]
+
+
+def after_frames(path: Path, condition, what: str) -> dict:
+    """The first record since the last xdotool action that satisfies ``condition``."""
+    since = LAST_ACTION["clock"]
+
+    def found():
+        return next((r for r in read_trace(path) if r["clock"] >= since and condition(r)), None)
+
+    return wait_for(found, what)
+
+
+def latest_when(path: Path, condition, what: str) -> dict:
+    """The latest record, once it satisfies ``condition`` (the viewer may be idle by then)."""
+
+    def found():
+        records = read_trace(path)
+        return records[-1] if records and condition(records[-1]) else None
+
+    return wait_for(found, what)
+
+
+def click(display: str, window: str, rect: list[float]) -> None:
+    """Move the mouse to the centre of ``rect`` ``[x, y, width, height]`` and click."""
+    x, y = round(rect[0] + rect[2] / 2), round(rect[1] + rect[3] / 2)
+    xdotool(display, "mousemove", "--window", window, str(x), str(y))
+    xdotool(display, "click", "1")
+
+
+def wait_idle(path: Path, quiet: float = 1.0) -> int:
+    """Wait until the viewer draws nothing for ``quiet`` seconds; the trace's record count then."""
+    deadline = time.monotonic() + PATIENCE
+    count, since = len(read_trace(path)), time.monotonic()
+    while time.monotonic() < deadline:
+        time.sleep(0.05)
+        now = len(read_trace(path))
+        if now != count:
+            count, since = now, time.monotonic()
+        elif time.monotonic() - since >= quiet:
+            return count
+    pytest.fail("the viewer kept drawing while nothing moved")
 
 
 def image_when_complete(path: Path) -> np.ndarray | None:

@@ -120,13 +120,23 @@ class FrameStats:
         Wall time between rendered frames, milliseconds.
     fps : float
         Frames per second, ``1000 / frame_ms``.
+    last_ms : float
+        The last frame's own duration, milliseconds (0 after a wait).
+    waits : int
+        Times the window waited for input instead of drawing (render on demand).
+    waited : float
+        Seconds waited since the frame before this one.
     """
 
     frame_ms: float = 0.0
     fps: float = 0.0
+    last_ms: float = 0.0
+    waits: int = 0
+    waited: float = 0.0
 
     def record(self, seconds: float) -> None:
-        """Fold the duration of the last frame into the readout."""
+        """Fold the duration of the last frame into the readout (0: none, e.g. after a wait)."""
+        self.last_ms = max(seconds, 0.0) * 1000.0
         if seconds <= 0.0:
             return
         ms = seconds * 1000.0

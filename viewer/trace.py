@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from pathlib import Path
 from typing import TextIO
 
@@ -41,8 +42,13 @@ def frame_record(
     Returns
     -------
     record : dict
-        ``rendered`` (count of frames drawn), ``frame`` (the motion file's frame number),
-        ``time`` (s), ``fps``, ``frame_ms``, ``playing``, ``speed``, ``loop``,
+        ``rendered`` (count of frames drawn), ``clock`` (the system's
+        monotonic clock when the record was made, seconds), ``frame`` (the
+        motion file's frame number),
+        ``time`` (s), ``fps`` and ``frame_ms`` (smoothed), ``last_ms`` (this
+        frame's time since the previous one; 0 after a wait), ``waits`` (times
+        the window waited for input instead of drawing) and ``waited``
+        (seconds waited before this frame), ``playing``, ``speed``, ``loop``,
         ``motion`` (name or None), ``message`` (the latest), ``messages`` (by
         place, see :data:`viewer.state.PLACES`), ``camera`` (``target`` in
         metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
@@ -64,10 +70,14 @@ def frame_record(
     last = ik.last
     return {
         "rendered": state.rendered_frames,
+        "clock": round(time.monotonic(), 6),
         "frame": state.frame_number(),
         "time": state.time(),
         "fps": round(state.stats.fps, 2),
         "frame_ms": round(state.stats.frame_ms, 3),
+        "last_ms": round(state.stats.last_ms, 3),
+        "waits": state.stats.waits,
+        "waited": round(state.stats.waited, 4),
         "playing": state.playback.playing,
         "speed": state.playback.speed,
         "loop": state.playback.loop,

@@ -30,6 +30,7 @@ from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .input import handle_keyboard, handle_mouse, hover_target
 from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
+from .pacing import IDLE_WAKE, FramePacer
 from .panels import draw_panels, help_window
 from .paths import shader_directory
 from .renderer import Renderer
@@ -43,6 +44,19 @@ GLSL_VERSION = "#version 330"
 FILE_FILTERS = ["Acclaim skeleton and motion", "*.asf *.amc *.ASF *.AMC", "All files", "*"]
 LINUX_DIALOG_TOOLS = ("zenity", "kdialog", "matedialog", "qarma")
 MAX_CENTER_SHIFT = 0.5  # never push the character further right than this (NDC)
+INPUT_CALLBACKS = (
+    glfw.set_key_callback,
+    glfw.set_char_callback,
+    glfw.set_mouse_button_callback,
+    glfw.set_cursor_pos_callback,
+    glfw.set_cursor_enter_callback,
+    glfw.set_scroll_callback,
+    glfw.set_window_size_callback,
+    glfw.set_window_focus_callback,
+    glfw.set_window_refresh_callback,
+)
+"""GLFW callbacks that wake the frame loop (drops and closing have their own)."""
+MOUSE_BUTTONS = (glfw.MOUSE_BUTTON_LEFT, glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE)
 
 
 def file_dialog_available() -> bool:
@@ -122,6 +136,10 @@ class ViewerWindow:
         glfw.swap_interval(1)
         glfw.set_drop_callback(self.window, self.on_drop)
         glfw.set_window_close_callback(self.window, self.on_close)
+        self.pacer = FramePacer()
+        # Installed before ImGui's, which calls them in turn: any input wakes the loop.
+        for install in INPUT_CALLBACKS:
+            install(self.window, self.pacer.note_event)
         self.ctx = moderngl.create_context(require=330)
 
         imgui.create_context()
@@ -149,21 +167,44 @@ class ViewerWindow:
     def on_drop(self, _window, paths: list[str]) -> None:
         """GLFW drop callback: queue ``paths`` to be opened in the next frame."""
         self._dropped.extend(paths)
+        self.pacer.note_event()
 
     def run(self) -> int:
-        """Run the frame loop until the window closes; returns the exit code."""
-        previous = None  # the first frame has no duration yet
+        """Run the frame loop until the window closes; returns the exit code.
+
+        Frames are drawn on demand (:mod:`viewer.pacing`): while nothing
+        moves the loop waits for input instead of drawing.
+        """
+        previous = None  # the first frame, and the first after a wait, have no duration
         try:
             while not glfw.window_should_close(self.window):
+                busy = self.busy()
+                if not self.pacer.must_draw(busy):
+                    started = glfw.get_time()
+                    glfw.wait_events_timeout(IDLE_WAKE)
+                    self.pacer.waited_for(glfw.get_time() - started)
+                    previous = None
+                    continue
                 now = glfw.get_time()
                 seconds = 0.0 if previous is None else now - previous
-                if previous is not None:
-                    self.state.stats.record(seconds)
+                self.state.stats.record(seconds)
                 self.frame(seconds)
+                self.pacer.drew(busy)
                 previous = now
         finally:
             self.close()
         return 0
+
+    def busy(self) -> bool:
+        """Whether the next frame differs from the last without any input: something moves."""
+        state = self.state
+        return (
+            (state.playback.playing and state.num_frames() > 1)
+            or state.ik_controls.dragging is not None
+            or any(glfw.get_mouse_button(self.window, b) for b in MOUSE_BUTTONS)
+            or self._dialog is not None
+            or bool(self._dropped)
+        )
 
     def frame(self, seconds: float) -> None:
         """Handle input and draw one frame, ``seconds`` after the previous one."""
@@ -201,6 +242,7 @@ class ViewerWindow:
         self._carry_out(panel_requests, points)
         self._centre_beside_panel(panel_requests.covered_left, panel_requests.covered_right)
         state.rendered_frames += 1
+        state.stats.waits, state.stats.waited = self.pacer.waits, self.pacer.waited
         if self.trace:
             self.trace.write(frame_record(state, window_size, panel_requests.widgets))
         glfw.swap_buffers(self.window)
@@ -223,6 +265,7 @@ class ViewerWindow:
 
     def on_close(self, window) -> None:
         """GLFW close callback: ask first when baked changes are unsaved."""
+        self.pacer.note_event()
         if self.state.unsaved():
             glfw.set_window_should_close(window, False)
             self.state.prompt = UnsavedPrompt("quit")
