@@ -14,7 +14,7 @@ from .asf import read_asf
 from .atomic import check_writable
 from .chain import Chain
 from .cli_options import add_solver_options, add_target_option, solver_options
-from .ik import solve_ik
+from .ik import IKResult, solve_ik
 from .ik_options import SOLVER_NAMES, IKOptions
 from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
 from .study_plot import PLOT_FORMATS, draw_study
@@ -141,24 +141,35 @@ def run_ik(args: argparse.Namespace) -> int:
         **options.arguments(),
     )
     write_amc(args.output, result.posture, skeleton)
+    print(summary_json(result, chains, args.target))
+    return 0 if result.converged else 1
+
+
+def summary_json(result: IKResult, chains: list[Chain], targets) -> str:
+    """The JSON line ``ik`` prints: strict JSON, a non-finite number written as ``null``."""
     summary = {
         "converged": result.converged,
         "iterations": result.iterations,
         "restarts": result.restarts,
-        "error": result.error,
-        "seconds": result.seconds,
+        "error": _number(result.error),
+        "seconds": _number(result.seconds),
         "effectors": [
             {
                 "chain": str(chain),
-                "target": [float(v) for v in target],
-                "position": [float(v) for v in position],
-                "distance": float(np.linalg.norm(np.subtract(target, position))),
+                "target": [_number(v) for v in target],
+                "position": [_number(v) for v in position],
+                "distance": _number(np.linalg.norm(np.subtract(target, position))),
             }
-            for chain, target, position in zip(chains, args.target, result.effectors, strict=True)
+            for chain, target, position in zip(chains, targets, result.effectors, strict=True)
         ],
     }
-    print(json.dumps(summary))
-    return 0 if result.converged else 1
+    return json.dumps(summary, allow_nan=False)
+
+
+def _number(value) -> float | None:
+    """``value`` as a float, or ``None`` (JSON ``null``) when it is not finite."""
+    value = float(value)
+    return value if np.isfinite(value) else None
 
 
 def run_study_command(args: argparse.Namespace) -> int:

@@ -22,6 +22,7 @@ import numpy as np
 from .fk_kernel import pose_bones, pose_frames
 from .motion import Motion, Posture
 from .skeleton import Skeleton
+from .validation import DofArrays, check_dof_arrays, check_dof_values
 
 
 @dataclass(eq=False)
@@ -59,11 +60,16 @@ def forward_kinematics(skeleton: Skeleton, motion: Motion | Posture) -> Pose:
     -------
     pose : Pose
         Arrays with leading shape (F,) for a motion, () for a posture.
+
+    Raises
+    ------
+    ValueError
+        When an array of ``motion`` does not have the skeleton's shape or
+        holds something other than real numbers
+        (:func:`kinematics.validation.check_dof_values`).
     """
-    scale = np.pi / 180.0 if motion.degrees else 1.0
-    return forward_kinematics_arrays(
-        skeleton, motion.angles, motion.translation, motion.stretch, angle_scale=scale
-    )
+    values = check_dof_values(skeleton, motion)
+    return _pose(skeleton, values, np.pi / 180.0 if motion.degrees else 1.0)
 
 
 def forward_kinematics_arrays(
@@ -91,23 +97,33 @@ def forward_kinematics_arrays(
     Returns
     -------
     pose : Pose
+
+    Raises
+    ------
+    ValueError
+        When an array does not have the skeleton's shape (with the leading
+        shape of ``angles``) or holds something other than real numbers.
     """
+    values = check_dof_arrays(skeleton, angles, translation, stretch)
+    return _pose(skeleton, values, float(angle_scale))
+
+
+def _pose(skeleton: Skeleton, values: DofArrays, scale: float) -> Pose:
+    """Forward kinematics of checked dof arrays (angles in radians times ``1 / scale``)."""
     count = skeleton.num_bones
-    angles = np.ascontiguousarray(angles, dtype=np.float64)
-    lead = angles.shape[:-2]
+    lead = values.angles.shape[:-2]
     start = np.empty(lead + (count, 3))
     end = np.empty(lead + (count, 3))
     rotation = np.empty(lead + (count, 3, 3))
-    frames = angles.reshape(-1, count, 3)
-    moves = np.ascontiguousarray(translation, dtype=np.float64).reshape(-1, count, 3)
-    stretches = np.ascontiguousarray(stretch, dtype=np.float64).reshape(-1, count)
+    frames = values.angles.reshape(-1, count, 3)
+    moves = values.translation.reshape(-1, count, 3)
+    stretches = values.stretch.reshape(-1, count)
     bones = skeleton.bone_arrays
     outputs = (
         start.reshape(-1, count, 3),
         end.reshape(-1, count, 3),
         rotation.reshape(-1, count, 3, 3),
     )
-    scale = float(angle_scale)
     if frames.shape[0] == 1:
         # One frame runs serially: waking the worker threads costs more than it saves.
         every = np.arange(count)

@@ -37,9 +37,15 @@ Joint limits, ``limits=`` (the modes of :data:`kinematics.ik_options.LIMIT_MODES
 - ``"clamp"``: the course method's plain clamp of every angle after the update.
 - ``"off"`` (or ``False``): limits ignored.
 
-With limits on, dofs that start outside their limits are first clamped, and
-no returned angle lies outside its limit. CCD clamps each dof as it turns it,
-so ``"on"`` and ``"clamp"`` are the same there.
+With limits ``"on"`` or ``"clamp"``, dofs that start outside their limits are
+first clamped, and no angle of a converged or kept result lies outside its
+limit, exactly, in the posture's own unit: after the conversion back from
+radians the chain's dofs are clamped to the limits in that unit (as the ASF
+wrote them when the units agree), so a limit of 90 degrees gives at most 90.0,
+never 90.00000000000001. A solve reverted under ``on_failure="revert"``
+returns the start posture exactly as given, dofs outside their limits
+included. CCD clamps each dof as it turns it, so ``"on"`` and ``"clamp"`` are
+the same there.
 
 A dof of a chain also moves the effectors of the other chains that lie below
 it, and the stacked Jacobian has those entries, so chains may share bones.
@@ -49,7 +55,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -58,9 +64,9 @@ from .fk_kernel import pose_bones
 from .ik_kernel import LIMIT_CODES, LIMITS_OFF, solve_kernel
 from .ik_options import IKOptions
 from .motion import Posture
-from .skeleton import Skeleton
+from .skeleton import ROTATION_DOFS, Skeleton
 from .solvers import SOLVERS
-from .validation import check_posture, check_targets
+from .validation import DofArrays, check_posture, check_target_range, check_targets
 
 _DEFAULTS = IKOptions()
 
@@ -72,14 +78,15 @@ class IKResult:
     Attributes
     ----------
     posture : Posture
-        The solved posture (a new object, the input's unit). On failure with
-        ``on_failure="revert"`` an unchanged copy of the input; with
-        ``"keep"`` the posture of least error found.
+        The solved posture: a new object in the input's unit, its arrays
+        float64. On failure with ``on_failure="revert"`` a copy of the input
+        with the same values (limits not applied); with ``"keep"`` the posture
+        of least error found.
     converged : bool
         Whether every effector came within ``epsilon`` of its target.
     iterations : int
-        Iterations performed (0 when the effectors already were on target),
-        restarts included.
+        Iterations performed, restarts included: 0 when the effectors
+        already were on target or the chains have no rotational dof.
     restarts : int
         How many times a stalled descent started again (see the module docstring).
     error : float
@@ -127,10 +134,19 @@ def solve_ik(
     ----------
     skeleton : Skeleton
     posture : Posture
-        The start posture; never modified.
+        The start posture; never modified. Its arrays must have the
+        skeleton's shapes, (B, 3), (B, 3) and (B,), and hold finite real
+        numbers (integers are taken as float64).
     targets : sequence of (Chain, array_like of shape (3,))
         Chains with the world point (file length units) each effector's end
-        should reach. All pairs are solved together.
+        should reach. All pairs are solved together. A target may lie at
+        most :data:`kinematics.validation.TARGET_RANGE` (1e6) times the
+        skeleton's size from the posture's root position, the size being the
+        total length of the bones (stretch included) plus the lengths of the
+        posture's translations, at least one unit: no pose gets nearer a
+        target farther away than that, and its distance could overflow.
+        Chains without a rotational dof are not iterated (the result comes
+        at once, converged when already on target).
     solver : {"pinv", "dls", "transpose", "ccd", "sdls"}
         Pseudo-inverse by SVD (the course method), damped least squares,
         Jacobian transpose, cyclic coordinate descent, or selectively damped
@@ -165,8 +181,9 @@ def solve_ik(
     Raises
     ------
     ValueError
-        For a non-finite target or posture, a chain of another skeleton, or a
-        parameter out of range.
+        For a non-finite target or one out of range, a posture whose arrays
+        have the wrong shape or type or hold non-finite values, a chain of
+        another skeleton, or a parameter out of range; the message names it.
     """
     started = time.perf_counter()
     options = IKOptions(
@@ -180,7 +197,8 @@ def solve_ik(
         restarts=restarts,
     )
     chains, points = check_targets(skeleton, targets)
-    check_posture(skeleton, posture)
+    values = check_posture(skeleton, posture)
+    check_target_range(skeleton, values, chains, points)
 
     stacked = stack_chains(skeleton, chains)
     dof_bone, dof_axis, limits_of_dofs = stacked.dof_bone, stacked.dof_axis, stacked.limits
@@ -188,13 +206,13 @@ def solve_ik(
     if limit_code == LIMITS_OFF:
         limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
     scale = math.pi / 180.0 if posture.degrees else 1.0
-    angles = np.asarray(posture.angles, dtype=np.float64) * scale
+    angles = values.angles * scale
     start_theta = angles[dof_bone, dof_axis]
 
     iterations, restarted, converged, errors, best, reached = solve_kernel(
         angles,
-        np.ascontiguousarray(posture.translation, dtype=np.float64),
-        np.ascontiguousarray(posture.stretch, dtype=np.float64),
+        values.translation,
+        values.stretch,
         *skeleton.bone_arrays,
         stacked.active,
         dof_bone,
@@ -214,13 +232,23 @@ def solve_ik(
         options.restarts,
         options.on_failure == "keep",
     )
-    result = posture.copy()
+    result = replace(
+        posture,
+        angles=values.angles.copy(),
+        translation=values.translation.copy(),
+        stretch=values.stretch.copy(),
+    )
     if converged or options.on_failure == "keep":
         theta = angles[dof_bone, dof_axis]
         moved = theta != start_theta
         result.angles[dof_bone[moved], dof_axis[moved]] = theta[moved] / scale
+        if limit_code != LIMITS_OFF:
+            lower, upper = limits_in_unit(skeleton, dof_bone, dof_axis, posture.degrees)
+            result.angles[dof_bone, dof_axis] = np.clip(
+                result.angles[dof_bone, dof_axis], lower, upper
+            )
     else:
-        reached = effector_points(skeleton, posture, stacked.active, stacked.effectors, scale)
+        reached = effector_points(skeleton, values, stacked.active, stacked.effectors, scale)
     return IKResult(
         posture=result,
         converged=bool(converged),
@@ -233,17 +261,37 @@ def solve_ik(
     )
 
 
+def limits_in_unit(
+    skeleton: Skeleton, dof_bone: np.ndarray, dof_axis: np.ndarray, degrees: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper limits, shape (D,), of some dofs in degrees (``degrees``) or radians.
+
+    In the ASF's own unit these are the numbers it wrote (``skeleton.dof_limits``),
+    not the radian limits converted back, which can be a rounding step off
+    (90.00000000000001 for 90).
+    """
+    limits = skeleton.limits[dof_bone, dof_axis]
+    if degrees != skeleton.degrees:
+        limits = np.degrees(limits) if degrees else limits
+    else:
+        for k, (bone, axis) in enumerate(zip(dof_bone, dof_axis, strict=True)):
+            if skeleton.dof_limits[bone]:
+                listed = skeleton.dofs[bone].index(ROTATION_DOFS[axis])
+                limits[k] = skeleton.dof_limits[bone][listed]
+    return limits[:, 0], limits[:, 1]
+
+
 def effector_points(
-    skeleton: Skeleton, posture: Posture, active, effectors, scale: float
+    skeleton: Skeleton, values: DofArrays, active, effectors, scale: float
 ) -> np.ndarray:
-    """End points, shape (T, 3), of bones ``effectors`` in ``posture`` (serial FK of ``active``)."""
+    """End points, shape (T, 3), of bones ``effectors`` (serial FK of ``active`` bones)."""
     count = skeleton.num_bones
     start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
     pose_bones(
-        np.asarray(posture.angles, dtype=np.float64),
+        values.angles,
         scale,
-        np.ascontiguousarray(posture.translation, dtype=np.float64),
-        np.ascontiguousarray(posture.stretch, dtype=np.float64),
+        values.translation,
+        values.stretch,
         *skeleton.bone_arrays,
         active,
         start,

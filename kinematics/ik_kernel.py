@@ -59,7 +59,8 @@ def solve_kernel(
 
     ``angles`` (B, 3, radians) holds the start posture on entry (its dofs are
     first clamped to ``[lower, upper]``) and the returned pose on exit: the
-    last one, or with ``keep_best`` the best one when not converged.
+    last one, or with ``keep_best`` the best one when not converged. Without
+    dofs (D = 0) nothing can move and no iteration is made.
 
     Returns
     -------
@@ -132,7 +133,7 @@ def solve_kernel(
     restarted = 0
     resumed = False
     descent = 0  # the iteration the current descent started from
-    while error >= epsilon and iterations < max_iterations:
+    while error >= epsilon and iterations < max_iterations and dofs > 0:
         if (
             restarts > 0
             and not resumed

@@ -26,6 +26,7 @@ from .fk import forward_kinematics
 from .fk_kernel import parent_frame, rotate_columns
 from .motion import Posture
 from .skeleton import Skeleton
+from .validation import check_chain, check_posture
 
 
 @numba.njit(cache=True)
@@ -121,12 +122,20 @@ def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.nda
         Derivative of the effector's end point (file length units) with
         respect to the chain's dofs in radians, columns in ``chain.dof_bone``
         order.
+
+    Raises
+    ------
+    ValueError
+        For a chain of another skeleton or a posture whose arrays do not fit
+        the skeleton (:func:`kinematics.validation.check_posture`).
     """
+    check_chain(skeleton, chain)
+    angles = check_posture(skeleton, posture, finite=False).angles
     pose = forward_kinematics(skeleton, posture)
     count = chain.num_dofs
     axes, pivots = np.empty((count, 3)), np.empty((count, 3))
     dof_axes(
-        np.ascontiguousarray(posture.radians(), dtype=np.float64),
+        np.radians(angles) if posture.degrees else angles,
         *skeleton.bone_arrays[:4],
         pose.rotation,
         pose.start,

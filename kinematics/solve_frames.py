@@ -17,6 +17,7 @@ from .ik_options import IKOptions
 from .motion import Motion, Posture
 from .reference import character_frame, check_reference, from_character, to_character
 from .skeleton import Skeleton
+from .validation import check_motion, check_targets
 
 
 def warm_start(frame_posture: Posture, previous: Posture | None, chains: list[Chain]) -> Posture:
@@ -124,10 +125,19 @@ def solve_frames(
     Returns
     -------
     result : FramesResult
+
+    Raises
+    ------
+    ValueError
+        For targets :func:`kinematics.solve_ik` refuses, or a motion whose
+        arrays do not have the skeleton's shapes (F, B, 3), (F, B, 3), (F, B)
+        or hold something other than real numbers (the frames' values are
+        checked as each is solved).
     """
     options = options or IKOptions()
-    pairs = list(targets)
-    chains = [chain for chain, _ in pairs]
+    check_motion(skeleton, motion)
+    chains, points = check_targets(skeleton, targets)
+    pairs = list(zip(chains, points, strict=True))
     references = ["world"] * len(pairs) if references is None else list(references)
     if len(references) != len(pairs):
         raise ValueError(f"got {len(references)} references for {len(pairs)} targets")

@@ -75,3 +75,30 @@ def correctness_targets(skeleton, posture, per_chain=25, random_seed=2024):
                 chain,
                 effector_end(skeleton, random_posture(skeleton, posture, chain, rng), chain),
             )
+
+
+def limits_as_written(skeleton, posture, chain) -> np.ndarray:
+    """Limits of the chain's dofs, shape (D, 2), in the posture's unit: the ASF's numbers when
+    the units agree (so 90 degrees is 90.0, not a radian limit converted back)."""
+    if posture.degrees != skeleton.degrees:
+        limits = skeleton.limits[chain.dof_bone, chain.dof_axis]
+        return np.degrees(limits) if posture.degrees else limits
+    rows = []
+    for bone, axis in zip(chain.dof_bone, chain.dof_axis, strict=True):
+        written = skeleton.dof_limits[bone]
+        rows.append(
+            written[skeleton.dofs[bone].index("r" + "xyz"[axis])] if written else (-np.inf, np.inf)
+        )
+    return np.array(rows, dtype=np.float64).reshape(-1, 2)
+
+
+def assert_within_limits_exactly(skeleton, posture, chain) -> None:
+    """No dof of the chain lies outside its limit in the posture's own unit, by any amount."""
+    limits = limits_as_written(skeleton, posture, chain)
+    angles = posture.angles[chain.dof_bone, chain.dof_axis]
+    outside = (angles < limits[:, 0]) | (angles > limits[:, 1])
+    assert not outside.any(), [
+        (name, angle, tuple(limit))
+        for name, angle, limit, out in zip(chain.dof_names, angles, limits, outside, strict=True)
+        if out
+    ]

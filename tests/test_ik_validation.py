@@ -4,13 +4,33 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import json
+import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SYNTHETIC_ASF
+from ik_helpers import effector_end
 
-from kinematics import IKOptions, solve_ik
+from kinematics import (
+    IKOptions,
+    Motion,
+    forward_kinematics,
+    solve_frames,
+    solve_ik,
+    write_amc,
+)
 from kinematics.chain import Chain
-from kinematics.ik_options import LIMIT_MODES
+from kinematics.cli import main
+from kinematics.cli_ik import summary_json
+from kinematics.fk import forward_kinematics_arrays
+from kinematics.ik import IKResult
+from kinematics.ik_options import LIMIT_MODES, MAX_ITERATIONS
+from kinematics.jacobian import chain_jacobian
+from kinematics.validation import TARGET_RANGE, check_posture, skeleton_size
+
+README = Path(__file__).resolve().parents[1] / "README.md"
 
 # --- validation ------------------------------------------------------------------------------
 
@@ -74,6 +94,185 @@ def test_chain_of_another_skeleton_raises_value_error(synthetic, sample):
         solve_ik(skeleton, posture, [(other, [0, 0, 0])])
 
 
+# --- posture arrays, checked against the skeleton before any compiled kernel -----------------
+
+
+@pytest.mark.parametrize("name", ["angles", "translation", "stretch"])
+@pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
+def test_non_finite_posture_values_are_refused(synthetic, name, value):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    broken = posture.copy()
+    getattr(broken, name)[skeleton.bone_index("forearm")] = value
+    with pytest.raises(ValueError, match=f"posture.{name} holds non-finite values"):
+        solve_ik(skeleton, broken, [(chain, [1.0, 2.0, 0.0])])
+
+
+def _resized(array, rows):
+    """``array`` with ``rows`` rows along its bone axis (cut, or padded with zeros)."""
+    if rows <= len(array):
+        return array[:rows].copy()
+    return np.concatenate([array, np.zeros((rows - len(array), *array.shape[1:]))])
+
+
+@pytest.mark.parametrize("name", ["angles", "translation", "stretch"])
+@pytest.mark.parametrize("rows", [0, 8, 10, 100])
+def test_posture_arrays_of_the_wrong_shape_are_refused_everywhere(synthetic, name, rows):
+    # The compiled kernels index these arrays by bone without bounds checks.
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    broken = posture.copy()
+    setattr(broken, name, _resized(getattr(posture, name), rows))
+    message = rf"posture\.{name} must have shape \(9,?.*\) for this skeleton of 9 bones; got"
+    with pytest.raises(ValueError, match=message):
+        solve_ik(skeleton, broken, [(chain, [1.0, 2.0, 0.0])])
+    with pytest.raises(ValueError, match=message):
+        forward_kinematics(skeleton, broken)
+    with pytest.raises(ValueError, match=message):
+        chain_jacobian(skeleton, broken, chain)
+    motion = Motion.from_postures([posture, posture])
+    setattr(motion, name, np.stack([_resized(getattr(posture, name), rows)] * 2))
+    with pytest.raises(ValueError, match=rf"motion\.{name} must have shape \(2, 9"):
+        forward_kinematics(skeleton, motion)
+    with pytest.raises(ValueError, match=rf"motion\.{name} must have shape \(2, 9"):
+        solve_frames(skeleton, motion, [(chain, [1.0, 2.0, 0.0])])
+
+
+def test_motion_arrays_must_agree_on_the_frame_count(synthetic):
+    skeleton, posture = synthetic
+    motion = Motion.from_postures([posture] * 3)
+    motion.stretch = motion.stretch[:2]
+    with pytest.raises(ValueError, match=r"motion\.stretch must have shape \(3, 9\)"):
+        forward_kinematics(skeleton, motion)
+    pose = motion.posture(0)
+    with pytest.raises(ValueError, match=r"^stretch must have shape \(2, 9\)"):
+        forward_kinematics_arrays(
+            skeleton, np.zeros((2, 9, 3)), np.zeros((2, 9, 3)), np.zeros((1, 9))
+        )
+    with pytest.raises(ValueError, match=r"^translation must have shape \(4, 2, 9, 3\)"):
+        forward_kinematics_arrays(
+            skeleton, np.zeros((4, 2, 9, 3)), pose.translation, np.zeros((4, 2, 9))
+        )
+
+
+@pytest.mark.parametrize("name", ["angles", "translation", "stretch"])
+@pytest.mark.parametrize("dtype", [complex, object, str, bool])
+def test_posture_arrays_of_other_types_are_refused(synthetic, name, dtype):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    broken = posture.copy()
+    setattr(broken, name, getattr(posture, name).astype(dtype))
+    message = rf"posture\.{name} must hold real numbers \(float or int\); got dtype"
+    with pytest.raises(ValueError, match=message):
+        solve_ik(skeleton, broken, [(chain, [1.0, 2.0, 0.0])])
+    with pytest.raises(ValueError, match=message):
+        forward_kinematics(skeleton, broken)
+
+
+def test_posture_unit_must_be_a_boolean(synthetic):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    broken = posture.copy()
+    broken.degrees = "yes"
+    with pytest.raises(ValueError, match="posture.degrees must be True or False"):
+        solve_ik(skeleton, broken, [(chain, [1.0, 2.0, 0.0])])
+
+
+@pytest.mark.parametrize("dtype", [np.int64, np.int32, np.uint8, np.float32, np.float16])
+def test_other_real_types_are_solved_as_float64(synthetic, dtype):
+    # Written back into an int array the solved angles were truncated, and the result
+    # said converged although its effector was off target.
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    start = posture.copy()
+    start.angles = start.angles.astype(dtype)
+    start.translation = start.translation.astype(dtype)
+    start.stretch = start.stretch.astype(dtype)
+    target = effector_end(skeleton, start, chain) + [0.3, -0.2, 0.1]
+    result = solve_ik(skeleton, start, [(chain, target)])
+    assert result.converged
+    assert result.posture.angles.dtype == np.float64
+    assert result.posture.translation.dtype == result.posture.stretch.dtype == np.float64
+    assert np.linalg.norm(effector_end(skeleton, result.posture, chain) - target) < 1e-3
+    assert start.angles.dtype == dtype  # the input is not modified
+    reverted = solve_ik(skeleton, start, [(chain, [30.0, 0.0, 0.0])], max_iterations=5)
+    assert reverted.posture.angles.dtype == np.float64
+    np.testing.assert_array_equal(reverted.posture.angles, start.angles)
+
+
+# --- targets within a documented range -------------------------------------------------------
+
+
+@pytest.mark.parametrize("distance", [1e154, 1e200, 1e308])
+def test_targets_beyond_the_range_are_refused(synthetic, distance):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    message = r"target 1 for chain spine:hand is .* from the root, farther than 1e\+06 times"
+    pinned = effector_end(skeleton, posture, chain)
+    with pytest.raises(ValueError, match=message):
+        solve_ik(skeleton, posture, [(chain, pinned), (chain, [distance, 0.0, -distance])])
+
+
+def test_targets_within_the_range_give_finite_errors(synthetic):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    size = skeleton_size(skeleton, check_posture(skeleton, posture))
+    assert size == pytest.approx(skeleton.length.sum())  # no stretch; the root at the origin
+    edge = posture.translation[0] + [0.0, 0.0, 0.999 * TARGET_RANGE * size]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no overflow on the way
+        result = solve_ik(skeleton, posture, [(chain, edge)], max_iterations=20)
+    assert not result.converged and np.isfinite(result.errors).all()
+    with pytest.raises(ValueError, match="farther than"):
+        solve_ik(skeleton, posture, [(chain, 1.01 * edge)])
+
+
+# --- the JSON the ik command prints ----------------------------------------------------------
+
+
+def _strict_json(text: str):
+    """``json.loads`` that refuses NaN and Infinity, as strict parsers do."""
+
+    def refuse(constant):
+        raise ValueError(f"non-standard JSON constant {constant}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_ik_prints_strict_json_and_refuses_far_targets(tmp_path, capsys, synthetic):
+    skeleton, posture = synthetic
+    asf, amc, out = tmp_path / "s.asf", tmp_path / "s.amc", tmp_path / "out.amc"
+    asf.write_text(SYNTHETIC_ASF)
+    write_amc(amc, posture, skeleton)
+    argv = ["ik", str(asf), str(amc), "--chain", "spine:hand", "-o", str(out)]
+    assert main(argv + ["--target", "30", "0", "0", "--max-iterations", "5"]) == 1
+    summary = _strict_json(capsys.readouterr().out)
+    assert summary["error"] > 0 and not summary["converged"]
+    assert main(argv + ["--target", "1e200", "0", "0"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "farther than 1e+06 times" in captured.err
+    assert "Traceback" not in captured.err
+
+
+def test_non_finite_numbers_are_printed_as_null(synthetic):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    result = IKResult(
+        posture,
+        False,
+        3,
+        0,
+        float("inf"),
+        np.array([1.0, np.inf]),
+        float("nan"),
+        np.array([[np.inf, 0.0, 1.0]]),
+    )
+    summary = _strict_json(summary_json(result, [chain], [[1.0, 2.0, 3.0]]))
+    assert summary["error"] is None and summary["seconds"] is None
+    assert summary["effectors"][0]["position"] == [None, 0.0, 1.0]
+    assert summary["effectors"][0]["distance"] is None
+
+
 # --- the options, defined once ---------------------------------------------------------------
 
 
@@ -100,6 +299,12 @@ def test_huge_max_iterations_is_refused_before_allocating(synthetic):
     chain = Chain(skeleton, "spine", "hand")
     with pytest.raises(ValueError, match="max_iterations"):
         solve_ik(skeleton, posture, [(chain, [1.0, 2.0, 0.0])], max_iterations=2**62)
+
+
+def test_readme_states_the_bounds():
+    text = " ".join(README.read_text().split())
+    assert f"`max_iterations` above {MAX_ITERATIONS:,}" in text
+    assert TARGET_RANGE == 1e6 and "farther than 1e6 times the skeleton's size" in text
 
 
 def test_both_programs_offer_the_same_solver_options():

@@ -7,8 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from ik_helpers import (
+    SAMPLE_CHAINS,
     SOLVERS,
     assert_within_limits,
+    assert_within_limits_exactly,
     effector_end,
     random_posture,
     straight_posture,
@@ -321,3 +323,62 @@ def test_shared_bones_move_other_effectors_exactly(sample):
     result = solve_ik(skeleton, posture, [(right, target), (left, left_point)], solver="dls")
     assert result.converged
     assert np.linalg.norm(effector_end(skeleton, result.posture, left) - left_point) < 1e-3
+
+
+# --- the limit promise ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("limits", [True, "clamp"])
+def test_limits_kept_exactly_in_the_postures_unit(sample, solver, limits):
+    # Far targets push dofs onto their limits; radians converted back to degrees could land
+    # a rounding step outside (90.00000000000001 against 90); the result must not, exactly.
+    skeleton, posture = sample
+    rng = np.random.default_rng(13)
+    for base, effector in SAMPLE_CHAINS:
+        chain = Chain(skeleton, base, effector)
+        reach = effector_end(skeleton, posture, chain)
+        for _ in range(6):
+            target = reach + rng.normal(0.0, 15.0, 3)
+            for start in (posture, random_posture(skeleton, posture, chain, rng)):
+                result = solve_ik(
+                    skeleton,
+                    start,
+                    [(chain, target)],
+                    solver=solver,
+                    limits=limits,
+                    on_failure="keep",
+                    max_iterations=60,
+                    restarts=1,
+                )
+                assert_within_limits_exactly(skeleton, result.posture, chain)
+
+
+def test_revert_returns_the_start_posture_exactly_as_given(sample):
+    # ik_pose.amc has dofs outside their limits; a reverted solve gives them back untouched.
+    skeleton, posture = sample
+    chain = Chain(skeleton, "root", "rfingers")
+    limits = np.degrees(skeleton.limits[chain.dof_bone, chain.dof_axis])
+    angles = posture.angles[chain.dof_bone, chain.dof_axis]
+    assert ((angles < limits[:, 0]) | (angles > limits[:, 1])).sum() > 0
+    far = effector_end(skeleton, posture, chain) + [500.0, 0.0, 0.0]
+    result = solve_ik(skeleton, posture, [(chain, far)], max_iterations=30)
+    assert not result.converged
+    np.testing.assert_array_equal(result.posture.angles, posture.angles)
+    np.testing.assert_array_equal(result.posture.translation, posture.translation)
+    np.testing.assert_array_equal(result.posture.stretch, posture.stretch)
+    kept = solve_ik(skeleton, posture, [(chain, far)], max_iterations=30, on_failure="keep")
+    assert_within_limits_exactly(skeleton, kept.posture, chain)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_no_dof_chain_off_target_returns_at_once(synthetic, solver):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "stub", "stub")
+    for on_failure in ("revert", "keep"):
+        result = solve_ik(
+            skeleton, posture, [(chain, [0.0, 5.0, 0.0])], solver=solver, on_failure=on_failure
+        )
+        assert not result.converged and result.iterations == 0 and result.restarts == 0
+        assert len(result.errors) == 1 and result.error == result.errors[0] > 0.0
+        np.testing.assert_array_equal(result.posture.angles, posture.angles)
