@@ -24,10 +24,11 @@ run: install
 test: install
 	$(BIN)/python -m pytest
 
-# The reader fuzz tests with many more seeded mutations (a few minutes).
+# The reader and solver fuzz tests with many more seeded examples (a few minutes).
 FUZZ_EXAMPLES ?= 2000
 fuzz: install
-	KINEMATICS_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -q tests/test_fuzz_readers.py
+	KINEMATICS_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -q \
+		tests/test_fuzz_readers.py tests/test_fuzz_solver.py
 
 lint: install
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
