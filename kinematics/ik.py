@@ -142,8 +142,8 @@ def solve_ik(
         should reach. All pairs are solved together. A target may lie at
         most :data:`kinematics.validation.TARGET_RANGE` (1e6) times the
         skeleton's size from the posture's root position, the size being the
-        total length of the bones (stretch included) plus the lengths of the
-        posture's translations, at least one unit: no pose gets nearer a
+        total length of the bones plus the absolute values of the posture's
+        stretches and translations, at least one unit: no pose gets nearer a
         target farther away than that, and its distance could overflow.
         Chains without a rotational dof are not iterated (the result comes
         at once, converged when already on target).
@@ -270,15 +270,18 @@ def limits_in_unit(
     not the radian limits converted back, which can be a rounding step off
     (90.00000000000001 for 90).
     """
-    limits = skeleton.limits[dof_bone, dof_axis]
     if degrees != skeleton.degrees:
+        limits = skeleton.limits[dof_bone, dof_axis]
         limits = np.degrees(limits) if degrees else limits
-    else:
-        for k, (bone, axis) in enumerate(zip(dof_bone, dof_axis, strict=True)):
-            if skeleton.dof_limits[bone]:
-                listed = skeleton.dofs[bone].index(ROTATION_DOFS[axis])
-                limits[k] = skeleton.dof_limits[bone][listed]
-    return limits[:, 0], limits[:, 1]
+        return limits[:, 0], limits[:, 1]
+    lower, upper = [], []
+    for bone, axis in zip(dof_bone.tolist(), dof_axis.tolist(), strict=True):
+        written = skeleton.dof_limits[bone]
+        listed = skeleton.dofs[bone].index(ROTATION_DOFS[axis]) if written else None
+        low, high = (-math.inf, math.inf) if listed is None else written[listed]
+        lower.append(low)
+        upper.append(high)
+    return np.array(lower, dtype=np.float64), np.array(upper, dtype=np.float64)
 
 
 def effector_points(

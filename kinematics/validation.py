@@ -86,14 +86,14 @@ def check_targets(skeleton: Skeleton, targets) -> tuple[list[Chain], np.ndarray]
 
 
 def skeleton_size(skeleton: Skeleton, values: DofArrays) -> float:
-    """How far from the origin a posture can put any bone end, file length units.
+    """How far from the origin a posture can put any bone end, at most, file length units.
 
-    The total length of the bones (stretch included) plus the lengths of the
-    posture's translations (the root's position among them): no effector lies
-    farther from the origin.
+    The total length of the bones plus the absolute values of the posture's
+    stretches and translations (the root's position among them): no
+    effector lies farther from the origin.
     """
     return float(
-        skeleton.length.sum() + np.abs(values.stretch).sum() + _lengths(values.translation).sum()
+        skeleton.length.sum() + np.abs(values.stretch).sum() + np.abs(values.translation).sum()
     )
 
 
@@ -108,19 +108,14 @@ def check_target_range(
     could overflow.
     """
     size = max(skeleton_size(skeleton, values), 1.0)
-    distances = _lengths(points - values.translation[0])
-    for i in np.flatnonzero(~(distances <= TARGET_RANGE * size)):
-        raise ValueError(
-            f"target {i} for chain {chains[i]} is {distances[i]:.3g} from the root, farther than "
-            f"{TARGET_RANGE:g} times the skeleton's size ({size:.3g} file length units)"
-        )
-
-
-def _lengths(vectors: np.ndarray) -> np.ndarray:
-    """Euclidean lengths of vectors, shape (..., 3) -> (...), without overflow for huge ones."""
-    largest = np.abs(vectors).max(axis=-1)
-    scale = np.where(largest > 0.0, largest, 1.0)
-    return largest * np.sqrt(((vectors / scale[..., None]) ** 2).sum(axis=-1))
+    root = values.translation[0].tolist()
+    for i, point in enumerate(points.tolist()):
+        distance = math.hypot(*(p - r for p, r in zip(point, root, strict=True)))
+        if not distance <= TARGET_RANGE * size:
+            raise ValueError(
+                f"target {i} for chain {chains[i]} is {distance:.3g} from the root, farther "
+                f"than {TARGET_RANGE:g} times the skeleton's size ({size:.3g} file length units)"
+            )
 
 
 class DofArrays(NamedTuple):
