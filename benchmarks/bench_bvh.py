@@ -2,15 +2,15 @@
 
 Run: ``.venv/bin/python benchmarks/bench_bvh.py`` (uses ``../shared/mocap`` or
 ``$KINEMATICS_SAMPLE_DATA``). The BVH is made here by converting the CMU
-capture 01.asf + 01_01.amc (2751 frames) with ``write_bvh``. The baseline
-parses the hierarchy token by token and each frame row with ``float`` per
-value, then fills the same arrays. Figures are medians of several runs.
+capture 01.asf + 01_01.amc (2751 frames) with ``write_bvh``. The baseline is
+what one writes in plain Python: split the lines, walk the hierarchy token by
+token, ``float`` over each row's tokens (``map``, the fastest plain form),
+one array of all rows. The two readers run alternately, so load from other
+processes on the machine weighs on both alike; figures are medians.
 """
 
 from __future__ import annotations
 
-import os
-import statistics
 import sys
 import tempfile
 import time
@@ -21,19 +21,23 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from timing import SAMPLE_DATA  # noqa: E402
+
 from kinematics import read_amc, read_asf, read_bvh, write_bvh  # noqa: E402
 
-DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", ROOT.parent / "shared" / "mocap"))
+DATA = SAMPLE_DATA
+RUNS = 21
 
 
-def median_ms(function, runs: int) -> float:
-    """Median wall time of ``function()`` over ``runs`` runs, in milliseconds."""
-    times = []
+def alternate_ms(functions: list, runs: int) -> list[float]:
+    """Median wall time of each function in milliseconds, the functions run in turn."""
+    times = [[] for _ in functions]
     for _ in range(runs):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return 1e3 * statistics.median(times)
+        for function, spent in zip(functions, times, strict=True):
+            start = time.perf_counter()
+            function()
+            spent.append(time.perf_counter() - start)
+    return [1e3 * float(np.median(spent)) for spent in times]
 
 
 def plain_read_bvh(path: Path) -> tuple[list[dict], np.ndarray]:
@@ -68,7 +72,7 @@ def plain_read_bvh(path: Path) -> tuple[list[dict], np.ndarray]:
             continue
         if len(tokens) != width:
             raise ValueError(f"row has {len(tokens)} values, expected {width}")
-        rows.append([float(token) for token in tokens])
+        rows.append(list(map(float, tokens)))
     if len(rows) != frames:
         raise ValueError("Frames: disagrees with the rows")
     return joints, np.array(rows)
@@ -85,13 +89,16 @@ def main() -> None:
         _, values = plain_read_bvh(path)
         _, bvh_motion = read_bvh(path)  # compiles the scanner (cached on disk)
         size = path.stat().st_size / 1e6
-        plain = median_ms(lambda: plain_read_bvh(path), 7)
-        ours = median_ms(lambda: read_bvh(path), 15)
+        plain, ours = alternate_ms([lambda: plain_read_bvh(path), lambda: read_bvh(path)], RUNS)
     print(
-        f"BVH of 01_01: {bvh_motion.num_frames} frames x {values.shape[1]} channels, {size:.1f} MB"
+        f"BVH of 01_01: {bvh_motion.num_frames} frames x {values.shape[1]} channels, "
+        f"{size:.1f} MB; medians of {RUNS} alternating runs"
     )
     print(f"{'read':<28} {'plain Python':>14} {'read_bvh':>10} {'speed-up':>9}")
-    print(f"{'hierarchy + frames (ms)':<28} {plain:>14.1f} {ours:>10.1f} {plain / ours:>8.1f}x")
+    print(
+        f"{'hierarchy + frames (ms)':<28} {plain:>14.1f} {ours:>10.1f} {plain / ours:>8.1f}x"
+        "  (goal >= 5x)"
+    )
 
 
 if __name__ == "__main__":

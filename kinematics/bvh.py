@@ -40,9 +40,12 @@ its child joint or End Site, or the LeftHand joint itself when it has several
 children), and :func:`kinematics.joint_positions` gives every joint and End
 Site in file order. The FK and IK kernels are the ones ASF skeletons use.
 
-Reading takes a compiled pass over the ``MOTION`` rows
-(:mod:`kinematics.bvh_scan`); on anything irregular a careful line-by-line
-pass finds the line and says what is wrong.
+Reading decodes the text up to the rows only and takes one compiled pass
+over the bytes of the ``MOTION`` rows (:mod:`kinematics.bvh_scan`); on
+anything irregular a careful line-by-line pass over the decoded text finds
+the line and says what is wrong. Both accept exactly the same files and give
+the same values (numbers at most ``MAX_MAGNITUDE`` in magnitude, as
+everywhere).
 """
 
 from __future__ import annotations
@@ -53,11 +56,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .bvh_scan import BAD, INEXACT, POWERS_OF_TEN, scan_lines
+from .bvh_scan import BLANK, POWERS_OF_TEN, scan_rows
 from .errors import FormatError
 from .motion import Motion
 from .skeleton import ROTATION_DOFS, TRANSLATION_DOFS, Skeleton
-from .textfile import parse_float, read_text
+from .textfile import MAX_MAGNITUDE, decode_text, parse_float, read_bytes
 
 CHANNELS = {
     f"{axis}{kind}": (kind[0], index)
@@ -67,7 +70,7 @@ CHANNELS = {
 """Lower-case BVH channel name -> ("p" or "r", axis index)."""
 
 _TOKEN = re.compile(r"[{}]|[^\s{}]+")
-_MOTION = re.compile(r"^[ \t]*MOTION[ \t]*\r?$", re.MULTILINE | re.IGNORECASE)
+_MOTION = re.compile(rb"^[ \t]*MOTION[ \t]*\r?$", re.MULTILINE | re.IGNORECASE)
 _FRAMES = re.compile(r"\s*frames\s*:\s*(\S*)\s*", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"\s*frame\s+time\s*:\s*(\S*)\s*", re.IGNORECASE)
 _KEYWORDS = {"root", "joint", "end", "offset", "channels", "{", "}", "motion", "hierarchy"}
@@ -94,19 +97,22 @@ def read_bvh(path: str | Path) -> tuple[Skeleton, Motion]:
     FormatError
         ``FILE:LINE: message`` for malformed, truncated or inconsistent input.
     """
-    text = read_text(path)
-    found = _MOTION.search(text)
-    head = text[: found.start()] if found else text
+    data = read_bytes(path)
+    found = _MOTION.search(data)
+    # The hierarchy is decoded, the rows are scanned as bytes; a NUL byte anywhere is
+    # reported first, as in every text file.
+    head = decode_text(path, data[: found.start()] if found and b"\0" not in data else data)
     root = _HierarchyParser(path, head).parse(has_motion=found is not None)
     skeleton, columns = _build_skeleton(root, Path(path).stem)
-    motion_line = text.count("\n", 0, found.start()) + 1
+    motion_line = data.count(b"\n", 0, found.start()) + 1
     frames_line, frames, time_line, frame_time, body = _read_header(
-        path, text, found.end(), motion_line
+        path, data, found.end(), motion_line
     )
-    outputs = _fast_rows(skeleton, columns, text[body:], frames)
+    outputs = _fast_rows(skeleton, columns, data, body, frames)
     if outputs is None:
+        decode_text(path, data)  # raises at the first byte that is not UTF-8 text
         outputs = _careful_rows(
-            path, skeleton, columns, text[body:], time_line, frames_line, frames
+            path, skeleton, columns, data[body:].decode(), time_line, frames_line, frames
         )
     return skeleton, _motion(skeleton, outputs, frame_time)
 
@@ -438,28 +444,32 @@ def _build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
 
 
 def _read_header(
-    path, text: str, offset: int, motion_line: int
+    path, data: bytes, offset: int, motion_line: int
 ) -> tuple[int, int, int, float, int]:
     """``Frames:`` and ``Frame Time:`` after the MOTION line.
 
     Returns the line and value of ``Frames:``, the line and value (seconds)
-    of ``Frame Time:``, and the offset in ``text`` where the rows begin.
+    of ``Frame Time:``, and the offset in ``data`` where the rows begin (the
+    LF ending the ``Frame Time`` line, or the end of the file).
     """
     header = []
     position, line = offset, motion_line
     while len(header) < 2:
-        # ``position`` is at the LF ending line ``line`` (or at the end of the text).
-        if position >= len(text):
+        # ``position`` is at the LF ending line ``line`` (or at the end of the data).
+        if position >= len(data):
             what = "'Frames: N'" if not header else "'Frame Time: SECONDS'"
             raise FormatError(path, line, f"file ends where {what} was expected (truncated?)")
-        stop = text.find("\n", position + 1)
-        stop = len(text) if stop < 0 else stop
+        stop = data.find(b"\n", position + 1)
+        stop = len(data) if stop < 0 else stop
         line += 1
-        content = text[position + 1 : stop].strip()
+        content = data[position + 1 : stop].strip()
         position = stop
         if content:
             header.append((line, content))
-    (frames_line, frames_text), (time_line, time_text) = header
+    decode_text(path, data[:position])
+    (frames_line, frames_text), (time_line, time_text) = (
+        (number, content.decode()) for number, content in header
+    )
     match = _FRAMES.fullmatch(frames_text)
     if not match:
         raise FormatError(path, frames_line, f"expected 'Frames: N', got {frames_text!r}")
@@ -478,53 +488,54 @@ def _read_header(
 
 
 def _fast_rows(
-    skeleton: Skeleton, columns: np.ndarray, body: str, frames: int
+    skeleton: Skeleton, columns: np.ndarray, data: bytes, body: int, frames: int
 ) -> np.ndarray | None:
-    """Motion arrays, shape (2, F, B * 3), by the compiled scanner; None when irregular."""
+    """Motion arrays, shape (2, F, B * 3), by the compiled scanner; None when irregular.
+
+    ``data[body:]`` are the rows. Numbers the scanner converts itself are below
+    1e38 in magnitude; the others are converted by ``float`` and checked here.
+    """
     outputs = _blank_outputs(skeleton, columns, frames)
-    width = len(columns)
-    if width == 0:
-        return outputs if not body.strip() else None
-    raw = body.rstrip().encode()
-    data = np.frombuffer(raw, dtype=np.uint8)
-    ends = np.flatnonzero(data == 10)
-    if ends.size != frames:
-        # The text starts at the LF ending the Frame Time line; anything but one line
-        # per frame (blank lines, too few or too many rows) goes to the careful reader.
-        return None
-    starts = ends + 1
-    stops = np.append(ends[1:], data.size)
+    if not data.endswith(b"\n"):
+        data += b"\n"
     field = np.ascontiguousarray(columns[:, 1])
     target = columns[:, 0] * 3 + columns[:, 2]
-    status = np.empty(frames, dtype=np.intp)
-    scan_lines(data, starts, stops, field, target, outputs, status, POWERS_OF_TEN)
-    if (status == BAD).any():
+    status = np.zeros(frames, dtype=np.int8)
+    line_start = np.zeros(frames, dtype=np.intp)
+    buffer = np.frombuffer(data, dtype=np.uint8)
+    found = scan_rows(
+        buffer,
+        body,
+        buffer.size,
+        0,
+        field,
+        target,
+        outputs,
+        status,
+        line_start,
+        BLANK,
+        POWERS_OF_TEN,
+    )
+    if found != frames:  # BAD, or too few rows
         return None
-    for row in np.flatnonzero(status == INEXACT).tolist():
-        line = raw[starts[row] : stops[row]]
-        try:
-            values = np.fromstring(line, sep=" ")
-        except ValueError:
-            return None
-        if values.size != width:
+    for row in np.flatnonzero(status).tolist():
+        start = int(line_start[row])
+        values = [float(token) for token in data[start : data.find(b"\n", start)].split()]
+        if len(values) != len(columns) or not all(abs(v) <= MAX_MAGNITUDE for v in values):
             return None
         outputs[field, row, target] = values
-    return outputs if np.isfinite(outputs).all() else None
+    return outputs
 
 
 def _blank_outputs(skeleton: Skeleton, columns: np.ndarray, frames: int) -> np.ndarray:
     """Angles and translations, shape (2, F, B * 3), ready for the channels to be filled in.
 
-    Only the entries no channel fills are set: zeros, and the root position.
+    What no channel fills is zero, but the root position's components.
     """
-    outputs = np.empty((2, frames, skeleton.num_bones * 3))
-    unset = np.ones((2, skeleton.num_bones * 3), dtype=bool)
-    unset[columns[:, 1], columns[:, 0] * 3 + columns[:, 2]] = False
-    rest = np.zeros((2, skeleton.num_bones * 3))
-    rest[1, :3] = skeleton.root_position
-    for kind in (0, 1):
-        chosen = np.flatnonzero(unset[kind])
-        outputs[kind][:, chosen] = rest[kind, chosen]
+    outputs = np.zeros((2, frames, skeleton.num_bones * 3))
+    unset = np.ones(3, dtype=bool)
+    unset[columns[(columns[:, 0] == 0) & (columns[:, 1] == 1), 2]] = False
+    outputs[1][:, np.flatnonzero(unset)] = skeleton.root_position[unset]
     return outputs
 
 

@@ -1,119 +1,149 @@
 """Compiled scanner for the MOTION block of a BVH file (numba).
 
-Each row is a line of exactly ``width`` numbers, parsed from its own line.
-Numbers are converted exactly as in
-:mod:`kinematics.amc_scan`: a decimal whose digits form an integer of at most
-2**53 and whose power of ten is within 1e±22 is one correctly rounded IEEE
-operation (Clinger 1990); a row with any other number (at most 18 digits
-are gathered before that is decided) is marked for numpy to convert. A line
-that is not a regular row is marked bad, and the careful reader in
+One pass over the bytes of the rows: blank lines are skipped, every other
+line must hold exactly ``width`` numbers. Numbers are converted exactly as
+in :mod:`kinematics.amc_scan`: a decimal whose digits form an integer of at
+most 2**53 and whose power of ten is within 1e±22 is one correctly rounded
+IEEE operation (Clinger 1990); a row with any other number (at most 18
+digits are gathered before that is decided) is marked for Python to convert.
+Anything else (a letter, a non-ASCII byte, a row of the wrong length, more
+rows than there is room for) stops the scan, and the careful reader in
 :mod:`kinematics.bvh` then finds the line and says what is wrong.
+
+Blanks are the ASCII characters ``str.split`` separates at, but LF (space,
+tab, CR, VT, FF and 0x1c-0x1f), so both readers see the same tokens.
 """
 
 from __future__ import annotations
 
 import numba
+import numpy as np
 
 from .amc_scan import POWERS_OF_TEN
 
-GOOD, INEXACT, BAD = 0, 1, 2
+INEXACT = 1
+"""Status of a row holding a number the scanner does not convert itself."""
 
-_SPACE, _LF = 32, 10
+BAD = -1
+"""Result of :func:`scan_rows` when a line is not a row, or there are too many rows."""
+
+BLANK = np.zeros(256, dtype=np.bool_)
+BLANK[[9, 11, 12, 13, 28, 29, 30, 31, 32]] = True
+"""Bytes that separate numbers within a line."""
+
+_LF = 10
 _EXACT = 2**53  # integers up to this are exact doubles
 
-__all__ = ["BAD", "GOOD", "INEXACT", "POWERS_OF_TEN", "scan_lines"]
-
-
-@numba.njit(cache=True, inline="always")
-def _blank(c) -> bool:
-    """Space, tab, CR and the other control characters but LF."""
-    return c <= _SPACE and c != _LF
+__all__ = ["BAD", "BLANK", "INEXACT", "POWERS_OF_TEN", "scan_rows"]
 
 
 @numba.njit(cache=True)
-def _scan_line(data, pos, stop, row, field, target, outputs, powers) -> int:
-    """Parse one row in ``data[pos:stop]``: ``GOOD``, ``INEXACT`` or ``BAD``."""
-    n = stop
-    inexact = False
-    width = field.size
-    for column in range(width):
-        while pos < n and _blank(data[pos]):
-            pos += 1
-        negative = False
-        if pos < n and (data[pos] == 45 or data[pos] == 43):
-            negative = data[pos] == 45
-            pos += 1
-        mantissa, digits, exponent = 0, 0, 0
-        while pos < n and 48 <= data[pos] <= 57:
-            mantissa = mantissa * 10 + (data[pos] - 48)
-            digits += 1
-            pos += 1
-        if pos < n and data[pos] == 46:
-            pos += 1
-            while pos < n and 48 <= data[pos] <= 57:
-                mantissa = mantissa * 10 + (data[pos] - 48)
-                digits += 1
-                exponent -= 1
-                pos += 1
-        if digits == 0:
-            return BAD
-        if pos < n and (data[pos] == 101 or data[pos] == 69):
-            pos += 1
-            sign = 1
-            if pos < n and (data[pos] == 45 or data[pos] == 43):
-                sign = -1 if data[pos] == 45 else 1
-                pos += 1
-            power, power_digits = 0, 0
-            while pos < n and 48 <= data[pos] <= 57:
-                if power < 100000:
-                    power = power * 10 + (data[pos] - 48)
-                power_digits += 1
-                pos += 1
-            if power_digits == 0:
-                return BAD
-            exponent += sign * power
-        if pos < n and not (_blank(data[pos]) or data[pos] == _LF):
-            return BAD
-        if mantissa == 0 and digits <= 18:
-            value = 0.0
-        elif digits <= 18 and mantissa <= _EXACT and -22 <= exponent <= 22:
-            if exponent >= 0:
-                value = mantissa * powers[exponent]
-            else:
-                value = mantissa / powers[-exponent]
-        else:
-            inexact = True
-            value = 0.0
-        outputs[field[column], row, target[column]] = -value if negative else value
-    while pos < n and _blank(data[pos]):
-        pos += 1
-    if pos < n:
-        return BAD
-    return INEXACT if inexact else GOOD
-
-
-@numba.njit(cache=True)
-def scan_lines(data, starts, stops, field, target, outputs, status, powers) -> None:
-    """Parse row ``r`` from ``data[starts[r]:stops[r]]`` for every row.
+def scan_rows(data, pos, end, row, field, target, outputs, status, line_start, blank, powers):
+    """Parse the rows in ``data[pos:end]``, the first one as row ``row``.
 
     One thread: on two shared cores, splitting the rows over threads measured slower.
 
     Parameters
     ----------
     data : ndarray of uint8, shape (N,)
-        The text of the rows.
-    starts, stops : ndarray of int, shape (F,)
-        Byte range of each row's line.
+        The bytes of the file; ``data[end - 1]`` must be LF (the scan relies
+        on it to stop inside a line without bounds checks).
+    pos, end : int
+        Byte range to scan: whole lines.
+    row : int
+        Index of the first row found.
     field, target : ndarray of int, shape (width,)
         For each column of a row: which output (0 or 1) and which column of it.
     outputs : ndarray, shape (2, F, K)
         Output arrays (angles and translations, each bone's x y z).
-    status : ndarray of int, shape (F,)
-        Output per row: ``GOOD``; ``INEXACT`` when a number must be converted
-        by numpy (the row is then parsed again there); ``BAD`` when the line
-        does not hold exactly ``width`` plain decimal numbers.
+    status : ndarray of int8, shape (F,)
+        Set to ``INEXACT`` for each row whose numbers Python must convert
+        (from ``line_start[row]`` to the next LF); left alone for others.
+    line_start : ndarray of int, shape (F,)
+        Output: byte offset of each row's line.
+    blank : ndarray of bool, shape (256,)
+        :data:`BLANK`.
     powers : ndarray, shape (23,)
         Exact powers of ten 1 ... 1e22.
+
+    Returns
+    -------
+    rows : int
+        The index after the last row found; ``BAD`` when a non-blank line is
+        not ``width`` plain decimal numbers or there are more than F rows.
     """
-    for r in range(starts.size):
-        status[r] = _scan_line(data, starts[r], stops[r], r, field, target, outputs, powers)
+    width = field.size
+    frames = outputs.shape[1]
+    while pos < end:
+        while blank[data[pos]]:
+            pos += 1
+        if data[pos] == _LF:
+            pos += 1
+            continue
+        if row >= frames:
+            return BAD
+        line_start[row] = pos
+        for column in range(width):
+            while blank[data[pos]]:
+                pos += 1
+            c = data[pos]
+            negative = c == 45
+            if negative or c == 43:
+                pos += 1
+            mantissa, digits, exponent = 0, 0, 0
+            d = np.int64(data[pos]) - 48
+            while 0 <= d <= 9:
+                mantissa = mantissa * 10 + d
+                digits += 1
+                pos += 1
+                d = np.int64(data[pos]) - 48
+            if d == -2:  # "."
+                pos += 1
+                d = np.int64(data[pos]) - 48
+                while 0 <= d <= 9:
+                    mantissa = mantissa * 10 + d
+                    digits += 1
+                    exponent -= 1
+                    pos += 1
+                    d = np.int64(data[pos]) - 48
+            if digits == 0:
+                return BAD
+            c = data[pos]
+            if c == 101 or c == 69:  # "e", "E"
+                pos += 1
+                sign = 1
+                if data[pos] == 45 or data[pos] == 43:
+                    sign = -1 if data[pos] == 45 else 1
+                    pos += 1
+                power, power_digits = 0, 0
+                d = np.int64(data[pos]) - 48
+                while 0 <= d <= 9:
+                    if power < 100000:
+                        power = power * 10 + d
+                    power_digits += 1
+                    pos += 1
+                    d = np.int64(data[pos]) - 48
+                if power_digits == 0:
+                    return BAD
+                exponent += sign * power
+                c = data[pos]
+            if not (blank[c] or c == _LF):
+                return BAD
+            if mantissa == 0 and digits <= 18:
+                value = 0.0
+            elif digits <= 18 and mantissa <= _EXACT and -22 <= exponent <= 22:
+                if exponent >= 0:
+                    value = mantissa * powers[exponent]
+                else:
+                    value = mantissa / powers[-exponent]
+            else:
+                status[row] = INEXACT
+                value = 0.0
+            outputs[field[column], row, target[column]] = -value if negative else value
+        while blank[data[pos]]:
+            pos += 1
+        if data[pos] != _LF:
+            return BAD
+        pos += 1
+        row += 1
+    return row

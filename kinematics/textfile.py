@@ -44,12 +44,38 @@ def read_text(path: str | Path) -> str:
         If the file cannot be read, is empty, holds a NUL byte, or holds a byte
         that is not UTF-8 (the message names the byte and its line).
     """
+    return decode_text(path, read_bytes(path))
+
+
+def read_bytes(path: str | Path) -> bytes:
+    """Read a file's bytes, refusing empty files (check the text with :func:`decode_text`).
+
+    Raises
+    ------
+    FormatError
+        If the file cannot be read, or is empty or only whitespace.
+    """
     try:
         data = Path(path).read_bytes()
     except OSError as error:
         raise FormatError(path, None, f"cannot read file: {error.strerror or error}") from None
     if not data or data.isspace():
         raise FormatError(path, None, "file is empty")
+    return data
+
+
+def decode_text(path: str | Path, data: bytes) -> str:
+    """The UTF-8 text of ``data``, the start of the file ``path`` (or all of it).
+
+    A leading byte order mark is dropped. Decoding a prefix that ends at a
+    line end gives a prefix of the whole file's text.
+
+    Raises
+    ------
+    FormatError
+        If ``data`` holds a NUL byte or a byte that is not UTF-8 (the message
+        names the byte and its line).
+    """
     nul = data.find(b"\0")
     if nul >= 0:
         raise FormatError(
