@@ -112,11 +112,43 @@ class Chain:
 
     @classmethod
     def parse(cls, skeleton: Skeleton, text: str) -> Chain:
-        """A chain from ``"BASE:EFFECTOR"`` text (the command line's form)."""
-        base, colon, effector = text.partition(":")
-        if not colon or not base or not effector:
+        """A chain from ``"BASE:EFFECTOR"`` text (the command line's form).
+
+        Bone names may hold ``:`` themselves (Mixamo's ``mixamorig:LeftArm``):
+        the text is split at each ``:`` in turn, and the one split whose two
+        sides are both bones of ``skeleton`` is taken, so
+        ``"mixamorig:LeftArm:mixamorig:LeftHand"`` is the chain from
+        ``mixamorig:LeftArm`` to ``mixamorig:LeftHand``.
+
+        Raises
+        ------
+        ValueError
+            When there is no ``:``, when no split (or more than one) names two
+            bones (the message lists the splits tried), or as :class:`Chain` does.
+        """
+        splits = [
+            (text[:at].strip(), text[at + 1 :].strip())
+            for at, character in enumerate(text)
+            if character == ":"
+        ]
+        if not splits or not any(base and effector for base, effector in splits):
             raise ValueError(f"a chain is written BASE:EFFECTOR, got {text!r}")
-        return cls(skeleton, base.strip(), effector.strip())
+        if len(splits) == 1:
+            return cls(skeleton, *splits[0])
+        names = set(skeleton.bone_names)
+        found = [(base, effector) for base, effector in splits if {base, effector} <= names]
+        if len(found) == 1:
+            return cls(skeleton, *found[0])
+        tried = ", ".join(f"{base!r} to {effector!r}" for base, effector in splits)
+        if found:
+            raise ValueError(
+                f"chain {text!r} is ambiguous: more than one split at a ':' names two bones "
+                f"({', '.join(f'{base!r} to {effector!r}' for base, effector in found)})"
+            )
+        raise ValueError(
+            f"no split of chain {text!r} at a ':' names two bones (tried {tried}); "
+            f"bones are {', '.join(skeleton.bone_names)}"
+        )
 
 
 def chain_dofs(skeleton: Skeleton, bones: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
