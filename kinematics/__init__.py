@@ -13,6 +13,7 @@ from .errors import FormatError
 from .fk import Pose, forward_kinematics
 from .ik import IKResult, solve_ik
 from .ik_options import IKOptions
+from .joint_limits import read_joint_limits
 from .joints import joint_positions
 from .motion import Motion, Posture
 from .skeleton import Skeleton
@@ -33,6 +34,7 @@ __all__ = [
     "read_amc",
     "read_asf",
     "read_bvh",
+    "read_joint_limits",
     "solve_frames",
     "solve_ik",
     "warm_start",

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_write, check_writable
-from .cli_convert import is_bvh, read_motion_files
+from .cli_convert import is_bvh, read_motion, read_motion_files
 from .cli_convert import register as register_convert
 from .cli_ik import register as register_ik
 from .cli_options import ArgumentParser, add_version, plural, target_arguments
@@ -196,10 +196,8 @@ def describe_skeleton(path: Path, skeleton: Skeleton) -> str:
 
 def run_fk(args: argparse.Namespace) -> int:
     """Write ``bones``, ``frames``, ``start``, ``end`` (ASF) or ``joints``, ``positions`` (BVH)."""
-    if args.motion is None and not is_bvh(args.skeleton):
-        raise ValueError("fk needs the AMC motion after the ASF skeleton")
     check_writable(args.output)
-    skeleton, motion = read_motion_files(args.skeleton, args.motion, args.frame_rate)
+    skeleton, motion = read_motion(args.skeleton, args.motion, "fk", args.frame_rate)
     indices = args.frames.indices(motion, str(args.motion or args.skeleton))
     pose = forward_kinematics(skeleton, motion)
     frames = motion.first_frame + indices

@@ -43,6 +43,30 @@ def is_bvh(path: Path) -> bool:
     return path.suffix.lower() == ".bvh"
 
 
+MOTION_FORMATS = (".bvh", ".amc")
+"""Extensions of the motion files commands write."""
+
+
+def motion_output(text: str) -> Path:
+    """An argparse type for a motion file to write: a path ending in .bvh or .amc."""
+    path = Path(text)
+    if path.suffix.lower() not in MOTION_FORMATS:
+        raise argparse.ArgumentTypeError(
+            f"{text}: the motion is written as BVH (.bvh) or AMC (.amc); "
+            "give a file name ending in one of them"
+        )
+    return path
+
+
+def read_motion(
+    skeleton_path: Path, motion_path: Path | None, command: str, frame_rate: float = CMU_FRAME_RATE
+) -> tuple[Skeleton, Motion]:
+    """The skeleton and motion a command works on: a BVH file, or an ASF and its AMC."""
+    if motion_path is None and not is_bvh(skeleton_path):
+        raise ValueError(f"{command} needs the AMC motion after the ASF skeleton")
+    return read_motion_files(skeleton_path, motion_path, frame_rate)
+
+
 def read_motion_files(
     skeleton_path: Path, motion_path: Path | None, frame_rate: float
 ) -> tuple[Skeleton, Motion | None]:
@@ -68,17 +92,15 @@ def run_convert(args: argparse.Namespace) -> int:
     kind = output.suffix.lower()
     if kind in (".bvh", ".amc") and motion is None:
         raise ValueError(f"{output.name} needs a motion: give the AMC after the ASF")
+    if kind in MOTION_FORMATS:
+        asf = write_motion(output, skeleton, motion, asf_beside=True)
     if kind == ".bvh":
-        write_bvh(output, skeleton, motion)
         print(
             f"wrote {plural(motion.num_frames, 'frame')} of "
             f"{plural(len(skeleton.visible_bones), 'joint')} "
             f"at {motion.frame_rate:g} Hz to {output}"
         )
     elif kind == ".amc":
-        asf = output.with_suffix(".asf")
-        write_asf(asf, skeleton)
-        write_amc(output, motion, asf_skeleton(skeleton))
         print(
             f"wrote {asf} ({plural(skeleton.num_bones, 'bone')}) and {output} "
             f"({plural(motion.num_frames, 'frame')}; AMC keeps no frame rate: read it with "
@@ -92,3 +114,33 @@ def run_convert(args: argparse.Namespace) -> int:
             f"unknown output format {output.suffix or output.name!r} (expected .bvh, .amc or .asf)"
         )
     return 0
+
+
+def write_motion(output: Path, skeleton: Skeleton, motion: Motion, asf_beside: bool) -> Path | None:
+    """Write ``motion`` as BVH or AMC, as the extension of ``output`` asks.
+
+    Parameters
+    ----------
+    output : Path
+        Ending in ``.bvh`` or ``.amc``.
+    skeleton : Skeleton
+    motion : Motion
+    asf_beside : bool
+        For AMC, also write the skeleton as ``output`` with the extension
+        ``.asf`` (an AMC file needs its ASF; a BVH skeleton has none).
+
+    Returns
+    -------
+    asf : Path or None
+        The ASF written beside the AMC, if any.
+    """
+    if output.suffix.lower() == ".bvh":
+        write_bvh(output, skeleton, motion)
+        return None
+    if not asf_beside:
+        write_amc(output, motion, skeleton)
+        return None
+    asf = output.with_suffix(".asf")
+    write_asf(asf, skeleton)
+    write_amc(output, motion, asf_skeleton(skeleton))
+    return asf

@@ -9,13 +9,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .amc import read_amc, write_amc
-from .asf import read_asf
 from .atomic import check_writable
 from .chain import Chain
+from .cli_convert import is_bvh, motion_output, read_motion, write_motion
 from .cli_options import add_solver_options, add_target_option, solver_options
 from .ik import solve_ik
 from .ik_options import SOLVER_NAMES, IKOptions
+from .joint_limits import read_joint_limits
+from .motion import Motion, Posture
+from .skeleton import Skeleton
 from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
 from .study_plot import PLOT_FORMATS, draw_study
 
@@ -58,16 +60,23 @@ def register(subparsers) -> None:
     """Add the ``ik`` and ``study`` subcommands to an argparse subparsers object."""
     ik = subparsers.add_parser(
         "ik",
-        help="bend chains so their effectors reach targets; write the posture as AMC",
-        description="Solve inverse kinematics for one frame, write the solved posture as a "
-        "one-frame AMC and print a JSON summary. Exit status 0 when converged, 1 when not.",
+        help="bend chains so their effectors reach targets; write the posture as BVH or AMC",
+        description="Solve inverse kinematics for one frame of an ASF/AMC or BVH motion, write "
+        "the solved posture as a one-frame BVH or AMC (by the output's extension) and print a "
+        "JSON summary. Exit status 0 when converged, 1 when not.",
     )
     _add_common(ik)
     add_target_option(
         ik, "target point of the matching --chain's effector (file length units)", required=True
     )
     add_solver_options(ik)
-    ik.add_argument("-o", "--output", required=True, help="AMC file to write")
+    ik.add_argument(
+        "-o",
+        "--output",
+        required=True,
+        type=motion_output,
+        help="file to write: .bvh, or .amc (for a BVH input its .asf is written beside it)",
+    )
     ik.set_defaults(run=run_ik)
 
     study = subparsers.add_parser(
@@ -117,18 +126,35 @@ def register(subparsers) -> None:
 
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("skeleton", help="ASF skeleton")
-    parser.add_argument("motion", help="AMC motion holding the start posture")
-    parser.add_argument("--frame", type=int, help="AMC frame number (default: the first frame)")
+    parser.add_argument("skeleton", type=Path, help="ASF skeleton, or a BVH file")
     parser.add_argument(
-        "--chain", action="append", required=True, help="BASE:EFFECTOR, e.g. lowerback:rfingers"
+        "motion", type=Path, nargs="?", help="AMC motion holding the start posture (with an ASF)"
+    )
+    parser.add_argument(
+        "--frame",
+        type=int,
+        help="frame number of the start posture, as the file numbers them (BVH: from 1; "
+        "default: the first frame)",
+    )
+    parser.add_argument(
+        "--chain",
+        action="append",
+        required=True,
+        help="BASE:EFFECTOR, e.g. lowerback:rfingers or LeftArm:LeftHand",
+    )
+    parser.add_argument(
+        "--joint-limits",
+        type=Path,
+        metavar="FILE",
+        help="JSON or TOML file of joint limits in degrees, such as "
+        '{"LeftForeArm": {"rx": [-10, 150]}} (BVH files hold none)',
     )
 
 
 def run_ik(args: argparse.Namespace) -> int:
     """The ``ik`` subcommand; returns 0 when converged, 1 when not."""
     check_writable(args.output)
-    skeleton, posture, chains = _load(args)
+    skeleton, motion, posture, chains = _load(args)
     if len(args.target) != len(chains):
         raise ValueError(
             f"got {len(chains)} --chain but {len(args.target)} --target; give one each"
@@ -140,7 +166,7 @@ def run_ik(args: argparse.Namespace) -> int:
         list(zip(chains, np.array(args.target), strict=True)),
         **options.arguments(),
     )
-    write_amc(args.output, result.posture, skeleton)
+    write_motion(args.output, skeleton, _one_frame(motion, result.posture), is_bvh(args.skeleton))
     summary = {
         "converged": result.converged,
         "iterations": result.iterations,
@@ -164,7 +190,7 @@ def run_ik(args: argparse.Namespace) -> int:
 def run_study_command(args: argparse.Namespace) -> int:
     """The ``study`` subcommand; prints one table per chain, returns 0."""
     _check_study(args)
-    skeleton, posture, chains = _load(args)
+    skeleton, _, posture, chains = _load(args)
     options = solver_options(args, STUDY_OPTIONS)
     for chain in chains:
         targets, reachable = study_targets(
@@ -260,18 +286,27 @@ def _check_study(args: argparse.Namespace) -> None:
         check_writable(args.plot)
 
 
-def _load(args: argparse.Namespace):
-    skeleton = read_asf(args.skeleton)
-    motion = read_amc(args.motion, skeleton)
+def _load(args: argparse.Namespace) -> tuple[Skeleton, Motion, Posture, list[Chain]]:
+    """The skeleton (with ``--joint-limits``), motion, start posture and chains of ik and study."""
+    skeleton, motion = read_motion(args.skeleton, args.motion, args.command)
+    if args.joint_limits is not None:
+        skeleton = read_joint_limits(args.joint_limits, skeleton)
     frame = motion.first_frame if args.frame is None else args.frame
     index = frame - motion.first_frame
     if not 0 <= index < motion.num_frames:
         last = motion.first_frame + motion.num_frames - 1
         raise ValueError(
-            f"frame {frame} is not in {args.motion} (frames {motion.first_frame}..{last})"
+            f"frame {frame} is not in {args.motion or args.skeleton} "
+            f"(frames {motion.first_frame}..{last})"
         )
     chains = [Chain.parse(skeleton, text) for text in args.chain]
-    return skeleton, motion.posture(index), chains
+    posture = replace(motion.posture(index), skeleton=skeleton)
+    return skeleton, motion, posture, chains
+
+
+def _one_frame(motion: Motion, posture: Posture) -> Motion:
+    """``posture`` as a one-frame motion at the frame rate (and BVH frame time) of ``motion``."""
+    return replace(Motion.from_postures([posture], motion.frame_rate), frame_time=motion.frame_time)
 
 
 def _numbered(path: str, suffix: str) -> str:
