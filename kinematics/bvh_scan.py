@@ -90,22 +90,23 @@ def scan_rows(data, pos, end, row, field, target, outputs, status, line_start, b
             negative = c == 45
             if negative or c == 43:
                 pos += 1
-            mantissa, digits, exponent = 0, 0, 0
+            mantissa, exponent, first = 0, 0, pos
             d = np.int64(data[pos]) - 48
             while 0 <= d <= 9:
                 mantissa = mantissa * 10 + d
-                digits += 1
                 pos += 1
                 d = np.int64(data[pos]) - 48
+            digits = pos - first
             if d == -2:  # "."
                 pos += 1
+                point = pos
                 d = np.int64(data[pos]) - 48
                 while 0 <= d <= 9:
                     mantissa = mantissa * 10 + d
-                    digits += 1
-                    exponent -= 1
                     pos += 1
                     d = np.int64(data[pos]) - 48
+                exponent = point - pos
+                digits -= exponent
             if digits == 0:
                 return BAD
             c = data[pos]
