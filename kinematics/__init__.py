@@ -11,7 +11,7 @@ from .bvh_write import write_bvh
 from .chain import Chain
 from .errors import FormatError
 from .fk import Pose, forward_kinematics
-from .ik import IKResult, solve_ik
+from .ik import IKResult, IKSolve, solve_ik
 from .ik_options import IKOptions
 from .joint_limits import read_joint_limits
 from .joints import joint_positions
@@ -25,6 +25,7 @@ __all__ = [
     "FramesResult",
     "IKOptions",
     "IKResult",
+    "IKSolve",
     "Motion",
     "Pose",
     "Posture",

@@ -61,7 +61,17 @@ import numpy as np
 
 from .chain import stack_chains
 from .fk_kernel import pose_bones
-from .ik_kernel import LIMIT_CODES, LIMITS_OFF, solve_kernel
+from .ik_kernel import (
+    BEST,
+    ERROR,
+    ITERATIONS,
+    LIMIT_CODES,
+    LIMITS_OFF,
+    RESTARTED,
+    STARTED,
+    solve_kernel,
+    solve_state,
+)
 from .ik_options import IKOptions
 from .motion import Posture
 from .skeleton import ROTATION_DOFS, Skeleton
@@ -185,8 +195,10 @@ def solve_ik(
         have the wrong shape or type or hold non-finite values, a chain of
         another skeleton, or a parameter out of range; the message names it.
     """
-    started = time.perf_counter()
-    options = IKOptions(
+    return IKSolve(
+        skeleton,
+        posture,
+        targets,
         solver=solver,
         step=step,
         epsilon=epsilon,
@@ -195,70 +207,186 @@ def solve_ik(
         on_failure=on_failure,
         damping=damping,
         restarts=restarts,
-    )
-    chains, points = check_targets(skeleton, targets)
-    values = check_posture(skeleton, posture)
-    check_target_range(skeleton, values, chains, points)
+    ).run()
 
-    stacked = stack_chains(skeleton, chains)
-    dof_bone, dof_axis, limits_of_dofs = stacked.dof_bone, stacked.dof_axis, stacked.limits
-    limit_code = LIMIT_CODES[options.limits]
-    if limit_code == LIMITS_OFF:
-        limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
-    scale = math.pi / 180.0 if posture.degrees else 1.0
-    angles = values.angles * scale
-    start_theta = angles[dof_bone, dof_axis]
 
-    iterations, restarted, converged, errors, best, reached = solve_kernel(
-        angles,
-        values.translation,
-        values.stretch,
-        *skeleton.bone_arrays,
-        stacked.active,
-        dof_bone,
-        dof_axis,
-        stacked.sweep_order,
-        stacked.reach,
-        stacked.effectors,
-        points,
-        limits_of_dofs[:, 0].copy(),
-        limits_of_dofs[:, 1].copy(),
-        SOLVERS[options.solver],
-        limit_code,
-        options.step,
-        options.epsilon,
-        options.max_iterations,
-        options.damping,
-        options.restarts,
-        options.on_failure == "keep",
-    )
-    result = replace(
-        posture,
-        angles=values.angles.copy(),
-        translation=values.translation.copy(),
-        stretch=values.stretch.copy(),
-    )
-    if converged or options.on_failure == "keep":
-        theta = angles[dof_bone, dof_axis]
-        moved = theta != start_theta
-        result.angles[dof_bone[moved], dof_axis[moved]] = theta[moved] / scale
-        if limit_code != LIMITS_OFF:
-            lower, upper = limits_in_unit(skeleton, dof_bone, dof_axis, posture.degrees)
-            result.angles[dof_bone, dof_axis] = np.clip(
-                result.angles[dof_bone, dof_axis], lower, upper
+class IKSolve:
+    """One :func:`solve_ik` call that can run in parts (a viewer spreads a long one over frames).
+
+    ``IKSolve(skeleton, posture, targets, **options)`` checks its arguments
+    as :func:`solve_ik` does; :meth:`advance` runs some iterations, and once
+    :attr:`finished`, :meth:`result` is exactly what :func:`solve_ik` returns
+    for the same arguments (the same iterations and the same posture,
+    whatever the parts were), but for ``seconds``, which adds up the parts.
+
+    Raises
+    ------
+    ValueError
+        As :func:`solve_ik`.
+    """
+
+    def __init__(
+        self,
+        skeleton: Skeleton,
+        posture: Posture,
+        targets,
+        solver: str = _DEFAULTS.solver,
+        step: float = _DEFAULTS.step,
+        epsilon: float = _DEFAULTS.epsilon,
+        max_iterations: int = _DEFAULTS.max_iterations,
+        limits: bool | str = _DEFAULTS.limits,
+        on_failure: str = _DEFAULTS.on_failure,
+        damping: float = _DEFAULTS.damping,
+        restarts: int = _DEFAULTS.restarts,
+    ):
+        started = time.perf_counter()
+        self.options = IKOptions(
+            solver=solver,
+            step=step,
+            epsilon=epsilon,
+            max_iterations=max_iterations,
+            limits=limits,
+            on_failure=on_failure,
+            damping=damping,
+            restarts=restarts,
+        )
+        chains, points = check_targets(skeleton, targets)
+        values = check_posture(skeleton, posture)
+        check_target_range(skeleton, values, chains, points)
+        self._skeleton, self._posture, self._values, self._points = (
+            skeleton,
+            posture,
+            values,
+            points,
+        )
+        self._stacked = stack_chains(skeleton, chains)
+        limits_of_dofs = self._stacked.limits
+        self._limit_code = LIMIT_CODES[self.options.limits]
+        if self._limit_code == LIMITS_OFF:
+            limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
+        self._lower = limits_of_dofs[:, 0].copy()
+        self._upper = limits_of_dofs[:, 1].copy()
+        self._scale = math.pi / 180.0 if posture.degrees else 1.0
+        self._angles = values.angles * self._scale
+        self._start_theta = self._angles[self._stacked.dof_bone, self._stacked.dof_axis]
+        self._state = solve_state(
+            skeleton.num_bones, len(self._stacked.dof_bone), len(chains), max_iterations
+        )
+        self._finished = False
+        self._seconds = time.perf_counter() - started
+
+    @property
+    def finished(self) -> bool:
+        """Whether the solve is over (converged, or out of iterations)."""
+        return self._finished
+
+    @property
+    def iterations(self) -> int:
+        """Iterations done so far, restarts included."""
+        return int(self._state.counters[ITERATIONS])
+
+    def advance(self, iterations: int) -> bool:
+        """Run at most ``iterations`` more iterations (>= 1); returns :attr:`finished`."""
+        if self._finished:
+            return True
+        started = time.perf_counter()
+        stacked, options = self._stacked, self.options
+        self._finished = bool(
+            solve_kernel(
+                self._angles,
+                self._values.translation,
+                self._values.stretch,
+                *self._skeleton.bone_arrays,
+                stacked.active,
+                stacked.dof_bone,
+                stacked.dof_axis,
+                stacked.sweep_order,
+                stacked.reach,
+                stacked.effectors,
+                self._points,
+                self._lower,
+                self._upper,
+                SOLVERS[options.solver],
+                self._limit_code,
+                options.step,
+                options.epsilon,
+                options.max_iterations,
+                options.damping,
+                options.restarts,
+                options.on_failure == "keep",
+                self._state,
+                max(int(iterations), 1),
             )
-    else:
-        reached = effector_points(skeleton, values, stacked.active, stacked.effectors, scale)
-    return IKResult(
-        posture=result,
-        converged=bool(converged),
-        iterations=int(iterations),
-        restarts=int(restarted),
-        error=float(best),
-        errors=errors,
-        seconds=time.perf_counter() - started,
-        effectors=reached,
-    )
+        )
+        self._seconds += time.perf_counter() - started
+        return self._finished
+
+    def run(self) -> IKResult:
+        """Run to the end and return :meth:`result`."""
+        self.advance(self.options.max_iterations + 1)
+        return self.result()
+
+    def best_posture(self) -> Posture:
+        """The closest pose found so far, a new posture in the input's unit (for display)."""
+        stacked = self._stacked
+        state = self._state
+        best = state.best_theta if state.counters[STARTED] else self._start_theta
+        shown = self._copy_of_input()
+        shown.angles[stacked.dof_bone, stacked.dof_axis] = best / self._scale
+        return self._within_limits(shown)
+
+    def result(self) -> IKResult:
+        """The outcome, once :attr:`finished`; ``ValueError`` before."""
+        if not self._finished:
+            raise ValueError("the solve is not finished: advance it first")
+        counters, scores = self._state.counters, self._state.scores
+        stacked, options = self._stacked, self.options
+        iterations = int(counters[ITERATIONS])
+        converged = scores[ERROR] < options.epsilon
+        result = self._copy_of_input()
+        reached = self._state.points.copy()
+        if converged or options.on_failure == "keep":
+            theta = self._angles[stacked.dof_bone, stacked.dof_axis]
+            moved = theta != self._start_theta
+            result.angles[stacked.dof_bone[moved], stacked.dof_axis[moved]] = (
+                theta[moved] / self._scale
+            )
+            result = self._within_limits(result)
+        else:
+            reached = effector_points(
+                self._skeleton, self._values, stacked.active, stacked.effectors, self._scale
+            )
+        return IKResult(
+            posture=result,
+            converged=bool(converged),
+            iterations=iterations,
+            restarts=int(counters[RESTARTED]),
+            error=float(scores[BEST]),
+            errors=self._state.errors[: iterations + 1].copy(),
+            seconds=self._seconds,
+            effectors=reached,
+        )
+
+    def _copy_of_input(self) -> Posture:
+        values = self._values
+        return replace(
+            self._posture,
+            angles=values.angles.copy(),
+            translation=values.translation.copy(),
+            stretch=values.stretch.copy(),
+        )
+
+    def _within_limits(self, posture: Posture) -> Posture:
+        """``posture`` with the chain dofs clamped exactly to the limits in its unit."""
+        if self._limit_code != LIMITS_OFF:
+            stacked = self._stacked
+            lower, upper = limits_in_unit(
+                self._skeleton, stacked.dof_bone, stacked.dof_axis, posture.degrees
+            )
+            posture.angles[stacked.dof_bone, stacked.dof_axis] = np.clip(
+                posture.angles[stacked.dof_bone, stacked.dof_axis], lower, upper
+            )
+        return posture
 
 
 def limits_in_unit(

@@ -8,6 +8,8 @@ arrays in radians and file length units; the dofs solved are given by
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -24,6 +26,68 @@ KEEP_MARGIN = 1e-3
 """A pose is closer than the best so far when it gains this fraction of ``epsilon``."""
 STALL_WINDOW = 20
 """Iterations over which a descent's rate of convergence is measured."""
+
+
+STARTED = 0
+ITERATIONS = 1
+RESTARTED = 2
+RESUMED = 3
+DESCENT = 4
+FINISHED = 5
+"""Places in a solve's ``counters`` (int64, shape (6,)): begun, iterations done, restarts
+used, gone back to the best pose after the last restart, the iteration the current
+descent started from, finished."""
+ERROR = 0
+BEST = 1
+"""Places in a solve's ``scores`` (float64, shape (2,)): the current and the best error."""
+
+
+class SolveState(NamedTuple):
+    """The arrays a solve keeps between calls of :func:`solve_kernel` (:func:`solve_state`).
+
+    Attributes
+    ----------
+    theta, best_theta, start_theta : ndarray, shape (D,)
+        The dof angles now, of the best pose and at the start, radians.
+    errors : ndarray, shape (max_iterations + 1,)
+        The error history.
+    counters : ndarray of int64, shape (6,)
+        See :data:`ITERATIONS`.
+    scores : ndarray, shape (2,)
+        See :data:`ERROR`.
+    start, end : ndarray, shape (B, 3)
+    rotation : ndarray, shape (B, 3, 3)
+        The posed bones of the current pose.
+    points : ndarray, shape (T, 3)
+        Its effector points.
+    """
+
+    theta: np.ndarray
+    best_theta: np.ndarray
+    start_theta: np.ndarray
+    errors: np.ndarray
+    counters: np.ndarray
+    scores: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    rotation: np.ndarray
+    points: np.ndarray
+
+
+def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> SolveState:
+    """A new, zeroed :class:`SolveState` for B bones, D dofs, T targets."""
+    return SolveState(
+        np.zeros(dofs),
+        np.zeros(dofs),
+        np.zeros(dofs),
+        np.zeros(max_iterations + 1),
+        np.zeros(6, dtype=np.int64),
+        np.zeros(2),
+        np.zeros((bones, 3)),
+        np.zeros((bones, 3)),
+        np.zeros((bones, 3, 3)),
+        np.zeros((targets, 3)),
+    )
 
 
 @numba.njit(cache=True)
@@ -54,58 +118,48 @@ def solve_kernel(
     damping,
     restarts,
     keep_best,
+    state,
+    budget,
 ):
     """The iteration loop of :func:`kinematics.solve_ik`, compiled, restarts included.
 
-    ``angles`` (B, 3, radians) holds the start posture on entry (its dofs are
-    first clamped to ``[lower, upper]``) and the returned pose on exit: the
-    last one, or with ``keep_best`` the best one when not converged. Without
+    A solve may run in parts: each call does at most ``budget`` iterations
+    and keeps where it stopped in ``state`` (:func:`solve_state`), so that
+    calls of any budgets give the very same iterations and result as one
+    call (:class:`SolveState`). ``angles`` (B, 3, radians) holds the start posture before the
+    first call (its dofs are then clamped to ``[lower, upper]``), the pose
+    reached between calls, and the returned pose once finished: the last
+    one, or with ``keep_best`` the best one when not converged. Without
     dofs (D = 0) nothing can move and no iteration is made.
 
     Returns
     -------
-    iterations : int
-        Iterations performed, restarts included.
-    restarted : int
-        Restarts used.
-    converged : bool
-    errors : ndarray, shape (iterations + 1,)
-        Worst distance before the first iteration and after each one.
-    best : float
-        Error of the closest pose (the final one when converged).
-    points : ndarray, shape (T, 3)
-        Effector points of the returned pose.
+    finished : bool
+        Whether the solve is over (converged, or out of iterations); then
+        ``state`` holds the result: ``counters[ITERATIONS]`` iterations
+        (restarts included), ``counters[RESTARTED]`` restarts, the errors
+        ``errors[: iterations + 1]`` (worst distance before the first
+        iteration and after each one), ``scores[BEST]`` the error of the
+        closest pose (the final one when converged) and ``points`` the
+        effector points (T, 3) of the returned pose.
 
     A pose counts as closer than the best so far only when it gains at least
     ``KEEP_MARGIN * epsilon``: so a solve started from its own kept result
     returns it unchanged instead of wandering through poses of practically
     equal error (no jitter in a viewer).
     """
-    count = angles.shape[0]
+    theta, best_theta, start_theta, errors, counters, scores, start, end, rotation, points = state
     dofs = dof_bone.shape[0]
     targets_count = effectors.shape[0]
     rows = 3 * targets_count
-    start = np.zeros((count, 3))
-    end = np.zeros((count, 3))
-    rotation = np.zeros((count, 3, 3))
     axes = np.empty((dofs, 3))
     pivots = np.empty((dofs, 3))
-    points = np.empty((targets_count, 3))
     jacobian = np.empty((rows, dofs))
     displacement = np.empty(rows)
     residual = np.empty(rows)
     change = np.empty(dofs)
     delta = np.empty(dofs)
     free = np.empty(dofs, dtype=np.bool_)
-    theta = np.empty(dofs)
-    best_theta = np.empty(dofs)
-    start_theta = np.empty(dofs)
-    errors = np.empty(max_iterations + 1)
-    for k in range(dofs):
-        theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
-        angles[dof_bone[k], dof_axis[k]] = theta[k]
-        best_theta[k] = theta[k]
-        start_theta[k] = theta[k]
     spacing = roberts_spacing(dofs)
 
     # Everything _pose_error needs besides the angles, bundled once.
@@ -126,14 +180,24 @@ def solve_kernel(
         rotation,
         points,
     )
-    error = _pose_error(angles, *posing)
-    errors[0] = error
-    best = error
-    iterations = 0
-    restarted = 0
-    resumed = False
-    descent = 0  # the iteration the current descent started from
-    while error >= epsilon and iterations < max_iterations and dofs > 0:
+    if counters[FINISHED]:
+        return True
+    if not counters[STARTED]:
+        for k in range(dofs):
+            theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
+            angles[dof_bone[k], dof_axis[k]] = theta[k]
+            best_theta[k] = theta[k]
+            start_theta[k] = theta[k]
+        scores[ERROR] = _pose_error(angles, *posing)
+        scores[BEST] = scores[ERROR]
+        errors[0] = scores[ERROR]
+        counters[STARTED] = 1
+    error, best = scores[ERROR], scores[BEST]
+    iterations, restarted = counters[ITERATIONS], counters[RESTARTED]
+    resumed, descent = counters[RESUMED] != 0, counters[DESCENT]
+    done = 0
+    while error >= epsilon and iterations < max_iterations and dofs > 0 and done < budget:
+        done += 1
         if (
             restarts > 0
             and not resumed
@@ -202,14 +266,19 @@ def solve_kernel(
         if error < best - KEEP_MARGIN * epsilon:
             best = error
             best_theta[:] = theta
-    converged = error < epsilon
-    if converged:
-        best = error
+    counters[ITERATIONS], counters[RESTARTED] = iterations, restarted
+    counters[RESUMED], counters[DESCENT] = 1 if resumed else 0, descent
+    scores[ERROR], scores[BEST] = error, best
+    if error >= epsilon and iterations < max_iterations and dofs > 0:
+        return False
+    counters[FINISHED] = 1
+    if error < epsilon:
+        scores[BEST] = error
     elif keep_best:
         for k in range(dofs):
             angles[dof_bone[k], dof_axis[k]] = best_theta[k]
         _pose_error(angles, *posing)
-    return iterations, restarted, converged, errors[: iterations + 1].copy(), best, points
+    return True
 
 
 @numba.njit(cache=True)

@@ -22,7 +22,6 @@ from xwindow import (
     click,
     environment,
     find_window,
-    latest_when,
     read_trace,
     run_script,
     wait_for,
@@ -89,6 +88,18 @@ def viewer_process():
 
 def latest(trace: Path) -> dict:
     return read_trace(trace)[-1]
+
+
+def steady_drag(records: list[dict]) -> dict | None:
+    """The last of three dragging records with the target solved at one posture, or None."""
+    if len(records) < 3:
+        return None
+    last = records[-1]["targets"][0]
+    for record in records:
+        target = record["targets"][0]
+        if not (record["dragging"] and target["converged"] and target["angles"] == last["angles"]):
+            return None
+    return records[-1]
 
 
 def near(record: dict, cursor: tuple[float, float], tolerance: float = 1.5) -> bool:
@@ -174,16 +185,16 @@ def test_unreachable_drag_reports_it_and_revert_keeps_the_posture(
     process, trace, window = start_viewer(display, tmp_path, "--paused", "--on-failure", "revert")
     viewer_process.append(process)
     x, y = grab(display, window, trace)
-    held = latest_when(
-        trace, lambda r: r["dragging"] and r["targets"][0]["converged"], "the grabbed target solved"
-    )
+    held = wait_for(lambda: steady_drag(read_trace(trace)[-3:]), "the grabbed target solved")
     start = held["targets"][0]  # grabbing may nudge the target by the cursor's rounding
     for offset in (300, 360):
         cursor = (x + offset, y)
         xdotool(display, "mousemove", "--window", window, str(cursor[0]), str(cursor[1]))
         record = after_frames(
             trace,
-            lambda r, cursor=cursor: near(r, cursor) and r["targets"][0]["iterations"],
+            lambda r, cursor=cursor: (
+                near(r, cursor) and r["targets"][0]["iterations"] and not r["ik"]["solving"]
+            ),
             f"a solve with the target {offset} px away",
         )
         target = record["targets"][0]

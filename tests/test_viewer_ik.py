@@ -140,10 +140,8 @@ def test_same_inputs_are_not_solved_again(rest_state, monkeypatch):
     import viewer.ik_session as session_module
 
     calls = []
-    real = session_module.solve_ik
-    monkeypatch.setattr(
-        session_module, "solve_ik", lambda *a, **k: calls.append(1) or real(*a, **k)
-    )
+    real = session_module.IKSolve
+    monkeypatch.setattr(session_module, "IKSolve", lambda *a, **k: calls.append(1) or real(*a, **k))
     ik, skeleton = rest_state.ik, rest_state.scene.skeleton
     target = ik.add(skeleton, "lhumerus:lhand", rest_state.posture())
     target.position = target.position + [0.0, 30.0, 0.0]  # far out of reach
@@ -395,3 +393,34 @@ def test_a_refused_solve_switches_ik_off_with_a_message(rest_state):
     update_ik(rest_state)
     assert not rest_state.ik.enabled and rest_state.message_is_error
     assert rest_state.message.startswith("IK switched off")
+
+
+def test_a_long_solve_goes_on_over_frames_and_ends_as_one_call(rest_state):
+    from kinematics import solve_ik
+
+    ik, skeleton = rest_state.ik, rest_state.scene.skeleton
+    target = rest_state.add_target("lowerback:rfingers@world")
+    target.position = target.position + [0.0, 40.0, 0.0]  # out of reach: 1000 iterations
+    start = ik.start_posture(rest_state.posture())
+    direct = solve_ik(skeleton, start, ik.pairs(), **ik.options.arguments())
+    frames = 0
+    while True:
+        update_ik(rest_state, budget=1e-4)  # far less than the solve needs
+        frames += 1
+        if not ik.solving:
+            break
+        assert rest_state.message == "" or not rest_state.message_is_error
+        shown = rest_state.shown_posture()
+        assert shown is not ik.solution and np.isfinite(shown.angles).all()
+        assert ik.last is None or ik.last.iterations == 0
+    assert frames > 3, "the solve was spread over frames"
+    result = target.result
+    assert (result.iterations, result.restarts, result.converged) == (
+        direct.iterations,
+        direct.restarts,
+        direct.converged,
+    )
+    np.testing.assert_array_equal(ik.solution.angles, direct.posture.angles)
+    np.testing.assert_array_equal(result.errors, direct.errors)
+    update_ik(rest_state, budget=1e-4)
+    assert not ik.solving, "the same inputs are not solved again"

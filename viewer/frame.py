@@ -25,16 +25,18 @@ HIGHLIGHT_GROWTH = 1.3
 CHAIN_TINT = 0.45  # how far a chain's bones take their target's colour
 
 
-def update_ik(state: ViewerState) -> None:
+def update_ik(state: ViewerState, budget: float | None = None) -> None:
     """Solve the active targets on the shown frame, from the previous solution.
 
-    Should the solver refuse its input, IK is switched off and the status
-    line says why, instead of the frame loop failing.
+    With a ``budget`` (seconds) a longer solve goes on in the next frames
+    (:meth:`viewer.ik_session.IKSession.solve`). Should the solver refuse its
+    input, IK is switched off and the message next to the IK switch says
+    why, instead of the frame loop failing.
     """
     if state.scene is None or not state.ik.active():
         return
     try:
-        state.ik.solve(state.scene.skeleton, state.posture())
+        state.ik.solve(state.scene.skeleton, state.posture(), budget)
     except ValueError as error:
         state.ik.enabled = False
         state.report(f"IK switched off: {error}", error=True, place="ik")

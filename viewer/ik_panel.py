@@ -260,6 +260,8 @@ def convergence_plot(state: ViewerState) -> None:
     if not imgui.collapsing_header("Convergence", imgui.TreeNodeFlags_.default_open):
         return
     last = state.ik.last
+    if state.ik.solving:
+        imgui.text_colored(MUTED_COLOR, f"solving... {state.ik.pending.iterations} it so far")
     if last is None:
         imgui.text_colored(MUTED_COLOR, "No solve yet.")
         return

@@ -14,6 +14,7 @@ nothing once reached, an unreachable one costs one bounded solve per frame.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -23,12 +24,12 @@ from kinematics import (
     FramesResult,
     IKOptions,
     IKResult,
+    IKSolve,
     Motion,
     Posture,
     Skeleton,
     forward_kinematics,
     solve_frames,
-    solve_ik,
     warm_start,
 )
 from kinematics.reference import (
@@ -48,6 +49,10 @@ PRESETS = {
     "spine to right fingers": "lowerback:rfingers@character",
 }
 """Chains by name, as ``BASE:EFFECTOR@REFERENCE``: feet pinned in the world, hands with the body."""
+FRAME_BUDGET = 0.004
+"""Seconds of IK solving a frame may take; a longer solve goes on in the next frames."""
+FIRST_PART = 16
+"""Iterations of the first part of a solve in a frame (the time per iteration is not known yet)."""
 PLANTED = ("foot", "toe")
 """Effectors whose name holds one of these stay in the world by default; others follow."""
 TARGET_COLORS = np.array(
@@ -182,6 +187,11 @@ class IKSession:
         What the last solve started from (start posture, targets, options):
         the solver is deterministic, so the same inputs are not solved again,
         and a target left where it cannot be reached costs nothing per frame.
+    pending : IKSolve or None
+        A solve that needed more than a frame's budget and goes on at the
+        next frame (:attr:`solving`).
+    pending_inputs : tuple or None
+        What ``pending`` started from.
     """
 
     enabled: bool = True
@@ -192,6 +202,17 @@ class IKSession:
     last_chains: tuple[str, ...] = ()
     used: IKOptions | None = None
     solved_inputs: tuple | None = None
+    pending: IKSolve | None = None
+    pending_inputs: tuple | None = None
+
+    @property
+    def solving(self) -> bool:
+        """Whether a solve spread over frames is still going on."""
+        return self.pending is not None
+
+    def shown(self) -> Posture | None:
+        """What the viewer shows: the closest pose so far of a solve going on, else the solution."""
+        return self.pending.best_posture() if self.pending is not None else self.solution
 
     def active(self) -> bool:
         """Whether IK changes the shown posture."""
@@ -256,27 +277,53 @@ class IKSession:
         """
         return warm_start(frame_posture, self.solution, self.chains())
 
-    def solve(self, skeleton: Skeleton, frame_posture: Posture) -> Posture:
+    def solve(
+        self, skeleton: Skeleton, frame_posture: Posture, budget: float | None = None
+    ) -> Posture:
         """Solve all targets together from :meth:`start_posture` and keep the result.
+
+        With a ``budget``, a solve that needs longer stops when it is spent
+        and goes on at the next call with the same inputs (:attr:`solving`),
+        so no frame waits for it; what it returns in the end is what one
+        call would return (:class:`kinematics.IKSolve`). Meanwhile the
+        closest pose so far is returned. A solve overtaken by new inputs (a
+        drag, playback) is dropped; under ``on_failure="keep"`` the next one
+        starts from its closest pose.
 
         Parameters
         ----------
         skeleton : Skeleton
         frame_posture : Posture
             The motion's posture of the shown frame.
+        budget : float, optional
+            Seconds of solving allowed in this call; no limit if omitted.
 
         Returns
         -------
         posture : Posture
             The solved posture (with ``on_failure="revert"`` the start
-            posture when not converged), also stored as :attr:`solution`.
+            posture when not converged), also stored as :attr:`solution`;
+            while :attr:`solving`, the closest pose so far.
         """
         self.follow(skeleton, frame_posture)
         start = self.start_posture(frame_posture)
         inputs = self.solve_inputs(start)
+        if self.pending is not None and inputs != self.pending_inputs:
+            overtaken, self.pending = self.pending, None
+            if self.options.on_failure == "keep":
+                self.solution = overtaken.best_posture()
+                start = self.start_posture(frame_posture)
+                inputs = self.solve_inputs(start)
         if self.solution is not None and inputs == self.solved_inputs:
             return self.solution
-        result = self.solve_from(skeleton, start)
+        if self.pending is None:
+            self.used = self.options
+            self.pending = IKSolve(skeleton, start, self.pairs(), **self.options.arguments())
+            self.pending_inputs = inputs
+        if not advance_within(self.pending, budget):
+            return self.pending.best_posture()
+        result, self.pending = self.pending.result(), None
+        self.keep_result(result)
         self.solution, self.solved_inputs = result.posture, inputs
         return result.posture
 
@@ -296,16 +343,13 @@ class IKSession:
             self.options,
         )
 
-    def solve_from(self, skeleton: Skeleton, posture: Posture) -> IKResult:
-        """One :func:`kinematics.solve_ik` call with every target, results stored per target."""
-        self.used = self.options
-        result = solve_ik(skeleton, posture, self.pairs(), **self.options.arguments())
+    def keep_result(self, result: IKResult) -> None:
+        """Store a finished solve of every target: per target, and for the convergence plot."""
         for row, target in enumerate(self.targets):
             target.result, target.result_row = result, row
         chains = tuple(target.name for target in self.targets)
         if result.iterations or self.last is None or chains != self.last_chains:
             self.last, self.last_chains = result, chains
-        return result
 
     def bake(
         self, skeleton: Skeleton, motion: Motion, first: int, last: int, shown: int
@@ -347,7 +391,7 @@ class IKSession:
 
     def restart(self) -> None:
         """Solve the next frame from the frame's own posture (after an options change)."""
-        self.solution = None
+        self.solution = self.pending = None
 
     def reset_posture(self, skeleton: Skeleton, frame_posture: Posture) -> None:
         """Back to the frame's own posture, each target put on its effector there."""
@@ -363,6 +407,26 @@ class IKSession:
         effector = self.targets[index].effector()
         if effector is not None:
             self.targets[index].position = effector.copy()
+
+
+def advance_within(solve: IKSolve, budget: float | None) -> bool:
+    """Advance ``solve`` for about ``budget`` seconds (to the end if None); whether it finished.
+
+    The first part is :data:`FIRST_PART` iterations; later parts are sized
+    from the time per iteration so far to fit in what is left of the budget.
+    """
+    if budget is None:
+        solve.advance(solve.options.max_iterations + 1)
+        return True
+    started, done = time.perf_counter(), solve.iterations
+    part = FIRST_PART
+    while not solve.advance(part):
+        spent = time.perf_counter() - started
+        if spent >= budget:
+            return False
+        per_iteration = spent / max(solve.iterations - done, 1)
+        part = max(int((budget - spent) / per_iteration), 1)
+    return True
 
 
 def chain_angles(target: IKTarget, posture: Posture) -> list[float]:

@@ -277,10 +277,10 @@ class ViewerState:
         return loaded.motion.posture(min(self.playback.frame, loaded.motion.num_frames - 1))
 
     def shown_posture(self) -> Posture | None:
-        """What is drawn: the IK solution while IK is active, else :meth:`posture`."""
-        if self.ik.active() and self.ik.solution is not None:
-            return self.ik.solution
-        return self.posture()
+        """What is drawn: the IK solution (or the closest pose of a solve going on) while IK
+        is active, else :meth:`posture`."""
+        shown = self.ik.shown() if self.ik.active() else None
+        return shown if shown is not None else self.posture()
 
     def unsaved(self) -> list[str]:
         """Names of the motions with baked changes not yet saved."""

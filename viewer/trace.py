@@ -97,6 +97,7 @@ def frame_record(
         "selected": controls.selected_target,
         "ik": {
             "enabled": ik.enabled,
+            "solving": ik.solving,
             **(ik.used or ik.options).arguments(),
             "errors": [] if last is None else [round(float(e), DIGITS) for e in last.errors],
         },

@@ -28,6 +28,7 @@ from .frame import current_points, frame_camera, update_ik, upload_points
 from .gizmo import gizmo, target_gizmo
 from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
+from .ik_session import FRAME_BUDGET
 from .input import handle_keyboard, handle_mouse, hover_target
 from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
 from .pacing import IDLE_WAKE, FramePacer
@@ -201,6 +202,7 @@ class ViewerWindow:
         return (
             (state.playback.playing and state.num_frames() > 1)
             or state.ik_controls.dragging is not None
+            or (state.ik.active() and state.ik.solving)
             or any(glfw.get_mouse_button(self.window, b) for b in MOUSE_BUTTONS)
             or self._dialog is not None
             or bool(self._dropped)
@@ -222,7 +224,7 @@ class ViewerWindow:
         self._take_files()
 
         state.playback.advance(seconds, state.frame_rate(), state.num_frames())
-        update_ik(state)
+        update_ik(state, FRAME_BUDGET)
         points = current_points(state)
         self._follow_root(points)
         upload_points(self.renderer, state, points)
