@@ -319,3 +319,14 @@ def test_custom_chain_adds_the_default_pair_and_the_reference_switches(session, 
     assert read_trace(trace)[0]["fps"] == 0.0, "the first frame has no frame rate yet"
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=60) == 0
+
+
+def test_saves_of_the_bundled_walk_go_to_the_current_folder(tmp_path, monkeypatch):
+    from viewer.app import initial_state
+    from viewer.motion_edit import output_folder, save_path
+
+    monkeypatch.chdir(tmp_path)
+    state = initial_state([])
+    assert state.motion().name == "walk.amc"
+    assert save_path(state, state.motion()) == tmp_path / "walk-ik.amc"
+    assert output_folder(state) == tmp_path

@@ -137,6 +137,9 @@ def initial_state(files: list[Path], frame: int | None = None) -> ViewerState:
     if paths:
         state.open(load_files(paths, None), "opened " + ", ".join(p.name for p in paths))
         state.select(0)
+        if not files:  # the bundled examples: saves go to the current folder, not among them
+            for loaded in state.scene.motions:
+                loaded.path = None
         if frame is not None:
             check_frame_number(state, frame)
             state.seek_number(frame)

@@ -232,11 +232,12 @@ class Renderer:
         camera: OrbitCamera,
         target: moderngl.Framebuffer,
         options: DisplayOptions,
+        visible: tuple[int, int, int, int] | None = None,
     ) -> list[tuple[str, Callable[[], None]]]:
         """The steps of :meth:`render` in order, each as a (name, draw) pair.
 
         Running every ``draw()`` in turn is :meth:`render`; the render benchmark
-        times them one by one.
+        times them one by one. ``visible`` is as for :meth:`render`.
         """
         ctx = self.ctx
         width, height = self.size
@@ -256,13 +257,14 @@ class Renderer:
         drawn_into = target if self.scene_fbo is None else self.scene_fbo
 
         def clear() -> None:
+            drawn_into.scissor = visible
             drawn_into.color_mask = (False, False, False, False)
             drawn_into.use()
-            drawn_into.clear(depth=1.0)
+            drawn_into.clear(depth=1.0, viewport=visible)
             drawn_into.color_mask = (True, True, True, True)
             drawn_into.use()
             ctx.viewport = (0, 0, width, height)
-            ctx.scissor = None
+            ctx.scissor = visible
 
         def floor_pass() -> None:
             ctx.enable_only(moderngl.DEPTH_TEST)
@@ -307,6 +309,10 @@ class Renderer:
             ctx.polygon_offset = (0.0, 0.0)
             ctx.blend_equation = moderngl.FUNC_ADD
 
+        def unscissor() -> None:
+            drawn_into.scissor = None
+            ctx.scissor = None
+
         def resolve() -> None:
             ctx.enable_only(moderngl.NOTHING)
             ctx.copy_framebuffer(target, self.scene_fbo)
@@ -325,6 +331,7 @@ class Renderer:
         steps.append(("sky", sky))
         if self.scene_fbo is not None:
             steps.append(("MSAA resolve", resolve))
+        steps.append(("scissor off", unscissor))
         return steps
 
     def render(
@@ -332,6 +339,7 @@ class Renderer:
         camera: OrbitCamera,
         target: moderngl.Framebuffer,
         options: DisplayOptions,
+        visible: tuple[int, int, int, int] | None = None,
     ) -> None:
         """Draw the scene into ``target`` (same size as :attr:`size`).
 
@@ -347,6 +355,10 @@ class Renderer:
             window's default framebuffer has.
         options : DisplayOptions
             What to draw.
+        visible : tuple of int, optional
+            ``(x, y, width, height)`` in pixels from the bottom left: only
+            this part is drawn (the rest is under opaque panels); the whole
+            target if omitted. The projection is the whole target's either way.
         """
-        for _name, draw in self.passes(camera, target, options):
+        for _name, draw in self.passes(camera, target, options, visible):
             draw()

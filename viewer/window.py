@@ -122,6 +122,7 @@ class ViewerWindow:
         self._dropped: list[str] = []
         self._dialog: pfd.open_file | None = None
         self._followed_root: np.ndarray | None = None
+        self._covered = (0.0, 0.0)  # what the docked panels hide, left and right, window points
         if not glfw.init():
             raise RuntimeError("cannot open a window (no display?)")
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
@@ -232,7 +233,7 @@ class ViewerWindow:
         width, height = self.framebuffer_size()
         if width > 0 and height > 0:
             self.renderer.resize((width, height))
-            self.renderer.render(state.camera, self.ctx.screen, state.display)
+            self.renderer.render(state.camera, self.ctx.screen, state.display, self._visible())
         panel_requests = draw_panels(state)
         draw_ik_panel(state, panel_requests)
         help_window(state, panel_requests)
@@ -243,6 +244,7 @@ class ViewerWindow:
         self._carry_out(requests, points)
         self._carry_out(panel_requests, points)
         self._centre_beside_panel(panel_requests.covered_left, panel_requests.covered_right)
+        self._covered = (panel_requests.covered_left, panel_requests.covered_right)
         state.rendered_frames += 1
         state.stats.waits, state.stats.waited = self.pacer.waits, self.pacer.waited
         if self.trace:
@@ -322,6 +324,14 @@ class ViewerWindow:
             self.state.prompt = UnsavedPrompt("quit")
         elif requests.quit:
             glfw.set_window_should_close(self.window, True)
+
+    def _visible(self) -> tuple[int, int, int, int]:
+        """The pixels the docked panels leave to the 3D view (as they were last frame)."""
+        width, height = self.framebuffer_size()
+        points = max(glfw.get_window_size(self.window)[0], 1)
+        scale = width / points
+        left, right = (round(covered * scale) for covered in self._covered)
+        return (left, 0, max(width - left - right, 1), height)
 
     def _centre_beside_panel(self, covered_left: float, covered_right: float) -> None:
         """Shift the image so the camera target sits mid-way in the area the panels leave."""

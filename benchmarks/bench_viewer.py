@@ -1,0 +1,232 @@
+"""The viewer as a user sees it on a CPU renderer: a real window under Xvfb, driven by xdotool.
+
+For this checkout and, side by side, for the viewer of commit ``bc00824``
+(the baseline of issue 10, extracted with ``git archive`` into a temporary
+folder and run with the same Python), at 1280x720 with the IK panel open
+(``--chain lhumerus:lhand`` on the bundled skeleton and rest posture):
+
+- dragging the left hand's target in circles for several seconds: median
+  and worst frame time and the median frame rate, from the times at which
+  the trace's lines appear (the same measure for both), and for this
+  checkout also from the trace's own ``last_ms``;
+- paused and untouched for ten seconds: the CPU the viewer's process uses
+  (all its threads, from ``/proc/PID/stat``), in cores;
+- playing the walk (paused off): the same CPU measure and the frame rate.
+
+Needs Xvfb, xdotool and git. Run: ``.venv/bin/python benchmarks/bench_viewer.py``.
+Prints medians; asserts nothing.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import random
+import shutil
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BASELINE = "bc00824"
+SIZE = (1280, 720)
+DRAG_SECONDS = 6.0
+IDLE_SECONDS = 10.0
+TICKS = os.sysconf("SC_CLK_TCK")
+
+
+class Viewer:
+    """One viewer process on a display, its trace file and the arrival time of each line."""
+
+    def __init__(self, display: str, source: Path, folder: Path, *args: str):
+        self.trace = folder / "trace.jsonl"
+        self.trace.unlink(missing_ok=True)
+        command = [sys.executable, "-m", "viewer", "--trace", str(self.trace)]
+        command += ["--size", f"{SIZE[0]}x{SIZE[1]}", *args]
+        environment = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(source)}
+        self.display = display
+        self.process = subprocess.Popen(
+            command, cwd=folder, env=environment, stderr=subprocess.PIPE, text=True
+        )
+        self.arrivals: list[float] = []
+        self._watching = True
+        self._watcher = threading.Thread(target=self._watch, daemon=True)
+        self._watcher.start()
+
+    def _watch(self) -> None:
+        """Note the time each new trace line appears (polling the file every millisecond)."""
+        seen = 0
+        while self._watching:
+            try:
+                count = self.trace.read_bytes().count(b"\n")
+            except OSError:
+                count = 0
+            now = time.perf_counter()
+            self.arrivals.extend([now] * (count - seen))
+            seen = max(seen, count)
+            time.sleep(0.001)
+
+    def records(self) -> list[dict]:
+        lines = self.trace.read_text().splitlines() if self.trace.exists() else []
+        return [json.loads(line) for line in lines if line.endswith("}")]
+
+    def wait(self, condition, seconds: float = 120.0) -> dict:
+        deadline = time.monotonic() + seconds
+        while time.monotonic() < deadline:
+            records = self.records()
+            if records and condition(records[-1]):
+                return records[-1]
+            if self.process.poll() is not None:
+                sys.exit(f"the viewer stopped: {self.process.stderr.read()}")
+            time.sleep(0.05)
+        sys.exit("the viewer did not get ready")
+
+    def xdotool(self, *args: str) -> None:
+        subprocess.run(["xdotool", *args], env={**os.environ, "DISPLAY": self.display}, check=True)
+
+    def cpu_seconds(self) -> float:
+        fields = Path(f"/proc/{self.process.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / TICKS
+
+    def close(self) -> None:
+        self._watching = False
+        self._watcher.join()
+        self.process.kill()
+        self.process.wait()
+
+
+def cores_used(viewer: Viewer, seconds: float) -> float:
+    """The viewer's CPU time over ``seconds`` of wall time, in cores."""
+    before, started = viewer.cpu_seconds(), time.perf_counter()
+    time.sleep(seconds)
+    return (viewer.cpu_seconds() - before) / (time.perf_counter() - started)
+
+
+def drag_figures(viewer: Viewer) -> dict:
+    """Drag the first target in circles; frame times while dragging."""
+    record = viewer.wait(lambda r: r.get("targets") and r["targets"][0]["converged"])
+    window = subprocess.run(
+        ["xdotool", "search", "--name", "Kinematics viewer"],
+        env={**os.environ, "DISPLAY": viewer.display},
+        capture_output=True,
+        text=True,
+    ).stdout.split()[0]
+    x, y = (round(v) for v in record["targets"][0]["target_screen"])
+    viewer.xdotool("mousemove", "--window", window, str(x), str(y))
+    time.sleep(0.5)
+    viewer.xdotool("mousedown", "1")
+    time.sleep(0.3)
+    steps = []
+    count = int(DRAG_SECONDS / 0.016)
+    for step in range(count):
+        angle = 2 * 3.14159 * step / 120
+        steps += ["mousemove", "--window", window]
+        steps += [
+            str(round(x + 60 * (1 - __import__("math").cos(angle)))),
+            str(round(y + 60 * __import__("math").sin(angle))),
+            "sleep",
+            "0.016",
+        ]
+    begun = time.perf_counter()
+    viewer.xdotool(*steps)
+    ended = time.perf_counter()
+    viewer.xdotool("mouseup", "1")
+    times = [t for t in viewer.arrivals if begun + 0.5 <= t <= ended]
+    gaps = [1e3 * (b - a) for a, b in zip(times, times[1:], strict=False)]
+    own = [r["last_ms"] for r in viewer.records() if r.get("dragging") and r.get("last_ms", 0) > 0]
+    return {
+        "median_ms": statistics.median(gaps) if gaps else float("nan"),
+        "worst_ms": max(gaps) if gaps else float("nan"),
+        "fps": 1e3 / statistics.median(gaps) if gaps else 0.0,
+        "own_median_ms": statistics.median(own[5:]) if len(own) > 10 else None,
+        "own_worst_ms": max(own[5:]) if len(own) > 10 else None,
+    }
+
+
+def measure(display: str, source: Path, folder: Path) -> dict:
+    """Every figure for the viewer whose code is in ``source``."""
+    assets = ROOT / "assets"
+    figures = {}
+    rest = [str(assets / "skeleton.asf"), str(assets / "rest.amc")]
+    viewer = Viewer(display, source, folder, "--chain", "lhumerus:lhand", "--paused", *rest)
+    try:
+        figures["drag"] = drag_figures(viewer)
+        time.sleep(1.0)
+        figures["idle_cores"] = cores_used(viewer, IDLE_SECONDS)
+    finally:
+        viewer.close()
+    walk = [str(assets / "skeleton.asf"), str(assets / "walk.amc")]
+    viewer = Viewer(display, source, folder, *walk)
+    try:
+        viewer.wait(lambda r: r.get("rendered", 0) > 20)
+        count = len(viewer.arrivals)
+        started = time.perf_counter()
+        figures["playing_cores"] = cores_used(viewer, 5.0)
+        figures["playing_fps"] = (len(viewer.arrivals) - count) / (time.perf_counter() - started)
+    finally:
+        viewer.close()
+    return figures
+
+
+def baseline_source(folder: Path) -> Path:
+    """The code of commit BASELINE, extracted into ``folder``."""
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", BASELINE], capture_output=True, check=True
+    ).stdout
+    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
+        tar.extractall(folder, filter="data")
+    return folder
+
+
+def main() -> None:
+    if not (shutil.which("Xvfb") and shutil.which("xdotool")):
+        sys.exit("needs Xvfb and xdotool")
+    number = random.choice([n for n in range(120, 600) if not Path(f"/tmp/.X{n}-lock").exists()])
+    server = subprocess.Popen(
+        ["Xvfb", f":{number}", "-screen", "0", "1600x1000x24", "-nolisten", "tcp"],
+        stderr=subprocess.DEVNULL,
+    )
+    time.sleep(1.0)
+    try:
+        with tempfile.TemporaryDirectory() as temporary:
+            folder = Path(temporary)
+            old = baseline_source(folder / "baseline")
+            runs = {"this checkout": ROOT, f"baseline {BASELINE}": old}
+            results = {}
+            for name, source in runs.items():
+                (folder / name).mkdir()
+                results[name] = measure(f":{number}", source, folder / name)
+    finally:
+        server.terminate()
+    print(
+        f"viewer in a real window on Xvfb, {SIZE[0]}x{SIZE[1]}, IK panel open; load "
+        f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cpus"
+    )
+    names = list(results)
+    print(f"{'figure':<58}" + "".join(f"{n:>20}" for n in names))
+    rows = [
+        ("dragging: median frame time, ms (trace lines)", lambda r: r["drag"]["median_ms"]),
+        ("dragging: worst frame time, ms (trace lines)", lambda r: r["drag"]["worst_ms"]),
+        ("dragging: median frame rate, fps", lambda r: r["drag"]["fps"]),
+        ("dragging: median / worst last_ms from the trace", lambda r: r["drag"]["own_median_ms"]),
+        ("", lambda r: r["drag"]["own_worst_ms"]),
+        ("paused, untouched: CPU used, cores", lambda r: r["idle_cores"]),
+        ("playing the walk: CPU used, cores", lambda r: r["playing_cores"]),
+        ("playing the walk: frame rate, fps", lambda r: r["playing_fps"]),
+    ]
+    for label, value in rows:
+        cells = []
+        for name in names:
+            figure = value(results[name])
+            cells.append(f"{'-' if figure is None else f'{figure:.3f}':>20}")
+        print(f"{label:<58}" + "".join(cells))
+
+
+if __name__ == "__main__":
+    main()
