@@ -37,7 +37,10 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
-SAMPLE_DATA = Path(os.environ.get("KINEMATICS_SAMPLE_DATA", REPO.parent / "shared" / "mocap"))
+sys.path.insert(0, str(REPO))
+
+from timing import SAMPLE_DATA  # noqa: E402
+
 SIZE = (1280, 720)
 FRAMES = 100
 RUNS = 5

@@ -184,6 +184,24 @@ def baseline_source(folder: Path) -> Path:
     return folder
 
 
+def offscreen_ms() -> float:
+    """This checkout's scene alone at SIZE offscreen (as ``bench_render.py`` measures it), ms."""
+    from bench_render import frame_times
+
+    from viewer.frame import frame_camera
+    from viewer.headless import OffscreenView, create_offscreen_context
+    from viewer.scene import load_files
+    from viewer.state import ViewerState
+
+    view = OffscreenView(SIZE, create_offscreen_context(), 0)
+    state = ViewerState()
+    state.open(
+        load_files([ROOT / "assets" / "skeleton.asf", ROOT / "assets" / "walk.amc"], None), ""
+    )
+    frame_camera(state)
+    return sum(frame_times(view, state))
+
+
 def main() -> None:
     if not (shutil.which("Xvfb") and shutil.which("xdotool")):
         sys.exit("needs Xvfb and xdotool")
@@ -209,6 +227,11 @@ def main() -> None:
         f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cpus"
     )
     names = list(results)
+    scene = offscreen_ms()
+    print(
+        f"offscreen scene alone (bench_render.py's measure), this checkout: {scene:.2f} ms"
+        f" = {1000 / scene:.0f} fps (the baseline's, as measured for issue 10: 17.5 ms)"
+    )
     print(f"{'figure':<58}" + "".join(f"{n:>20}" for n in names))
     rows = [
         ("dragging: median frame time, ms (trace lines)", lambda r: r["drag"]["median_ms"]),
