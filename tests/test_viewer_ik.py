@@ -13,9 +13,10 @@ from kinematics.reference import character_frame, from_character, to_character
 from viewer.app import build_parser, main
 from viewer.camera import OrbitCamera
 from viewer.frame import bone_colors, markers, update_ik
-from viewer.ik_session import PRESETS, IKSession, default_save_name
-from viewer.motion_edit import bake_selected, save_motion, save_selected
+from viewer.ik_session import IKSession
+from viewer.motion_edit import bake_selected, default_save_name, save_motion, save_selected
 from viewer.picking import cursor_ray, drag_point, pick_sphere, ray_plane
+from viewer.presets import presets
 from viewer.scene import load_files
 from viewer.state import ViewerState
 from viewer.trace import frame_record
@@ -86,9 +87,11 @@ def test_presets_are_chains_of_the_default_skeleton(assets):
     skeleton = read_asf(assets / "skeleton.asf")
     session = IKSession()
     posture = read_amc(assets / "rest.amc", skeleton).posture(0)
-    for text in PRESETS.values():
+    chains = presets(skeleton)
+    assert len(chains) == 7
+    for text in chains.values():
         session.add(skeleton, text, posture)
-    assert [t.name for t in session.targets] == [text.split("@")[0] for text in PRESETS.values()]
+    assert [t.name for t in session.targets] == [text.split("@")[0] for text in chains.values()]
     colors = {tuple(t.color) for t in session.targets}
     assert len(colors) == len(session.targets), "every target has its own colour"
 

@@ -18,6 +18,7 @@ from kinematics.cli_options import (
     target_arguments,
 )
 
+from .figure import UP_AXES
 from .paths import default_files
 from .scene import load_files
 from .state import ViewerState
@@ -62,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = ArgumentParser(
         prog="kinematics-viewer",
         description=(
-            "Play Acclaim ASF/AMC motion capture with forward kinematics and bend chains "
+            "Play Acclaim ASF/AMC and BVH motion capture with forward kinematics and bend chains "
             "with inverse kinematics by dragging their targets."
         ),
     )
@@ -70,7 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
         "files",
         nargs="*",
         type=Path,
-        help="a skeleton (.asf) and motions (.amc); default: the bundled skeleton and walk",
+        help="a skeleton (.asf) and motions (.amc), or BVH files (.bvh) of one skeleton; "
+        "default: the bundled skeleton and walk",
     )
     add_version(parser)
     parser.add_argument("--headless", action="store_true", help="render offscreen and exit")
@@ -91,6 +93,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=parse_samples,
         help=f"MSAA samples per pixel: {', '.join(map(str, MSAA_SAMPLES))} "
         "(default: 4 on a GPU, 0 on a software renderer)",
+    )
+    parser.add_argument(
+        "--up",
+        choices=UP_AXES,
+        default=UP_AXES[0],
+        help="the files' vertical axis, shown upright (default y; z for Z-up exports)",
     )
     parser.add_argument("--trace", type=Path, help="write one JSON line per rendered frame")
     ik = parser.add_argument_group("inverse kinematics")
@@ -124,8 +132,8 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
             target.position = np.array(args.target[index], dtype=float)
 
 
-def initial_state(files: list[Path], frame: int | None = None) -> ViewerState:
-    """A state with ``files`` (or the defaults) opened and frame ``frame`` shown.
+def initial_state(files: list[Path], frame: int | None = None, up: str = "y") -> ViewerState:
+    """A state with ``files`` (or the defaults) opened, ``up`` upright, frame ``frame`` shown.
 
     Raises
     ------
@@ -135,7 +143,7 @@ def initial_state(files: list[Path], frame: int | None = None) -> ViewerState:
     state = ViewerState()
     paths = files or default_files()
     if paths:
-        state.open(load_files(paths, None), "opened " + ", ".join(p.name for p in paths))
+        state.open(load_files(paths, None, up), "opened " + ", ".join(p.name for p in paths))
         state.select(0)
         if not files:  # the bundled examples: saves go to the current folder, not among them
             for loaded in state.scene.motions:
@@ -184,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"kinematics-viewer: error: {error}", file=sys.stderr)
         return 2
     try:
-        state = initial_state(args.files, args.frame)
+        state = initial_state(args.files, args.frame, args.up)
         add_chains(state, args)
     except (OSError, ValueError) as error:  # FormatError is a ValueError
         print(f"kinematics-viewer: {error}", file=sys.stderr)

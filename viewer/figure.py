@@ -1,8 +1,11 @@
-"""How a skeleton is drawn: display units, bone thickness and colours.
+"""How a skeleton is drawn: display units, the up axis, bone thickness and colours.
 
 The renderer works in metres with y up. Acclaim files give lengths in file
 units, where ``:units length L`` means one file unit is ``1 / L`` inches (CMU
-captures use ``L = 0.45``).
+captures use ``L = 0.45``). BVH files say nothing of their unit (Mixamo and
+LAFAN1 use centimetres, others metres or inches): a BVH skeleton is shown
+:data:`HUMAN_HEIGHT` tall. Files with z up (Blender, some exports) are turned
+for display only (:func:`up_rotation`); the data keeps its axes.
 """
 
 from __future__ import annotations
@@ -10,6 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 METRES_PER_INCH = 0.0254
+HUMAN_HEIGHT = 1.7  # metres: how tall a BVH skeleton is shown, whatever its unit
+UP_AXES = ("y", "z")
+"""The vertical axis of the files, as ``--up`` and the View panel choose it."""
 BONE_RADIUS_PER_LENGTH = 0.1
 MIN_BONE_RADIUS = 0.011
 MAX_BONE_RADIUS = 0.026
@@ -34,6 +40,46 @@ def display_scale(length_unit: float) -> float:
         Metres per file unit.
     """
     return METRES_PER_INCH / (length_unit if length_unit > 0 else 1.0)
+
+
+def height_scale(points: np.ndarray) -> float:
+    """Metres per file unit that show ``points`` :data:`HUMAN_HEIGHT` tall.
+
+    Parameters
+    ----------
+    points : ndarray, shape (N, 3)
+        The joints of a skeleton at rest, file units.
+
+    Returns
+    -------
+    scale : float
+        Metres per file unit; the largest side of the points' bounding box
+        (the height, or the arm span of a T-pose, whichever axis is up) is
+        shown :data:`HUMAN_HEIGHT` long. 1 for points without extent.
+    """
+    extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    return HUMAN_HEIGHT / extent if extent > 0.0 and np.isfinite(extent) else 1.0
+
+
+def up_rotation(up: str) -> np.ndarray:
+    """The display rotation of files whose vertical axis is ``up``.
+
+    Parameters
+    ----------
+    up : {"y", "z"}
+
+    Returns
+    -------
+    rotation : ndarray, shape (3, 3)
+        ``display = rotation @ file``: the identity for y up; for z up a
+        quarter turn about x taking z to y (and y to -z), so a right-handed
+        file stays right-handed.
+    """
+    if up == "y":
+        return np.eye(3)
+    if up == "z":
+        return np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    raise ValueError(f"the up axis is one of {', '.join(UP_AXES)}; got {up!r}")
 
 
 def bone_radii(length: np.ndarray, scale: float) -> np.ndarray:

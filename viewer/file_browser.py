@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 FILTERS = {
-    "Skeletons and motions (.asf, .amc)": (".asf", ".amc"),
+    "Motion capture (.asf, .amc, .bvh)": (".asf", ".amc", ".bvh"),
     "All files": (),
 }
 """The file-type choices, by label: the extensions shown (none: every file)."""

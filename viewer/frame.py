@@ -74,7 +74,7 @@ def markers(
     if points is None or not ik.active():
         return np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
     centres, radii, colors = [], [], []
-    places = target_points(ik.targets, state.scene.scale)
+    places = target_points(ik.targets, state.scene)
     for index, (target, place) in enumerate(zip(ik.targets, places, strict=True)):
         lit = index in (controls.hovered, controls.dragging)
         centres += [place, points.end[target.chain.effector_index]]

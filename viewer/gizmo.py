@@ -46,9 +46,9 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
     if state.scene is None or not ik.active() or not controls.show_gizmo or min(size) <= 0:
         return False
     target = ik.targets[min(controls.selected_target, len(ik.targets) - 1)]
-    scale = state.scene.scale
+    scene = state.scene
     model = np.eye(4)
-    model[:3, 3] = target.position * scale
+    model[:3, 3] = scene.to_display(target.position)
     matrix = column_major(model)
     camera = state.camera
     gizmo.set_drawlist(imgui.get_background_draw_list())
@@ -63,5 +63,5 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
         matrix,
     )
     if moved:
-        target.position = np.array(matrix.values[12:15], dtype=float) / scale
+        target.position = scene.from_display(np.array(matrix.values[12:15], dtype=float))
     return enabled and (gizmo.is_using() or gizmo.is_over())

@@ -24,14 +24,14 @@ class IKControls:
     show_gizmo : bool
         Show the translate gizmo on the selected target.
     preset : int
-        Index into :data:`viewer.ik_session.PRESETS` shown in the panel's combo.
+        Index into the skeleton's presets (:func:`viewer.presets.presets`) shown in the combo.
     custom : list of int
         Base and effector bone indices shown in the panel's custom combos
         (``None`` until the panel picks its default pair for the skeleton).
     bake_range : list of int
         First and last frame to bake, the file's frame numbers, inclusive.
     save_path : str
-        Where "Save as AMC" writes; empty for the default name.
+        Where "Save" writes (AMC or BVH by the extension); empty for the default name.
     """
 
     selected_target: int = 0

@@ -13,10 +13,11 @@ from dataclasses import replace
 import numpy as np
 from imgui_bundle import imgui, implot
 
+from kinematics import Chain
 from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.reference import REFERENCES
 
-from .ik_session import PRESETS, IKTarget
+from .ik_session import IKTarget
 from .motion_edit import save_path
 from .panels import (
     ERROR_COLOR,
@@ -26,6 +27,7 @@ from .panels import (
     label_room,
     show_message,
 )
+from .presets import presets
 from .requests import Requests
 from .state import ViewerState
 
@@ -66,13 +68,17 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
     if not imgui.collapsing_header("Chains and targets", imgui.TreeNodeFlags_.default_open):
         return
     ik, controls, skeleton = state.ik, state.ik_controls, state.scene.skeleton
-    names = list(PRESETS)
-    labels = [f"{name}  ({PRESETS[name].partition('@')[0]})" for name in names]
-    imgui.set_next_item_width(-button_width("Add") - imgui.get_style().item_spacing.x)
-    controls.preset = imgui.combo("##preset", controls.preset, labels)[1]
-    imgui.same_line()
-    if requests.widget("add_preset", imgui.button("Add##preset")):
-        add_chain(state, PRESETS[names[controls.preset]])
+    chains = presets(skeleton)
+    names = list(chains)
+    if names:
+        labels = [f"{name}  ({chains[name].partition('@')[0]})" for name in names]
+        controls.preset = min(controls.preset, len(names) - 1)
+        imgui.set_next_item_width(-button_width("Add") - imgui.get_style().item_spacing.x)
+        chosen = imgui.combo("##preset", controls.preset, labels)
+        controls.preset = requests.widget("preset", chosen)[1]
+        imgui.same_line()
+        if requests.widget("add_preset", imgui.button("Add##preset")):
+            add_chain(state, chains[names[controls.preset]])
     custom_chain_row(state, requests)
     show_message(state, "chains")
     if not ik.targets:
@@ -118,32 +124,36 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
 
 
 def chain_bases(skeleton) -> list[int]:
-    """Bones that can start a chain: those with bones below them."""
-    return [bone for bone in range(skeleton.num_bones) if skeleton.children(bone)]
+    """Bones that can start a chain: those with bones below them (BVH helpers left out)."""
+    return [b for b in skeleton.visible_bones if descendants(skeleton, b)]
 
 
 def descendants(skeleton, bone: int) -> list[int]:
-    """The bones below ``bone``, depth first (each bone before the bones below it)."""
+    """The bones below ``bone``, depth first (each before the bones below it), helpers left out."""
     found, stack = [], list(reversed(skeleton.children(bone)))
     while stack:
         below = stack.pop()
-        found.append(below)
+        if not skeleton.helper[below]:
+            found.append(below)
         stack.extend(reversed(skeleton.children(below)))
     return found
 
 
 def limb_end(skeleton, bone: int) -> int:
-    """The bone reached from ``bone`` by following first children down to the end."""
+    """The bone reached from ``bone`` by following first children down (the last not a helper)."""
+    end = bone
     while skeleton.children(bone):
         bone = skeleton.children(bone)[0]
-    return bone
+        end = end if skeleton.helper[bone] else bone
+    return end
 
 
 def default_custom_chain(skeleton) -> list[int]:
-    """The custom pair shown first: the left upper arm to its hand when the bones exist."""
-    names = skeleton.bone_names
-    if "lhumerus" in names and "lhand" in names:
-        return [names.index("lhumerus"), names.index("lhand")]
+    """The custom pair shown first: the preset arm from the shoulder when there is one."""
+    arm = presets(skeleton).get("left arm from shoulder")
+    if arm is not None:
+        chain = Chain.parse(skeleton, arm.partition("@")[0])
+        return [skeleton.bone_index(chain.base), chain.effector_index]
     bases = chain_bases(skeleton)
     base = bases[min(1, len(bases) - 1)]
     return [base, limb_end(skeleton, base)]
@@ -284,7 +294,7 @@ def convergence_plot(state: ViewerState) -> None:
 
 
 def bake_section(state: ViewerState, requests: Requests) -> None:
-    """Frame range, bake, save path and "Save as AMC"."""
+    """Frame range, bake, save path and "Save" (AMC or BVH by the path's extension)."""
     if not imgui.collapsing_header("Bake and save", imgui.TreeNodeFlags_.default_open):
         return
     controls, loaded = state.ik_controls, state.motion()
@@ -310,7 +320,9 @@ def bake_section(state: ViewerState, requests: Requests) -> None:
     hint = str(save_path(state, loaded))
     typed = imgui.input_text_with_hint("##save_path", hint, controls.save_path)
     controls.save_path = requests.widget("save_path", typed)[1]
-    requests.save_motion = requests.widget("save", imgui.button("Save as AMC"))
+    requests.save_motion = requests.widget("save", imgui.button("Save"))
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("AMC or BVH, by the file name's extension (.amc, .bvh)")
     if loaded.modified:
         imgui.same_line()
         imgui.text_colored(ERROR_COLOR, "unsaved changes")

@@ -4,7 +4,7 @@ Plain data and numpy, no GL and no ImGui; what the mouse and the panel do
 with the targets (selection, hover, drag, widget fields) lives in
 :mod:`viewer.ik_controls`. Targets live in file length units
 (the skeleton's), like :func:`kinematics.solve_ik` wants them; the viewer
-multiplies by the scene's display scale to draw and pick them.
+maps them to display space to draw and pick them (:meth:`viewer.scene.Scene.to_display`).
 
 Each rendered frame solves once, starting from the previous solution (see
 :meth:`IKSession.solve`), so a drag stays smooth whatever the target: a
@@ -39,16 +39,6 @@ from kinematics.reference import (
     to_character,
 )
 
-PRESETS = {
-    "left arm": "lclavicle:lhand@character",
-    "left arm from shoulder": "lhumerus:lhand@character",
-    "right arm": "rclavicle:rhand@character",
-    "right arm from shoulder": "rhumerus:rhand@character",
-    "left leg": "lfemur:lfoot@world",
-    "right leg": "rfemur:rfoot@world",
-    "spine to right fingers": "lowerback:rfingers@character",
-}
-"""Chains by name, as ``BASE:EFFECTOR@REFERENCE``: feet pinned in the world, hands with the body."""
 FRAME_BUDGET = 0.004
 """Seconds of IK solving a frame may take; a longer solve goes on in the next frames."""
 FIRST_PART = 16
@@ -433,9 +423,3 @@ def chain_angles(target: IKTarget, posture: Posture) -> list[float]:
     """The values of the target's chain dofs in ``posture`` (its unit), in column order."""
     chain = target.chain
     return posture.angles[chain.dof_bone, chain.dof_axis].tolist()
-
-
-def default_save_name(motion_name: str) -> str:
-    """``walk.amc`` -> ``walk-ik.amc``: the default file for a baked motion."""
-    stem = motion_name[:-4] if motion_name.lower().endswith(".amc") else motion_name
-    return f"{stem}-ik.amc"

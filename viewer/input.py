@@ -31,7 +31,7 @@ MOUSE_ACTIONS = (
     ("Left-drag a target sphere", "move the target in the plane facing the camera"),
     ("Drag a gizmo arrow or square", "move the selected target along an axis or plane"),
     ("Click a panel's title", "open or close the panel"),
-    ("Drop files on the window", "open skeletons (.asf) and motions (.amc)"),
+    ("Drop files on the window", "open skeletons (.asf), motions (.amc) or BVH files (.bvh)"),
 )
 """Every mouse action, as the "Keys and mouse" window lists them."""
 
@@ -120,7 +120,7 @@ def hover_target(state: ViewerState, size: tuple[float, float]) -> None:
         return
     io = imgui.get_io()
     origin, direction = cursor_ray(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size)
-    places = target_points(ik.targets, state.scene.scale)
+    places = target_points(ik.targets, state.scene)
     controls.hovered = pick_sphere(origin, direction, places, PICK_RADIUS)
 
 
@@ -151,11 +151,11 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
         if not usable or not imgui.is_mouse_down(imgui.MouseButton_.left):
             controls.dragging = None
             return True
-        scale = state.scene.scale
-        through = ik.targets[dragged].position * scale
+        scene = state.scene
+        through = scene.to_display(ik.targets[dragged].position)
         point = drag_point(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size, through)
         if point is not None:
-            ik.targets[dragged].position = point / scale
+            ik.targets[dragged].position = scene.from_display(point)
         return True
     if controls.hovered is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
         controls.dragging = controls.selected_target = controls.hovered

@@ -1,12 +1,17 @@
-"""Baking IK into the selected motion and saving motions as AMC."""
+"""Baking IK into the selected motion and saving motions as AMC or BVH.
+
+The format is the save path's extension: ``.amc`` (from a BVH skeleton also
+the ``.asf`` beside it, as ``kinematics convert`` writes it) or ``.bvh``.
+By default a motion is saved in its own format next to its file,
+``walk.amc`` as ``walk-ik.amc`` and ``run.bvh`` as ``run-ik.bvh``.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from kinematics import write_amc
+from kinematics.cli_convert import MOTION_FORMATS, write_motion
 
-from .ik_session import default_save_name
 from .scene import LoadedMotion
 from .state import ViewerState
 
@@ -33,6 +38,16 @@ def bake_selected(state: ViewerState) -> None:
     )
 
 
+def default_save_name(motion_name: str) -> str:
+    """``walk.amc`` -> ``walk-ik.amc``, ``run.bvh`` -> ``run-ik.bvh``: the file for a baked motion.
+
+    A name without either extension gets ``-ik.amc``.
+    """
+    path = Path(motion_name)
+    suffix = path.suffix if path.suffix.lower() in MOTION_FORMATS else ""
+    return f"{motion_name[: len(motion_name) - len(suffix)]}-ik{suffix or '.amc'}"
+
+
 def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
     """Where ``loaded`` is saved: the panel's path for the selected motion, else the default."""
     typed = state.ik_controls.save_path.strip()
@@ -43,25 +58,38 @@ def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
 
 
 def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
-    """Save ``loaded`` as AMC (atomically) to :func:`save_path`; report on the status line.
+    """Save ``loaded`` (atomically) to :func:`save_path`, AMC or BVH by its extension.
+
+    The message next to the save button names the files written, or why
+    nothing was (an extension that is neither, a folder that cannot be
+    written, a skeleton that BVH cannot hold).
 
     Returns
     -------
     saved : bool
     """
     path = save_path(state, loaded)
+    if path.suffix.lower() not in MOTION_FORMATS:
+        state.report(
+            f"cannot save {path}: the motion is saved as AMC (.amc) or BVH (.bvh); "
+            "end the file name with one of them",
+            error=True,
+            place="bake",
+        )
+        return False
+    scene = state.scene
     try:
-        write_amc(path, loaded.motion, state.scene.skeleton)
-    except OSError as error:
+        asf = write_motion(path, scene.skeleton, loaded.motion, asf_beside=scene.source == "bvh")
+    except (OSError, ValueError) as error:
         state.report(f"could not save {path}: {error}", error=True, place="bake")
         return False
     loaded.modified = False
-    state.report(f"saved {path}", place="bake")
+    state.report(f"saved {path}" + (f" and its skeleton {asf}" if asf else ""), place="bake")
     return True
 
 
 def save_selected(state: ViewerState) -> bool:
-    """ "Save as AMC": save the selected motion if IK was baked into it, else say to bake first.
+    """ "Save": save the selected motion if IK was baked into it, else say to bake first.
 
     Returns
     -------

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from .figure import UP_AXES
 from .layout import covered, dock
 from .requests import Requests
 from .state import MAX_SPEED, MIN_SPEED, ViewerState
@@ -108,14 +109,17 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
     """Skeleton name, the motion list, the open button and the status line."""
     if not imgui.collapsing_header("Files", imgui.TreeNodeFlags_.default_open):
         return
-    if requests.widget("open_files", imgui.button("Open ASF / AMC...")):
+    if requests.widget("open_files", imgui.button("Open ASF / AMC / BVH...")):
         requests.open_dialog = True
-    imgui.same_line()
+    flow("or drop them here")
     imgui.text_colored(MUTED_COLOR, "or drop them here")
     scene = state.scene
-    imgui.text(
-        f"Skeleton: {scene.name} ({scene.skeleton.num_bones} bones)" if scene else "Skeleton: none"
-    )
+    if scene is None:
+        imgui.text("Skeleton: none")
+    else:
+        count = len(scene.skeleton.visible_bones)
+        kind = "joints" if scene.source == "bvh" else "bones"
+        imgui.text(f"Skeleton: {scene.name} ({count} {kind})")
     rows = min(len(scene.motions), VISIBLE_MOTIONS) if scene else 0
     height = (
         rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2
@@ -163,9 +167,20 @@ def playback_panel(state: ViewerState, requests: Requests) -> None:
 
 
 def view_panel(state: ViewerState, requests: Requests) -> None:
-    """Display toggles and camera buttons."""
+    """Display toggles, the files' up axis and camera buttons."""
     if not imgui.collapsing_header("View", imgui.TreeNodeFlags_.default_open):
         return
+    if state.scene is not None:
+        imgui.text("Up axis:")
+        for axis in UP_AXES:
+            imgui.same_line()
+            chosen = requests.widget(
+                f"up_{axis}", imgui.radio_button(f"{axis.upper()} up", state.scene.up == axis)
+            )
+            if chosen and state.scene.up != axis:
+                requests.up = axis
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("The files' vertical axis (Z for Blender and other Z-up exports)")
     display = state.display
     display.joints = imgui.checkbox("Joints", display.joints)[1]
     imgui.same_line()

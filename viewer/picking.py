@@ -15,19 +15,19 @@ PICK_RADIUS = 0.06
 """Metres: a little more than a target sphere's radius, so it is easy to grab."""
 
 
-def target_points(targets, scale: float) -> np.ndarray:
+def target_points(targets, scene) -> np.ndarray:
     """Display positions of IK targets, shape (T, 3), metres.
 
     Parameters
     ----------
     targets : sequence of viewer.ik_session.IKTarget
         Their positions are in file length units.
-    scale : float
-        Metres per file length unit.
+    scene : viewer.scene.Scene
+        Maps file points to display space (:meth:`~viewer.scene.Scene.to_display`).
     """
     if not targets:
         return np.zeros((0, 3))
-    return np.array([target.position for target in targets]) * scale
+    return scene.to_display(np.array([target.position for target in targets]))
 
 
 def cursor_ray(

@@ -31,7 +31,9 @@ class Requests:
     bake : bool
         Bake the IK targets into the bake range of the selected motion.
     save_motion : bool
-        Save the selected motion as AMC.
+        Save the selected motion (AMC or BVH by the save path's extension).
+    up : {"y", "z"} or None
+        Show the files with this vertical axis (and frame the character).
     open_paths : list of Path
         Files picked in the in-window browser, to open.
     answer : {"save", "discard", "cancel"} or None
@@ -50,6 +52,7 @@ class Requests:
     covered_right: float = 0.0
     bake: bool = False
     save_motion: bool = False
+    up: str | None = None
     open_paths: list = field(default_factory=list)
     answer: str | None = None
     widgets: dict[str, list[float]] = field(default_factory=dict)

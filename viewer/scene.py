@@ -2,6 +2,15 @@
 
 A :class:`Scene` is replaced, never edited, when files are opened, so a file
 that fails to load leaves the previous scene untouched.
+
+Files: an ASF starts a scene with its skeleton, AMC files are read against
+it. A BVH file holds its own skeleton: it starts a scene with it, unless
+the scene shown comes from a BVH with the same skeleton (joint names,
+hierarchy, channels and offsets), which it then joins as another motion.
+
+Display space is metres with y up: file points are turned by the scene's
+up axis (:func:`viewer.figure.up_rotation`) and scaled to metres
+(:meth:`Scene.to_display`); IK targets stay in file units.
 """
 
 from __future__ import annotations
@@ -20,12 +29,15 @@ from kinematics import (
     forward_kinematics,
     read_amc,
     read_asf,
+    read_bvh,
 )
 
 from . import figure
 
 SKELETON_SUFFIX = ".asf"
 MOTION_SUFFIX = ".amc"
+BVH_SUFFIX = ".bvh"
+SUFFIXES = (SKELETON_SUFFIX, MOTION_SUFFIX, BVH_SUFFIX)
 
 
 class BonePoints(NamedTuple):
@@ -34,7 +46,7 @@ class BonePoints(NamedTuple):
     Attributes
     ----------
     start, end : ndarray, shape (B, 3)
-        Bone start and end points, metres, y up.
+        Bone start and end points, display space (metres, y up).
     """
 
     start: np.ndarray
@@ -51,7 +63,7 @@ class LoadedMotion:
         Shown in the motion list (the file name).
     motion : Motion
     floor_height : float
-        Floor y in metres: under the lowest joint of the first frame.
+        Floor y in metres: under the lowest joint of all its frames.
     modified : bool
         IK was baked into ``motion`` and it was not saved since.
     path : Path or None
@@ -73,10 +85,15 @@ class Scene:
     ----------
     skeleton : Skeleton
     name : str
-        The skeleton file's name.
+        The skeleton file's name (the BVH file's for a BVH skeleton).
     motions : list of LoadedMotion
     scale : float
         Metres per file length unit.
+    up : {"y", "z"}
+        The files' vertical axis, turned to the display's y.
+    source : {"asf", "bvh"}
+        The format the skeleton was read from (a BVH skeleton saved as AMC
+        needs its ASF written beside it).
     bone_radius : ndarray, shape (B,)
         Display radius of each bone, metres.
     joint_radius : ndarray, shape (B,)
@@ -92,20 +109,49 @@ class Scene:
     bone_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
     joint_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rest_floor_height: float = 0.0
+    up: str = "y"
+    source: str = "asf"
 
     @classmethod
-    def from_skeleton(cls, skeleton: Skeleton, name: str) -> Scene:
-        """A scene with no motions, display sizes derived from the skeleton."""
-        scale = figure.display_scale(skeleton.length_unit)
+    def from_skeleton(
+        cls, skeleton: Skeleton, name: str, up: str = "y", source: str = "asf"
+    ) -> Scene:
+        """A scene with no motions, display sizes derived from the skeleton.
+
+        An ASF skeleton is shown at its ``:units length`` (inches), a BVH
+        skeleton :data:`viewer.figure.HUMAN_HEIGHT` tall.
+        """
+        if source == "bvh":
+            rest = forward_kinematics(skeleton, Posture.rest(skeleton))
+            scale = figure.height_scale(np.concatenate([rest.start, rest.end]))
+        else:
+            scale = figure.display_scale(skeleton.length_unit)
         bone_radius = figure.bone_radii(skeleton.length, scale)
-        scene = cls(
-            skeleton, name, [], scale, bone_radius, figure.joint_radii(bone_radius, skeleton.parent)
-        )
-        scene.rest_floor_height = scene.floor_under(Posture.rest(skeleton))
-        return scene
+        joint_radius = figure.joint_radii(bone_radius, skeleton.parent)
+        scene = cls(skeleton, name, [], scale, bone_radius, joint_radius, up=up, source=source)
+        return scene.with_up(up)
+
+    def to_display(self, points: np.ndarray) -> np.ndarray:
+        """File points in display space.
+
+        Parameters
+        ----------
+        points : ndarray, shape (..., 3)
+            File length units, the file's axes.
+
+        Returns
+        -------
+        display : ndarray, shape (..., 3)
+            Metres, y up.
+        """
+        return np.asarray(points, dtype=np.float64) @ (figure.up_rotation(self.up).T * self.scale)
+
+    def from_display(self, points: np.ndarray) -> np.ndarray:
+        """Display points (metres, y up), shape (..., 3), back in file units and axes."""
+        return np.asarray(points, dtype=np.float64) @ figure.up_rotation(self.up) / self.scale
 
     def display_points(self, posture: Posture) -> BonePoints:
-        """Forward kinematics of one posture in display units (metres).
+        """Forward kinematics of one posture in display space (metres, y up).
 
         Parameters
         ----------
@@ -113,32 +159,71 @@ class Scene:
             Dof values for this scene's skeleton.
         """
         pose = forward_kinematics(self.skeleton, posture)
-        return BonePoints(pose.start * self.scale, pose.end * self.scale)
+        return BonePoints(self.to_display(pose.start), self.to_display(pose.end))
 
-    def floor_under(self, posture: Posture) -> float:
-        """Floor y in metres touching the lowest joint sphere of ``posture``."""
-        end = self.display_points(posture).end
-        return float((end[:, 1] - self.joint_radius).min())
+    def floor_under(self, values: Posture | Motion) -> float:
+        """Floor y in metres touching the lowest joint sphere of a posture or of all frames."""
+        end = self.to_display(forward_kinematics(self.skeleton, values).end)
+        return float((end[..., 1] - self.joint_radius).min())
 
     def with_motion(self, name: str, motion: Motion, path: Path | None = None) -> Scene:
         """A new scene with ``motion`` (read from ``path``) appended to the motion list."""
-        loaded = LoadedMotion(name, motion, self.floor_under(motion.posture(0)), path=path)
+        loaded = LoadedMotion(name, motion, self.floor_under(motion), path=path)
         return replace(self, motions=[*self.motions, loaded])
 
+    def with_up(self, up: str) -> Scene:
+        """This scene shown with ``up`` ("y" or "z") as the vertical axis, floors put under it.
 
-def load_files(paths: list[str | Path], scene: Scene | None) -> Scene:
+        The motions are the same objects' copies (their changes and paths
+        kept); the skeleton is the same object, so IK targets stay.
+        """
+        figure.up_rotation(up)  # checks ``up``
+        scene = replace(self, up=up)
+        scene.rest_floor_height = scene.floor_under(Posture.rest(self.skeleton))
+        scene.motions = [
+            replace(loaded, floor_height=scene.floor_under(loaded.motion))
+            for loaded in self.motions
+        ]
+        return scene
+
+
+def same_skeleton(one: Skeleton, other: Skeleton) -> bool:
+    """Whether two skeletons have the same bones, hierarchy, dofs and rest geometry."""
+    if one.bone_names != other.bone_names or one.dofs != other.dofs:
+        return False
+    size = max(float(np.abs(one.length).max(initial=0.0)), 1.0)
+    arrays = (
+        (one.parent, other.parent),
+        (one.helper, other.helper),
+        (one.direction * one.length[:, None], other.direction * other.length[:, None]),
+        (one.rest_translation, other.rest_translation),
+        (one.axis, other.axis),
+    )
+    return all(
+        a.shape == b.shape and np.allclose(a, b, rtol=0.0, atol=1e-9 * size) for a, b in arrays
+    )
+
+
+def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = None) -> Scene:
     """Open skeleton and motion files on top of the current scene.
 
     An ASF among ``paths`` starts a new scene with that skeleton (its old
     motions are dropped); AMC files are read against the resulting skeleton
-    and appended to its motions.
+    and appended to its motions. BVH files are opened on their own (not with
+    ASF or AMC files): each joins the current scene when that holds a BVH
+    skeleton the same as its own (:func:`same_skeleton`), and otherwise
+    starts a new scene with its skeleton; BVH files opened together must
+    share one skeleton.
 
     Parameters
     ----------
     paths : list of str or Path
-        ASF and AMC files, in any order.
+        ASF and AMC files in any order, or BVH files.
     scene : Scene or None
         What is loaded now; not modified.
+    up : {"y", "z"}, optional
+        The vertical axis of a new scene; by default that of ``scene`` (y
+        without one).
 
     Returns
     -------
@@ -148,8 +233,9 @@ def load_files(paths: list[str | Path], scene: Scene | None) -> Scene:
     Raises
     ------
     FormatError
-        A file is malformed, has an unknown suffix, or motions come without
-        any skeleton.
+        A file is malformed, has an unknown suffix, motions come without
+        any skeleton, BVH files come with ASF/AMC files or with different
+        skeletons.
     ValueError
         ``paths`` is empty.
     OSError
@@ -157,16 +243,44 @@ def load_files(paths: list[str | Path], scene: Scene | None) -> Scene:
     """
     paths = [Path(p) for p in paths]
     for path in paths:
-        if path.suffix.lower() not in (SKELETON_SUFFIX, MOTION_SUFFIX):
-            raise FormatError(path, None, "not an ASF skeleton or AMC motion file")
+        if path.suffix.lower() not in SUFFIXES:
+            raise FormatError(path, None, "not an ASF skeleton, AMC motion or BVH file")
+    up = up or (scene.up if scene is not None else "y")
+    bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
+    if bvh:
+        return load_bvh(bvh, scene, up, others=[p for p in paths if p not in bvh])
     skeletons = [p for p in paths if p.suffix.lower() == SKELETON_SUFFIX]
     for path in skeletons:
-        scene = Scene.from_skeleton(read_asf(path), path.name)
+        scene = Scene.from_skeleton(read_asf(path), path.name, up)
     for path in paths:
         if path.suffix.lower() == MOTION_SUFFIX:
             if scene is None:
                 raise FormatError(path, None, "open a skeleton (ASF) before its motions")
+            if scene.source == "bvh":
+                raise FormatError(path, None, "open its ASF first: the skeleton shown is a BVH's")
             scene = scene.with_motion(path.name, read_amc(path, scene.skeleton), path.resolve())
     if scene is None:
         raise ValueError("no skeleton or motion files given")
+    return scene
+
+
+def load_bvh(paths: list[Path], scene: Scene | None, up: str, others: list[Path]) -> Scene:
+    """The BVH part of :func:`load_files`: ``paths`` joining ``scene`` or replacing it."""
+    if others:
+        raise FormatError(
+            others[0], None, "open BVH files apart from ASF/AMC files (a BVH holds its skeleton)"
+        )
+    first = None
+    for path in paths:
+        skeleton, motion = read_bvh(path)
+        joins = scene is not None and scene.source == "bvh"
+        if not (joins and same_skeleton(scene.skeleton, skeleton)):
+            if first is not None:
+                raise FormatError(
+                    path, None, f"its skeleton is not that of {first.name}: open them one at a time"
+                )
+            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh")
+        first = first or path
+        motion = replace(motion, skeleton=scene.skeleton)
+        scene = scene.with_motion(path.name, motion, path.resolve())
     return scene

@@ -65,7 +65,7 @@ def frame_record(
     ik, controls = state.ik, state.ik_controls
     screen = np.zeros((len(ik.targets), 2))
     if size is not None and size[0] > 0 and size[1] > 0 and ik.targets:
-        screen = camera.project(target_points(ik.targets, state.scene.scale), size)
+        screen = camera.project(target_points(ik.targets, state.scene), size)
     posture = state.shown_posture()
     last = ik.last
     return {

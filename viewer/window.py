@@ -42,7 +42,12 @@ from .trace import TraceWriter, frame_record
 
 TITLE = "Kinematics viewer"
 GLSL_VERSION = "#version 330"
-FILE_FILTERS = ["Acclaim skeleton and motion", "*.asf *.amc *.ASF *.AMC", "All files", "*"]
+FILE_FILTERS = [
+    "Motion capture (ASF, AMC, BVH)",
+    "*.asf *.amc *.bvh *.ASF *.AMC *.BVH",
+    "All files",
+    "*",
+]
 LINUX_DIALOG_TOOLS = ("zenity", "kdialog", "matedialog", "qarma")
 MAX_CENTER_SHIFT = 0.5  # never push the character further right than this (NDC)
 INPUT_CALLBACKS = (
@@ -308,6 +313,10 @@ class ViewerWindow:
                 pfd.opt.multiselect,
             )
         self._dropped.extend(str(path) for path in requests.open_paths)
+        if requests.up is not None and self.state.scene is not None:
+            self.state.scene = self.state.scene.with_up(requests.up)
+            frame_camera(self.state)
+            self._followed_root = None
         if points is not None and requests.frame_camera:
             self.state.camera.frame(points.end)
         if points is not None and requests.reset_camera:
