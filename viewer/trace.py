@@ -52,7 +52,7 @@ def frame_record(
         ``motion`` (name or None), ``message`` (the latest), ``messages`` (by
         place, see :data:`viewer.state.PLACES`), ``camera`` (``target`` in
         metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
-        ``center_shift``),
+        ``center_shift``), ``up`` (the files' vertical axis, ``"y"`` or ``"z"``),
         ``dragging`` (bool), ``hovered``, ``selected`` and ``dragged``
         (target indices or None), ``ik`` (``enabled``, the solver parameters
         passed to the latest solve and the last iterating solve's ``errors``), ``targets``
@@ -91,6 +91,7 @@ def frame_record(
             "distance": round(float(camera.distance), 4),
             "center_shift": round(float(camera.center_shift), 6),
         },
+        "up": None if state.scene is None else state.scene.up,
         "dragging": controls.dragging is not None,
         "dragged": controls.dragging,
         "hovered": controls.hovered,
