@@ -115,9 +115,7 @@ def test_the_file_browser_shows_bvh_files(tmp_path):
 # -- display scale, floor and camera --------------------------------------------
 
 
-@pytest.mark.parametrize(
-    "unit", [0.01, 1.0, CMU_UNIT], ids=["centimetres", "metres", "cmu-units"]
-)
+@pytest.mark.parametrize("unit", [0.01, 1.0, CMU_UNIT], ids=["centimetres", "metres", "cmu-units"])
 def test_a_bvh_is_shown_human_sized_whatever_its_unit(tmp_path, unit):
     state = opened(write_humanoid(tmp_path, "x.bvh", unit=unit))
     scene = state.scene
