@@ -9,16 +9,19 @@ from pathlib import Path
 import numpy as np
 
 from kinematics.atomic import check_writable
+from kinematics.cli import frame_range
 from kinematics.cli_options import (
     ArgumentParser,
     add_solver_options,
     add_target_option,
     add_version,
+    parse_point,
     solver_options,
     target_arguments,
 )
 
 from .figure import UP_AXES
+from .overlay import Overlays
 from .paths import default_files
 from .scene import load_files
 from .state import ViewerState
@@ -101,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="the files' vertical axis, shown upright (default y; z for Z-up exports)",
     )
     parser.add_argument("--trace", type=Path, help="write one JSON line per rendered frame")
+    add_video_options(parser)
     ik = parser.add_argument_group("inverse kinematics")
     ik.add_argument(
         "--chain",
@@ -113,6 +117,106 @@ def build_parser() -> argparse.ArgumentParser:
     add_solver_options(ik)
     ik.add_argument("--paused", action="store_true", help="start with playback paused")
     return parser
+
+
+def add_video_options(parser: argparse.ArgumentParser) -> None:
+    """``--video`` and the options that go with it (``--headless`` export)."""
+    video = parser.add_argument_group("video export (with --headless)")
+    video.add_argument(
+        "--video",
+        type=Path,
+        metavar="OUT.mp4|OUT.gif|OUT_%%04d.png",
+        help="export the motion as H.264 video, an animated GIF or numbered PNG files",
+    )
+    video.add_argument(
+        "--frames",
+        type=frame_range,
+        metavar="FIRST:LAST[:STEP]",
+        help="frame numbers as in the file, LAST included (default: all); "
+        "a STEP sets the rate to the motion's divided by it",
+    )
+    video.add_argument(
+        "--fps",
+        type=float,
+        help="frames per second, at most the motion's: the motion is sampled in time, "
+        "each frame the nearest (default: the motion's; a GIF's at most 25)",
+    )
+    video.add_argument(
+        "--overlay",
+        type=parse_overlays,
+        default=Overlays(),
+        metavar="frame,error,plot",
+        help="draw the frame number and time, the IK error, the convergence plot (default none)",
+    )
+    video.add_argument(
+        "--target-to",
+        type=parse_point,
+        action="append",
+        default=[],
+        metavar="X,Y,Z",
+        help="drag the n-th --chain's target in a line from its --target to here over "
+        "the video (repeatable)",
+    )
+
+
+def join_points(argv: list[str], option: str) -> list[str]:
+    """``argv`` with ``option X Y Z`` or ``option X,Y,Z`` as one ``option=X,Y,Z``.
+
+    As :func:`kinematics.cli_options.target_arguments` does for ``--target``,
+    so that negative coordinates are not taken for options.
+    """
+    words, result = list(argv), []
+    while words:
+        word = words.pop(0)
+        numbers = 0
+        while numbers < min(3, len(words)) and is_number(words[numbers]):
+            numbers += 1
+        if word == option and numbers == 3:
+            result.append(f"{option}={','.join(words[:3])}")
+            del words[:3]
+        elif word == option and words and "," in words[0]:
+            result.append(f"{option}={words.pop(0)}")
+        else:
+            result.append(word)
+    return result
+
+
+def is_number(word: str) -> bool:
+    """Whether ``word`` reads as a float."""
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def parse_overlays(text: str) -> Overlays:
+    """``--overlay``: overlay names, comma-separated."""
+    try:
+        return Overlays.parse(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def check_video_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Refuse option mixes that cannot work, with the parser's one-line error."""
+    if args.headless and args.screenshot is None and args.video is None:
+        parser.error("--headless needs --screenshot OUT.png or --video OUT.mp4")
+    if args.video is not None and not args.headless:
+        parser.error("--video needs --headless (in the window: Files, Export video...)")
+    if args.video is not None and args.screenshot is not None:
+        parser.error("--headless takes --screenshot or --video, not both")
+    if args.video is not None and args.frame is not None:
+        parser.error("--frame N goes with --screenshot; a video takes --frames FIRST:LAST")
+    video_only = {
+        "--frames": args.frames is not None,
+        "--fps": args.fps is not None,
+        "--overlay": args.overlay.any(),
+        "--target-to": bool(args.target_to),
+    }
+    given = [name for name, used in video_only.items() if used]
+    if given and args.video is None:
+        parser.error(f"{given[0]} goes with --headless --video OUT.mp4")
 
 
 def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
@@ -179,13 +283,17 @@ def write_headless_trace(state: ViewerState, size: tuple[int, int], path: Path) 
 def main(argv: list[str] | None = None) -> int:
     """Run the viewer (or render one image with ``--headless``); return the exit code."""
     parser = build_parser()
-    args = parser.parse_args(target_arguments(sys.argv[1:] if argv is None else argv))
-    if args.headless and args.screenshot is None:
-        parser.error("--headless needs --screenshot OUT.png")
+    words = sys.argv[1:] if argv is None else argv
+    args = parser.parse_args(target_arguments(join_points(words, "--target-to")))
+    check_video_arguments(parser, args)
     try:
         for output in (args.screenshot, args.trace):
             if output is not None:
                 check_writable(output)
+        if args.video is not None:
+            from .export import check_output
+
+            check_output(args.video, args.size)
         if args.headless and args.msaa:
             check_samples(args.msaa, offscreen_max_samples())
     except (OSError, ValueError) as error:
@@ -199,6 +307,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     state.playback.playing = state.playback.playing and not args.paused
     state.panels.right_open = bool(state.ik.targets)
+    if args.video is not None:
+        return export_headless(state, args)
     if args.headless:
         from .headless import screenshot
 
@@ -222,6 +332,33 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 2
     return window.run()
+
+
+def export_headless(state: ViewerState, args: argparse.Namespace) -> int:
+    """``--headless --video``: check the export against the motion, then render and encode it."""
+    from .export import run_export, settings_for
+
+    state.playback.playing = False
+    try:
+        settings = settings_for(
+            state, args.video, args.size, args.frames, args.fps, args.overlay, args.target_to
+        )
+    except (OSError, ValueError) as error:
+        print(f"kinematics-viewer: error: {error}", file=sys.stderr)
+        return 2
+    try:
+        count = run_export(state, settings, args.msaa)
+    except OSError as error:
+        print(f"kinematics-viewer: error: {error}", file=sys.stderr)
+        return 1
+    width, height = settings.size
+    print(
+        f"wrote {count} frames ({settings.first} to {settings.last}, {settings.fps:g} fps, "
+        f"{width}x{height}) to {settings.path}"
+    )
+    if args.trace:
+        write_headless_trace(state, args.size, args.trace)
+    return 0
 
 
 def offscreen_max_samples() -> int:

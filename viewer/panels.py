@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from .export_panel import export_section
 from .figure import UP_AXES
 from .layout import covered, dock
 from .requests import Requests
@@ -130,6 +131,7 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
             if imgui.selectable(label, index == state.motion_index)[0]:
                 state.select(index)
         imgui.end_list_box()
+    export_section(state, requests)
     show_message(state, "files")
 
 

@@ -11,6 +11,7 @@ from kinematics import Posture
 from kinematics.motion import CMU_FRAME_RATE
 
 from .camera import OrbitCamera
+from .export_controls import ExportControls
 from .file_browser import FileBrowser
 from .ik_controls import IKControls
 from .ik_session import IKSession, IKTarget
@@ -212,6 +213,8 @@ class ViewerState:
         Which docked panels are open.
     browser : FileBrowser or None
         The in-window file browser, while it is shown.
+    export : ExportControls
+        The "Export video..." form and the running export's progress.
     """
 
     scene: Scene | None = None
@@ -228,6 +231,7 @@ class ViewerState:
     prompt: UnsavedPrompt | None = None
     panels: PanelState = field(default_factory=PanelState)
     browser: FileBrowser | None = None
+    export: ExportControls = field(default_factory=ExportControls)
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""

@@ -23,6 +23,7 @@ import moderngl
 import numpy as np
 
 from .browser_panel import draw_browser
+from .export import ExportRunner
 from .file_browser import FileBrowser
 from .frame import current_points, frame_camera, update_ik, upload_points
 from .gizmo import gizmo, target_gizmo
@@ -165,6 +166,7 @@ class ViewerWindow:
 
         self.renderer = Renderer(self.ctx, shader_directory(), self.framebuffer_size(), samples)
         self.trace = TraceWriter(trace_path) if trace_path else None
+        self.exporter = ExportRunner(self.ctx)
         frame_camera(state)
 
     def framebuffer_size(self) -> tuple[int, int]:
@@ -212,6 +214,7 @@ class ViewerWindow:
             or any(glfw.get_mouse_button(self.window, b) for b in MOUSE_BUTTONS)
             or self._dialog is not None
             or bool(self._dropped)
+            or self.exporter.running
         )
 
     def frame(self, seconds: float) -> None:
@@ -246,6 +249,7 @@ class ViewerWindow:
         unsaved_prompt(state, panel_requests)
         imgui.render()
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
+        self.exporter.advance(state)  # a few export frames, offscreen, after the window's
         self._carry_out(requests, points)
         self._carry_out(panel_requests, points)
         self._centre_beside_panel(panel_requests.covered_left, panel_requests.covered_right)
@@ -365,6 +369,7 @@ class ViewerWindow:
 
     def close(self) -> None:
         """Shut down ImGui, the trace and the window."""
+        self.exporter.close()
         if self.trace:
             self.trace.close()
         imgui.backends.opengl3_shutdown()
