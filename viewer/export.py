@@ -189,7 +189,7 @@ class Export:
         self.starts = [np.array(t.position, dtype=float) for t in self.state.ik.targets]
         self.view = view
         view.resize(settings.size)
-        self.progress = Progress(total=len(self.indices), frame=settings.first)
+        self.progress = Progress(0, len(self.indices), settings.first)
         self._root = self._root_now()
         self._began: float | None = None
         self.writer = WRITERS[settings.format](settings.path, settings.size, settings.fps)
