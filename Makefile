@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test fuzz lint assets bench clean clean-cache
+.PHONY: install run test fuzz lint assets bench docs-gif clean clean-cache
 
 install: $(STAMP)
 
@@ -35,6 +35,13 @@ lint: install
 
 assets: install
 	$(BIN)/python assets/make_assets.py
+
+# The README's animated GIF: the right hand's target dragged up and out while the bundled
+# wave plays, the chain following with 20 iterations a frame (the overlays show the error).
+docs-gif: install
+	$(BIN)/kinematics-viewer --headless --video docs/ik-drag.gif --size 480x270 \
+		--chain rclavicle:rhand --target-to -10,24,7 --max-iterations 20 --on-failure keep \
+		--overlay frame,error,plot assets/skeleton.asf assets/wave.amc
 
 bench: install
 	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done

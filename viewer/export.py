@@ -229,8 +229,13 @@ class Export:
         self.writer.abort()
 
     def _move_targets(self, k: int) -> None:
-        """Targets with an end in the settings move in a line towards it over the export."""
-        share = k / max(len(self.indices) - 1, 1)
+        """Targets with an end in the settings are dragged there over the export.
+
+        Along a straight line, eased in and out (smoothstep): the drag starts
+        and stops gently, so the chain is seen settling on the target at the end.
+        """
+        u = k / max(len(self.indices) - 1, 1)
+        share = u * u * (3.0 - 2.0 * u)
         for target, start, end in zip(
             self.state.ik.targets, self.starts, self.settings.target_ends, strict=False
         ):
