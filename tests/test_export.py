@@ -287,3 +287,12 @@ def test_a_target_is_dragged_to_its_end_over_the_export(tmp_path):
     np.testing.assert_allclose(state.ik.targets[0].position, start, err_msg="the viewer's own")
     assert job.state.ik.targets[0].error() < 0.01
     assert (tmp_path / "drag.gif").exists()
+
+
+def test_target_to_takes_negative_coordinates_and_a_gif_rate_of_thirds(tmp_path):
+    out = tmp_path / "drag.gif"
+    args = ["--headless", "--video", str(out), "--size", "64x48", "--frames", "1:40"]
+    args += ["--fps", "33.3", "--chain", "rclavicle:rhand", "--target-to", "-10", "24", "7"]
+    assert main([*args, *FILES]) == 0
+    gif = Image.open(out)
+    assert gif.n_frames == 11 and gif.info["duration"] == 30

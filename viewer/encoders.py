@@ -69,7 +69,7 @@ def gif_frame_rates(most: float) -> list[float]:
 def check_gif_rate(fps: float) -> None:
     """``ValueError`` unless a GIF can play at ``fps`` frames per second."""
     hundredths = 100 / fps
-    if fps > 50 or abs(hundredths - round(hundredths)) > 1e-6:
+    if fps > 50 * (1 + 1e-9) or abs(hundredths - round(hundredths)) > 0.01:
         shown = ", ".join(f"{rate:.4g}" for rate in gif_frame_rates(50)[:6])
         raise ValueError(
             f"--fps {fps:g}: a GIF frame lasts a whole number of hundredths of a second, "
@@ -151,7 +151,7 @@ class GifWriter:
     def __init__(self, path: Path, size: tuple[int, int], fps: float):
         check_gif_rate(fps)
         self.path, self.size = path, size
-        self.duration_ms = round(1000 / fps)
+        self.duration_ms = 10 * round(100 / fps)
         self._palette: Image.Image | None = None
         self._frames: list[Image.Image] = []
 
