@@ -14,6 +14,7 @@ import pytest
 from bvh_humanoid import HEIGHT, humanoid_bvh, joint_name, write_humanoid
 
 import kinematics as k
+from kinematics import FormatError
 from viewer.app import main
 from viewer.figure import HUMAN_HEIGHT, MAX_BONE_RADIUS, MIN_BONE_RADIUS
 from viewer.file_browser import FileBrowser
@@ -406,3 +407,34 @@ def test_a_bad_up_axis_is_an_error(capsys):
         main(["--up", "x"])
     assert stopped.value.code == 2
     assert "--up" in capsys.readouterr().err
+
+
+def test_joint_limits_files_open_with_a_bvh_and_keep_the_targets(tmp_path):
+    import json
+
+    from viewer.app import build_parser, initial_state
+
+    path = tmp_path / "mixamo.bvh"
+    path.write_text(humanoid_bvh(scheme="mixamo"))
+    limits = tmp_path / "limits.json"
+    limits.write_text(
+        json.dumps({"mixamorig:LeftForeArm": {"rx": [0, 5], "ry": [0, 5], "rz": [0, 5]}})
+    )
+    state = initial_state([path])
+    text = next(t for t in presets(state.scene.skeleton).values() if "LeftHand" in t)
+    target = state.add_target(text)
+    target.position = target.position + [0.0, 20.0, 0.0]
+    state.open(load_files([limits], state.scene), "opened limits.json")
+    assert state.ik.targets == [target], "the targets stay, on the limited skeleton"
+    forearm = state.scene.skeleton.bone_index("mixamorig:LeftForeArm")
+    assert np.degrees(state.scene.skeleton.limits[forearm, :, 1]).max() == pytest.approx(5.0)
+    on_forearm = target.chain.dof_limits[target.chain.dof_bone == forearm]
+    assert on_forearm.size and np.allclose(on_forearm, np.radians([0.0, 5.0]))
+    update_ik(state)
+    angles = state.shown_posture().angles[forearm]
+    assert (angles <= 5.0).all() and (angles >= 0.0).all()
+    args = build_parser().parse_args([str(path), "--joint-limits", str(limits)])
+    limited = initial_state(args.files + args.joint_limits)
+    assert limited.scene.skeleton.limits[forearm, 0, 1] == pytest.approx(np.radians(5.0))
+    with pytest.raises(FormatError, match="open a skeleton"):
+        load_files([limits], None)

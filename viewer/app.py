@@ -74,8 +74,16 @@ def build_parser() -> argparse.ArgumentParser:
         "files",
         nargs="*",
         type=Path,
-        help="a skeleton (.asf) and motions (.amc), or BVH files (.bvh) of one skeleton; "
-        "default: the bundled skeleton and walk",
+        help="a skeleton (.asf) and motions (.amc), or BVH files (.bvh) of one skeleton, and "
+        "optionally joint limits (.json, .toml); default: the bundled skeleton and walk",
+    )
+    parser.add_argument(
+        "--joint-limits",
+        type=Path,
+        action="append",
+        default=[],
+        metavar="FILE",
+        help="joint limits per joint, degrees, JSON or TOML (as kinematics ik --joint-limits)",
     )
     add_version(parser)
     parser.add_argument("--headless", action="store_true", help="render offscreen and exit")
@@ -300,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"kinematics-viewer: error: {error}", file=sys.stderr)
         return 2
     try:
-        state = initial_state(args.files, args.frame, args.up)
+        state = initial_state(args.files + args.joint_limits, args.frame, args.up)
         add_chains(state, args)
     except (OSError, ValueError) as error:  # FormatError is a ValueError
         print(f"kinematics-viewer: {error}", file=sys.stderr)

@@ -12,6 +12,7 @@ from pathlib import Path
 
 FILTERS = {
     "Motion capture (.asf, .amc, .bvh)": (".asf", ".amc", ".bvh"),
+    "Joint limits (.json, .toml)": (".json", ".toml"),
     "All files": (),
 }
 """The file-type choices, by label: the extensions shown (none: every file)."""

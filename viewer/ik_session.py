@@ -244,6 +244,12 @@ class IKSession:
         if not self.targets:
             self.solution = self.last = None
 
+    def rebind(self, skeleton: Skeleton) -> None:
+        """Make every chain anew on ``skeleton`` (the same bones, other limits); solve again."""
+        for target in self.targets:
+            target.chain = Chain(skeleton, target.chain.base, target.chain.effector)
+        self.solution = self.pending = self.solved_inputs = None
+
     def clear(self) -> None:
         """Forget all targets and the solution (another skeleton was opened)."""
         self.targets.clear()

@@ -30,6 +30,7 @@ from kinematics import (
     read_amc,
     read_asf,
     read_bvh,
+    read_joint_limits,
 )
 
 from . import figure
@@ -37,7 +38,9 @@ from . import figure
 SKELETON_SUFFIX = ".asf"
 MOTION_SUFFIX = ".amc"
 BVH_SUFFIX = ".bvh"
-SUFFIXES = (SKELETON_SUFFIX, MOTION_SUFFIX, BVH_SUFFIX)
+LIMITS_SUFFIXES = (".json", ".toml")
+"""Joint-limit files (:func:`kinematics.read_joint_limits`), applied to the scene's skeleton."""
+SUFFIXES = (SKELETON_SUFFIX, MOTION_SUFFIX, BVH_SUFFIX, *LIMITS_SUFFIXES)
 
 
 class BonePoints(NamedTuple):
@@ -171,6 +174,15 @@ class Scene:
         loaded = LoadedMotion(name, motion, self.floor_under(motion), path=path)
         return replace(self, motions=[*self.motions, loaded])
 
+    def with_joint_limits(self, path: Path) -> Scene:
+        """This scene with the joint limits of ``path`` on its skeleton (and its motions')."""
+        skeleton = read_joint_limits(path, self.skeleton)
+        motions = [
+            replace(loaded, motion=replace(loaded.motion, skeleton=skeleton))
+            for loaded in self.motions
+        ]
+        return replace(self, skeleton=skeleton, motions=motions)
+
     def with_up(self, up: str) -> Scene:
         """This scene shown with ``up`` ("y" or "z") as the vertical axis, floors put under it.
 
@@ -208,7 +220,8 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     """Open skeleton and motion files on top of the current scene.
 
     An ASF among ``paths`` starts a new scene with that skeleton (its old
-    motions are dropped); AMC files are read against the resulting skeleton
+    motions are dropped); joint-limit files (``.json``, ``.toml``) are applied
+    last, to the resulting scene's skeleton; AMC files are read against the resulting skeleton
     and appended to its motions. BVH files are opened on their own (not with
     ASF or AMC files): each joins the current scene when that holds a BVH
     skeleton the same as its own (:func:`same_skeleton`), and otherwise
@@ -244,7 +257,21 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     paths = [Path(p) for p in paths]
     for path in paths:
         if path.suffix.lower() not in SUFFIXES:
-            raise FormatError(path, None, "not an ASF skeleton, AMC motion or BVH file")
+            raise FormatError(
+                path, None, "not an ASF skeleton, AMC motion, BVH or joint-limits file"
+            )
+    limits = [p for p in paths if p.suffix.lower() in LIMITS_SUFFIXES]
+    paths = [p for p in paths if p not in limits]
+    if limits and not paths and scene is None:
+        raise FormatError(limits[0], None, "open a skeleton before its joint limits")
+    scene = load_motion_files(paths, scene, up) if paths else scene
+    for path in limits:
+        scene = scene.with_joint_limits(path)
+    return scene
+
+
+def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) -> Scene:
+    """The skeleton and motion part of :func:`load_files` (no joint-limit files)."""
     up = up or (scene.up if scene is not None else "y")
     bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
     if bvh:

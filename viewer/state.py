@@ -329,9 +329,17 @@ class ViewerState:
     def open(self, scene: Scene, message: str) -> None:
         """Switch to a newly loaded scene, selecting its last motion.
 
-        IK targets are kept while the skeleton stays; another skeleton drops them.
+        IK targets are kept while the skeleton stays, and moved onto a skeleton
+        with the same bones (new joint limits); another skeleton drops them.
         """
-        if self.scene is None or scene.skeleton is not self.scene.skeleton:
+        old = None if self.scene is None else self.scene.skeleton
+        if (
+            old is not None
+            and scene.skeleton is not old
+            and (scene.skeleton.bone_names == old.bone_names)
+        ):
+            self.ik.rebind(scene.skeleton)
+        elif old is None or scene.skeleton is not old:
             self.ik.clear()
             self.ik_controls.targets_changed(0)
             self.ik_controls.custom = None

@@ -46,6 +46,8 @@ GLSL_VERSION = "#version 330"
 FILE_FILTERS = [
     "Motion capture (ASF, AMC, BVH)",
     "*.asf *.amc *.bvh *.ASF *.AMC *.BVH",
+    "Joint limits (JSON, TOML)",
+    "*.json *.toml",
     "All files",
     "*",
 ]
