@@ -103,6 +103,9 @@ class Scene:
         Display radius of the sphere at each bone's end, metres.
     rest_floor_height : float
         Floor y in metres under the rest posture (used without motions).
+    limited_from : Skeleton or None
+        The skeleton this one is with other joint limits, when a limits file
+        made it (:meth:`with_joint_limits`): the IK targets carry over.
     """
 
     skeleton: Skeleton
@@ -114,6 +117,7 @@ class Scene:
     rest_floor_height: float = 0.0
     up: str = "y"
     source: str = "asf"
+    limited_from: Skeleton | None = field(default=None, repr=False)
 
     @classmethod
     def from_skeleton(
@@ -181,7 +185,7 @@ class Scene:
             replace(loaded, motion=replace(loaded.motion, skeleton=skeleton))
             for loaded in self.motions
         ]
-        return replace(self, skeleton=skeleton, motions=motions)
+        return replace(self, skeleton=skeleton, motions=motions, limited_from=self.skeleton)
 
     def with_up(self, up: str) -> Scene:
         """This scene shown with ``up`` ("y" or "z") as the vertical axis, floors put under it.
