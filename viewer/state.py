@@ -329,15 +329,11 @@ class ViewerState:
     def open(self, scene: Scene, message: str) -> None:
         """Switch to a newly loaded scene, selecting its last motion.
 
-        IK targets are kept while the skeleton stays, and moved onto a skeleton
-        with the same bones (new joint limits); another skeleton drops them.
+        IK targets are kept while the skeleton stays, and moved onto it when
+        only its joint limits changed (a limits file); another skeleton drops them.
         """
         old = None if self.scene is None else self.scene.skeleton
-        if (
-            old is not None
-            and scene.skeleton is not old
-            and (scene.skeleton.bone_names == old.bone_names)
-        ):
+        if old is not None and scene.skeleton is not old and scene.limited_from is old:
             self.ik.rebind(scene.skeleton)
         elif old is None or scene.skeleton is not old:
             self.ik.clear()
