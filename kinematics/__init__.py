@@ -18,6 +18,7 @@ from .joints import joint_positions
 from .motion import Motion, Posture
 from .skeleton import Skeleton
 from .solve_frames import FramesResult, solve_frames, warm_start
+from .target import Target, hold_orientation
 
 __all__ = [
     "Chain",
@@ -30,7 +31,9 @@ __all__ = [
     "Pose",
     "Posture",
     "Skeleton",
+    "Target",
     "forward_kinematics",
+    "hold_orientation",
     "joint_positions",
     "read_amc",
     "read_asf",

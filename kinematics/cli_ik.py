@@ -12,7 +12,13 @@ import numpy as np
 from .atomic import check_writable
 from .chain import Chain
 from .cli_convert import is_bvh, motion_output, read_motion, write_motion
-from .cli_options import add_solver_options, add_target_option, solver_options
+from .cli_options import (
+    KEEP_ROTATION,
+    add_rotation_options,
+    add_solver_options,
+    add_target_option,
+    solver_options,
+)
 from .ik import IKResult, solve_ik
 from .ik_options import SOLVER_NAMES, IKOptions
 from .joint_limits import read_joint_limits
@@ -20,6 +26,7 @@ from .motion import Motion, Posture
 from .skeleton import Skeleton
 from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
 from .study_plot import PLOT_FORMATS, draw_study
+from .target import Target, euler_rotation, hold_orientation
 
 STUDY_OPTIONS = ("limits", "damping", "restarts")
 """The solver options of ``study`` that are not part of its grid."""
@@ -63,12 +70,14 @@ def register(subparsers) -> None:
         help="bend chains so their effectors reach targets; write the posture as BVH or AMC",
         description="Solve inverse kinematics for one frame of an ASF/AMC or BVH motion, write "
         "the solved posture as a one-frame BVH or AMC (by the output's extension) and print a "
-        "JSON summary. Exit status 0 when converged, 1 when not.",
+        "JSON summary (each effector's distance and, when oriented, its orientation error "
+        "in degrees). Exit status 0 when converged, 1 when not.",
     )
     _add_common(ik)
     add_target_option(
         ik, "target point of the matching --chain's effector (file length units)", required=True
     )
+    add_rotation_options(ik)
     add_solver_options(ik)
     ik.add_argument(
         "-o",
@@ -159,20 +168,44 @@ def run_ik(args: argparse.Namespace) -> int:
         raise ValueError(
             f"got {len(chains)} --chain but {len(args.target)} --target; give one each"
         )
+    if len(args.rotation) > len(chains):
+        raise ValueError(
+            f"got {len(chains)} --chain but {len(args.rotation)} --rotation or --keep-rotation; "
+            "give at most one each, in --chain order"
+        )
     options = solver_options(args)
+    targets = [
+        _target(skeleton, posture, chain, point, rotation)
+        for chain, point, rotation in zip(
+            chains,
+            args.target,
+            args.rotation + [None] * (len(chains) - len(args.rotation)),
+            strict=True,
+        )
+    ]
     result = solve_ik(
-        skeleton,
-        posture,
-        list(zip(chains, np.array(args.target), strict=True)),
-        **options.arguments(),
+        skeleton, posture, list(zip(chains, targets, strict=True)), **options.arguments()
     )
     write_motion(args.output, skeleton, _one_frame(motion, result.posture), is_bvh(args.skeleton))
     print(summary_json(result, chains, args.target))
     return 0 if result.converged else 1
 
 
+def _target(skeleton: Skeleton, posture: Posture, chain: Chain, point, rotation) -> Target:
+    """The target of one ``--chain``: its ``--target`` and its ``--rotation`` (degrees), if any."""
+    if rotation is None:
+        return Target(point)
+    if rotation == KEEP_ROTATION:
+        return Target(point, hold_orientation(skeleton, posture, chain).rotation)
+    return Target(point, euler_rotation(rotation))
+
+
 def summary_json(result: IKResult, chains: list[Chain], targets) -> str:
-    """The JSON line ``ik`` prints: strict JSON, a non-finite number written as ``null``."""
+    """The JSON line ``ik`` prints: strict JSON, a non-finite number written as ``null``.
+
+    Each effector gives its ``distance`` to the target point and its
+    ``orientation_error`` in degrees (``null`` when its orientation is free).
+    """
     summary = {
         "converged": result.converged,
         "iterations": result.iterations,
@@ -185,8 +218,11 @@ def summary_json(result: IKResult, chains: list[Chain], targets) -> str:
                 "target": [_number(v) for v in target],
                 "position": [_number(v) for v in position],
                 "distance": _number(np.linalg.norm(np.subtract(target, position))),
+                "orientation_error": _number(angle) if np.isfinite(angle) else None,
             }
-            for chain, target, position in zip(chains, targets, result.effectors, strict=True)
+            for chain, target, position, angle in zip(
+                chains, targets, result.effectors, result.orientation_errors, strict=True
+            )
         ],
     }
     return json.dumps(summary, allow_nan=False)

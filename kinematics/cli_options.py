@@ -33,8 +33,17 @@ OPTION_HELP = {
     + f"; default {DEFAULTS.on_failure}",
     "restarts": f"new starts allowed when a descent stalls short of the target "
     f"(default {DEFAULTS.restarts}; 0: one descent)",
+    "angle_tolerance": "convergence angle of oriented targets, degrees "
+    f"(default {DEFAULTS.angle_tolerance:g})",
 }
-TYPES = {"step": float, "epsilon": float, "max_iterations": int, "damping": float, "restarts": int}
+TYPES = {
+    "step": float,
+    "epsilon": float,
+    "max_iterations": int,
+    "damping": float,
+    "restarts": int,
+    "angle_tolerance": float,
+}
 CHOICES = {
     "solver": SOLVER_NAMES,
     "limits": tuple(LIMIT_MODES),
@@ -136,13 +145,18 @@ def add_target_option(parser, help: str, required: bool = False) -> None:
     )
 
 
+THREE_NUMBER_OPTIONS = ("--target", "--rotation")
+"""Options whose value is three numbers, ``A,B,C`` or ``A B C`` (:func:`target_arguments`)."""
+
+
 def target_arguments(argv: list[str]) -> list[str]:
     """``argv`` with each ``--target X Y Z`` or ``--target X,Y,Z`` as one ``--target=X,Y,Z``.
 
-    argparse takes a word starting with ``-`` that is not a plain negative
-    number (``-2,1,3``, ``-1e3``) for an option; joined to ``--target=`` it
-    is the option's value. Words that are not numbers are left alone, for
-    argparse to report.
+    The same for every option of :data:`THREE_NUMBER_OPTIONS` (``--rotation
+    RX RY RZ``). argparse takes a word starting with ``-`` that is not a
+    plain negative number (``-2,1,3``, ``-1e3``) for an option; joined to
+    ``--target=`` it is the option's value. Words that are not numbers are
+    left alone, for argparse to report.
     """
     words = list(argv)
     result = []
@@ -151,16 +165,48 @@ def target_arguments(argv: list[str]) -> list[str]:
         if word == "--":
             result += [word, *words]
             break
-        if word != "--target" or not words:
+        if word not in THREE_NUMBER_OPTIONS or not words:
             result.append(word)
         elif all(_is_number(w) for w in words[:3]) and len(words) >= 3:
-            result.append("--target=" + ",".join(words[:3]))
+            result.append(word + "=" + ",".join(words[:3]))
             del words[:3]
         elif _is_point(words[0]):
-            result.append("--target=" + words.pop(0))
+            result.append(word + "=" + words.pop(0))
         else:
             result.append(word)
     return result
+
+
+def add_rotation_options(parser) -> None:
+    """Add ``--rotation RX RY RZ`` and ``--keep-rotation`` (repeatable) to ``parser``.
+
+    Both append to ``args.rotation``, in the order given: three angles in
+    degrees (a list of floats) or :data:`KEEP_ROTATION`. The k-th of them
+    goes with the k-th ``--chain``; chains after the last are free to turn.
+    The parser must be given :func:`target_arguments` of the command line.
+    """
+    parser.add_argument(
+        "--rotation",
+        action="append",
+        type=parse_angles,
+        default=[],
+        metavar="RX,RY,RZ",
+        help="global rotation of the matching --chain's effector bone: degrees about the world "
+        "axes, x first (Rz·Ry·Rx, the ASF's rx ry rz order; 0 0 0 is the bone's rest "
+        "orientation); written RX,RY,RZ or RX RY RZ",
+    )
+    parser.add_argument(
+        "--keep-rotation",
+        dest="rotation",
+        action="append_const",
+        const=KEEP_ROTATION,
+        help="hold the matching --chain's effector bone as it is turned in the start posture "
+        "(in --chain order with --rotation)",
+    )
+
+
+KEEP_ROTATION = "keep"
+"""What ``--keep-rotation`` appends to ``args.rotation``."""
 
 
 def _is_number(word: str) -> bool:
@@ -184,15 +230,28 @@ def parse_point(text: str) -> list[float]:
     argparse.ArgumentTypeError
         For anything else, saying how a point is written.
     """
+    return _three_numbers(text, "a point", "X,Y,Z or X Y Z, e.g. -2,1,3", "coordinates")
+
+
+def parse_angles(text: str) -> list[float]:
+    """Parse ``RX,RY,RZ`` (or ``RX RY RZ`` in one word), degrees, into three finite floats.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else, saying how a rotation is written.
+    """
+    return _three_numbers(text, "a rotation", "RX,RY,RZ or RX RY RZ, e.g. 0,-90,0", "angles")
+
+
+def _three_numbers(text: str, what: str, written: str, parts: str) -> list[float]:
     words = [word for word in re.split(r"[,\s]+", text.strip()) if word]
     if len(words) != 3 or not all(_is_number(word) for word in words):
-        raise argparse.ArgumentTypeError(
-            f"a point is three numbers X,Y,Z or X Y Z, e.g. -2,1,3; got {text!r}"
-        )
-    point = [float(word) for word in words]
-    if not all(math.isfinite(value) for value in point):
-        raise argparse.ArgumentTypeError(f"a point's coordinates must be finite; got {text!r}")
-    return point
+        raise argparse.ArgumentTypeError(f"{what} is three numbers {written}; got {text!r}")
+    values = [float(word) for word in words]
+    if not all(math.isfinite(value) for value in values):
+        raise argparse.ArgumentTypeError(f"{what}'s {parts} must be finite; got {text!r}")
+    return values
 
 
 def plural(count: int, noun: str, plural_noun: str | None = None) -> str:

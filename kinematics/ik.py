@@ -11,6 +11,20 @@ pseudoinverse and damped least squares methods")::
 
 or, for ``ccd``, one sweep of cyclic coordinate descent (Wang and Chen 1991).
 
+Oriented targets (:class:`kinematics.Target` with a ``rotation``). Each adds
+three rows below the 3 T position rows: the angular velocity columns ``a_k``
+of the dofs above its effector (projected as its ``keep`` says), and in V
+the orientation error, the rotation vector ``log(R_target · G_b^T)``; both
+times ``weight · rotation_weight`` (length units per radian, by default the
+chain's length), so that a radian weighs like a displacement of that
+length. A target's ``weight`` also multiplies its position rows. The error
+of a pose is the worst over the targets of the distance and the orientation
+angle times ``epsilon / angle_tolerance`` (in radians): it is below
+``epsilon`` when every effector is within ``epsilon`` of its point and
+within ``angle_tolerance`` degrees of its orientation. That error decides
+convergence, the closest pose and the restarts below; with position-only
+targets it is the worst distance.
+
 Restarts. Every one of these rules is a local descent, and a chain whose
 dofs meet their limits can settle in a constrained local minimum: a pose
 where the dofs on limits would have to leave their range to get closer and
@@ -59,7 +73,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .chain import stack_chains
+from .chain import Chain, stack_chains
 from .fk_kernel import pose_bones
 from .ik_kernel import (
     BEST,
@@ -69,6 +83,7 @@ from .ik_kernel import (
     LIMITS_OFF,
     RESTARTED,
     STARTED,
+    TargetArrays,
     solve_kernel,
     solve_state,
 )
@@ -76,7 +91,8 @@ from .ik_options import IKOptions
 from .motion import Posture
 from .skeleton import ROTATION_DOFS, Skeleton
 from .solvers import SOLVERS
-from .validation import DofArrays, check_posture, check_target_range, check_targets
+from .target import KEEP_CODES, Target, check_target_pairs, orientation_angles, rotation_weight
+from .validation import DofArrays, check_posture, check_target_range
 
 _DEFAULTS = IKOptions()
 
@@ -93,22 +109,32 @@ class IKResult:
         with the same values (limits not applied); with ``"keep"`` the posture
         of least error found.
     converged : bool
-        Whether every effector came within ``epsilon`` of its target.
+        Whether every effector came within ``epsilon`` of its target point
+        and within ``angle_tolerance`` degrees of its orientation.
     iterations : int
         Iterations performed, restarts included: 0 when the effectors
         already were on target or the chains have no rotational dof.
     restarts : int
         How many times a stalled descent started again (see the module docstring).
     error : float
-        Worst distance over the targets of the closest pose the solver
+        Worst error over the targets of the closest pose the solver
         reached (the returned one unless reverted; the final one when
-        converged), file length units.
+        converged), file length units: the distance, or an orientation
+        angle times ``epsilon / angle_tolerance`` when larger (see the
+        module docstring; the distance alone without oriented targets).
     errors : ndarray, shape (iterations + 1,)
-        Worst distance before the first iteration and after each one.
+        Worst error before the first iteration and after each one.
     seconds : float
         Wall-clock time of the call.
     effectors : ndarray, shape (T, 3)
         Effector end points in ``posture``, one row per target.
+    rotations : ndarray, shape (T, 3, 3)
+        Global rotations G_b of the effector bones in ``posture``.
+    position_errors : ndarray, shape (T,)
+        Distance from each effector to its target point, file length units.
+    orientation_errors : ndarray, shape (T,)
+        Angle, degrees, between each effector's orientation and its target's
+        (the part its ``keep`` holds); nan for a target without rotation.
     """
 
     posture: Posture
@@ -119,6 +145,9 @@ class IKResult:
     errors: np.ndarray
     seconds: float
     effectors: np.ndarray
+    rotations: np.ndarray
+    position_errors: np.ndarray
+    orientation_errors: np.ndarray
 
 
 def solve_ik(
@@ -133,6 +162,7 @@ def solve_ik(
     on_failure: str = _DEFAULTS.on_failure,
     damping: float = _DEFAULTS.damping,
     restarts: int = _DEFAULTS.restarts,
+    angle_tolerance: float = _DEFAULTS.angle_tolerance,
 ) -> IKResult:
     """Move the chains' dofs so that each effector reaches its target.
 
@@ -147,9 +177,10 @@ def solve_ik(
         The start posture; never modified. Its arrays must have the
         skeleton's shapes, (B, 3), (B, 3) and (B,), and hold finite real
         numbers (integers are taken as float64).
-    targets : sequence of (Chain, array_like of shape (3,))
+    targets : sequence of (Chain, Target or array_like of shape (3,))
         Chains with the world point (file length units) each effector's end
-        should reach. All pairs are solved together. A target may lie at
+        should reach, or a :class:`kinematics.Target` that may also give the
+        effector bone's global rotation. All pairs are solved together. A target may lie at
         most :data:`kinematics.validation.TARGET_RANGE` (1e6) times the
         skeleton's size from the posture's root position, the size being the
         total length of the bones plus the absolute values of the posture's
@@ -183,6 +214,8 @@ def solve_ik(
         At most this many new starts when a descent stalls short of the
         targets, >= 0 (see the module docstring); 0 is the course method's
         single descent.
+    angle_tolerance : float
+        Convergence angle of oriented targets, degrees, > 0.
 
     Returns
     -------
@@ -207,6 +240,7 @@ def solve_ik(
         on_failure=on_failure,
         damping=damping,
         restarts=restarts,
+        angle_tolerance=angle_tolerance,
     ).run()
 
 
@@ -238,6 +272,7 @@ class IKSolve:
         on_failure: str = _DEFAULTS.on_failure,
         damping: float = _DEFAULTS.damping,
         restarts: int = _DEFAULTS.restarts,
+        angle_tolerance: float = _DEFAULTS.angle_tolerance,
     ):
         started = time.perf_counter()
         self.options = IKOptions(
@@ -249,17 +284,15 @@ class IKSolve:
             on_failure=on_failure,
             damping=damping,
             restarts=restarts,
+            angle_tolerance=angle_tolerance,
         )
-        chains, points = check_targets(skeleton, targets)
+        chains, goals = check_target_pairs(skeleton, targets)
+        points = np.array([goal.position for goal in goals])
         values = check_posture(skeleton, posture)
         check_target_range(skeleton, values, chains, points)
-        self._skeleton, self._posture, self._values, self._points = (
-            skeleton,
-            posture,
-            values,
-            points,
-        )
+        self._skeleton, self._posture, self._values = skeleton, posture, values
         self._stacked = stack_chains(skeleton, chains)
+        self._goal = target_arrays(skeleton, chains, goals, self.options)
         limits_of_dofs = self._stacked.limits
         self._limit_code = LIMIT_CODES[self.options.limits]
         if self._limit_code == LIMITS_OFF:
@@ -303,7 +336,7 @@ class IKSolve:
                 stacked.sweep_order,
                 stacked.reach,
                 stacked.effectors,
-                self._points,
+                self._goal,
                 self._lower,
                 self._upper,
                 SOLVERS[options.solver],
@@ -345,6 +378,7 @@ class IKSolve:
         converged = scores[ERROR] < options.epsilon
         result = self._copy_of_input()
         reached = self._state.points.copy()
+        turned = self._state.rotation[stacked.effectors]
         if converged or options.on_failure == "keep":
             theta = self._angles[stacked.dof_bone, stacked.dof_axis]
             moved = theta != self._start_theta
@@ -353,9 +387,10 @@ class IKSolve:
             )
             result = self._within_limits(result)
         else:
-            reached = effector_points(
+            reached, turned = effector_points(
                 self._skeleton, self._values, stacked.active, stacked.effectors, self._scale
             )
+        goal = self._goal
         return IKResult(
             posture=result,
             converged=bool(converged),
@@ -365,6 +400,11 @@ class IKSolve:
             errors=self._state.errors[: iterations + 1].copy(),
             seconds=self._seconds,
             effectors=reached,
+            rotations=turned,
+            position_errors=np.sqrt(((goal.points - reached) ** 2).sum(axis=1)),
+            orientation_errors=orientation_angles(
+                goal.keeps, goal.rotations, turned, goal.directions
+            ),
         )
 
     def _copy_of_input(self) -> Posture:
@@ -412,10 +452,35 @@ def limits_in_unit(
     return np.array(lower, dtype=np.float64), np.array(upper, dtype=np.float64)
 
 
+def target_arrays(
+    skeleton: Skeleton, chains: list[Chain], goals: list[Target], options: IKOptions
+) -> TargetArrays:
+    """The kernel's arrays of checked targets (:func:`kinematics.target.check_target_pairs`)."""
+    count = len(goals)
+    rotations = np.tile(np.eye(3), (count, 1, 1))
+    keeps = np.zeros(count, dtype=np.int64)
+    row_weights = np.zeros(count)
+    for t, (chain, goal) in enumerate(zip(chains, goals, strict=True)):
+        if goal.oriented:
+            rotations[t] = goal.rotation
+            keeps[t] = KEEP_CODES[goal.keep]
+            row_weights[t] = rotation_weight(skeleton, chain, goal)
+    effectors = [chain.effector_index for chain in chains]
+    return TargetArrays(
+        np.array([goal.position for goal in goals]),
+        np.array([goal.weight for goal in goals]),
+        keeps,
+        rotations,
+        row_weights,
+        np.ascontiguousarray(skeleton.direction[effectors]),
+        options.epsilon / math.radians(options.angle_tolerance),
+    )
+
+
 def effector_points(
     skeleton: Skeleton, values: DofArrays, active, effectors, scale: float
-) -> np.ndarray:
-    """End points, shape (T, 3), of bones ``effectors`` (serial FK of ``active`` bones)."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (serial FK of ``active``)."""
     count = skeleton.num_bones
     start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
     pose_bones(
@@ -429,4 +494,4 @@ def effector_points(
         end,
         rotation,
     )
-    return end[effectors]
+    return end[effectors], rotation[effectors]

@@ -3,7 +3,8 @@
 See :mod:`kinematics.ik` for the method. Everything here works on flat
 arrays in radians and file length units; the dofs solved are given by
 ``dof_bone``/``dof_axis`` (shape (D,)) and the targets by ``effectors``
-(bone indices, shape (T,)) and ``targets`` (shape (T, 3)).
+(bone indices, shape (T,)), ``targets`` (shape (T, 3)) and their
+orientations (:class:`TargetArrays`).
 """
 
 from __future__ import annotations
@@ -14,8 +15,9 @@ import numba
 import numpy as np
 
 from .fk_kernel import pose_bones
-from .jacobian import dof_axes, stack_jacobian
+from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .solvers import CCD, ccd_sweep, jacobian_update
+from .target import FREE, orientation_error
 
 LIMITS_OFF = 0
 LIMITS_CLAMP = 1
@@ -42,6 +44,40 @@ BEST = 1
 """Places in a solve's ``scores`` (float64, shape (2,)): the current and the best error."""
 
 
+class TargetArrays(NamedTuple):
+    """The targets of a solve as the kernel takes them (T targets).
+
+    Attributes
+    ----------
+    points : ndarray, shape (T, 3)
+        Target points, file length units.
+    weights : ndarray, shape (T,)
+        Factor of each target's position rows.
+    keeps : ndarray of int64, shape (T,)
+        :data:`kinematics.target.KEEP_CODES` code of each target, ``FREE``
+        without rotation.
+    rotations : ndarray, shape (T, 3, 3)
+        Target rotations (the identity where ``FREE``).
+    row_weights : ndarray, shape (T,)
+        Factor of each target's orientation rows, length units per radian.
+    directions : ndarray, shape (T, 3)
+        Rest directions of the effector bones.
+    angle_scale : float
+        Length units per radian of orientation error in the error that
+        decides convergence: ``epsilon`` over the angle tolerance, so that
+        an orientation error counts as below ``epsilon`` exactly when it is
+        below the tolerance.
+    """
+
+    points: np.ndarray
+    weights: np.ndarray
+    keeps: np.ndarray
+    rotations: np.ndarray
+    row_weights: np.ndarray
+    directions: np.ndarray
+    angle_scale: float
+
+
 class SolveState(NamedTuple):
     """The arrays a solve keeps between calls of :func:`solve_kernel` (:func:`solve_state`).
 
@@ -60,6 +96,9 @@ class SolveState(NamedTuple):
         The posed bones of the current pose.
     points : ndarray, shape (T, 3)
         Its effector points.
+    turns : ndarray, shape (T, 3)
+        Its orientation errors (:func:`kinematics.target.orientation_error`),
+        rotation vectors, radians; rows of targets without rotation unused.
     """
 
     theta: np.ndarray
@@ -72,6 +111,7 @@ class SolveState(NamedTuple):
     end: np.ndarray
     rotation: np.ndarray
     points: np.ndarray
+    turns: np.ndarray
 
 
 def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> SolveState:
@@ -86,6 +126,7 @@ def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> Sol
         np.zeros((bones, 3)),
         np.zeros((bones, 3)),
         np.zeros((bones, 3, 3)),
+        np.zeros((targets, 3)),
         np.zeros((targets, 3)),
     )
 
@@ -107,7 +148,7 @@ def solve_kernel(
     sweep_order,
     reach,
     effectors,
-    targets,
+    goal,
     lower,
     upper,
     solver,
@@ -126,7 +167,9 @@ def solve_kernel(
     A solve may run in parts: each call does at most ``budget`` iterations
     and keeps where it stopped in ``state`` (:func:`solve_state`), so that
     calls of any budgets give the very same iterations and result as one
-    call (:class:`SolveState`). ``angles`` (B, 3, radians) holds the start posture before the
+    call (:class:`SolveState`). ``goal`` is a :class:`TargetArrays`; the
+    error of a pose is the worst over the targets of the distance and the
+    orientation angle times ``goal.angle_scale``. ``angles`` (B, 3, radians) holds the start posture before the
     first call (its dofs are then clamped to ``[lower, upper]``), the pose
     reached between calls, and the returned pose once finished: the last
     one, or with ``keep_best`` the best one when not converged. Without
@@ -138,20 +181,40 @@ def solve_kernel(
         Whether the solve is over (converged, or out of iterations); then
         ``state`` holds the result: ``counters[ITERATIONS]`` iterations
         (restarts included), ``counters[RESTARTED]`` restarts, the errors
-        ``errors[: iterations + 1]`` (worst distance before the first
+        ``errors[: iterations + 1]`` (worst error before the first
         iteration and after each one), ``scores[BEST]`` the error of the
-        closest pose (the final one when converged) and ``points`` the
-        effector points (T, 3) of the returned pose.
+        closest pose (the final one when converged), ``points`` the
+        effector points (T, 3) and ``rotation`` the bone rotations of the
+        returned pose.
 
     A pose counts as closer than the best so far only when it gains at least
     ``KEEP_MARGIN * epsilon``: so a solve started from its own kept result
     returns it unchanged instead of wandering through poses of practically
     equal error (no jitter in a viewer).
     """
-    theta, best_theta, start_theta, errors, counters, scores, start, end, rotation, points = state
+    (theta, best_theta, start_theta, errors, counters, scores, start, end, rotation, points) = (
+        state.theta,
+        state.best_theta,
+        state.start_theta,
+        state.errors,
+        state.counters,
+        state.scores,
+        state.start,
+        state.end,
+        state.rotation,
+        state.points,
+    )
+    turns = state.turns
+    targets, weights, keeps, goal_rotations, row_weights, directions, angle_scale = goal
     dofs = dof_bone.shape[0]
     targets_count = effectors.shape[0]
-    rows = 3 * targets_count
+    oriented = 0
+    for t in range(targets_count):
+        if keeps[t] != FREE:
+            oriented += 1
+    rows = 3 * (targets_count + oriented)
+    pointing = np.zeros((targets_count, 3))
+    currents = np.zeros((targets_count, 3, 3))
     axes = np.empty((dofs, 3))
     pivots = np.empty((dofs, 3))
     jacobian = np.empty((rows, dofs))
@@ -179,6 +242,12 @@ def solve_kernel(
         end,
         rotation,
         points,
+        keeps,
+        goal_rotations,
+        directions,
+        angle_scale,
+        turns,
+        np.empty((3, 3)),
     )
     if counters[FINISHED]:
         return True
@@ -225,14 +294,52 @@ def solve_kernel(
                 pivots,
             )
             if solver == CCD:
+                for t in range(targets_count):
+                    if keeps[t] != FREE:
+                        currents[t] = rotation[effectors[t]]
                 ccd_sweep(
-                    axes, pivots, reach, sweep_order, points, targets, theta, lower, upper, step
+                    axes,
+                    pivots,
+                    reach,
+                    sweep_order,
+                    points,
+                    targets,
+                    weights,
+                    keeps,
+                    currents,
+                    goal_rotations,
+                    directions,
+                    row_weights,
+                    theta,
+                    lower,
+                    upper,
+                    step,
                 )
             else:
                 stack_jacobian(axes, pivots, points, reach, jacobian)
                 for t in range(targets_count):
                     for i in range(3):
                         displacement[3 * t + i] = step * (targets[t, i] - points[t, i])
+                    if weights[t] != 1.0:
+                        for i in range(3 * t, 3 * t + 3):
+                            displacement[i] *= weights[t]
+                            for k in range(dofs):
+                                jacobian[i, k] *= weights[t]
+                if oriented:
+                    row = 3 * targets_count
+                    for t in range(targets_count):
+                        if keeps[t] == FREE:
+                            continue
+                        bone = effectors[t]
+                        for i in range(3):
+                            pointing[t, i] = (
+                                rotation[bone, i, 0] * directions[t, 0]
+                                + rotation[bone, i, 1] * directions[t, 1]
+                                + rotation[bone, i, 2] * directions[t, 2]
+                            )
+                            displacement[row + i] = step * row_weights[t] * turns[t, i]
+                        row += 3
+                    orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian)
                 if limit_mode == LIMITS_RESOLVE:
                     _clamp_and_resolve(
                         solver,
@@ -350,8 +457,15 @@ def _pose_error(
     end,
     rotation,
     points,
+    keeps,
+    goal_rotations,
+    directions,
+    angle_scale,
+    turns,
+    scratch,
 ):
-    """Pose the active bones, copy the effector points, return the worst distance."""
+    """Pose the active bones, copy the effector points and orientation errors (``turns``),
+    return the worst of the distances and the orientation angles times ``angle_scale``."""
     pose_bones(
         angles,
         1.0,
@@ -375,6 +489,12 @@ def _pose_error(
             points[t, i] = end[effectors[t], i]
             total += (targets[t, i] - points[t, i]) ** 2
         worst = max(worst, np.sqrt(total))
+        if keeps[t] != FREE:
+            bone = effectors[t]
+            angle = orientation_error(
+                keeps[t], goal_rotations[t], rotation[bone], directions[t], scratch, turns[t]
+            )
+            worst = max(worst, angle * angle_scale)
     return worst
 
 

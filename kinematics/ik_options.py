@@ -69,6 +69,10 @@ class IKOptions:
         Damped least squares lambda, file length units, > 0 (``dls`` only).
     restarts : int
         New starts allowed when a descent stalls, 0 to :data:`MAX_RESTARTS`.
+    angle_tolerance : float
+        Convergence angle of oriented targets, degrees, > 0: an effector is
+        on an oriented target when within ``epsilon`` of its point and
+        within this angle of its orientation.
 
     Raises
     ------
@@ -84,6 +88,7 @@ class IKOptions:
     on_failure: str = "revert"
     damping: float = 0.25
     restarts: int = 4
+    angle_tolerance: float = 0.5
 
     def __post_init__(self) -> None:
         set_field = object.__setattr__
@@ -99,6 +104,7 @@ class IKOptions:
         set_field(self, "on_failure", check_choice("on_failure", self.on_failure, FAILURE_POLICIES))
         set_field(self, "damping", check_positive("damping", self.damping))
         set_field(self, "restarts", check_count("restarts", self.restarts, 0, MAX_RESTARTS))
+        set_field(self, "angle_tolerance", check_positive("angle_tolerance", self.angle_tolerance))
 
     def arguments(self) -> dict:
         """The options as keyword arguments of :func:`kinematics.solve_ik`."""

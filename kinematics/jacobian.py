@@ -13,6 +13,10 @@ with Jacobian transpose, pseudoinverse and damped least squares methods").
 Changing that dof by an angle is exactly a world rotation about ``a_k``
 through ``r_b`` of everything below it, which cyclic coordinate descent uses.
 
+For the same reason the angular velocity of every bone below the dof is
+``a_k`` per radian: an oriented target adds three rows of these columns
+(:func:`orientation_rows`), projected onto what its ``keep`` mode holds.
+
 The kernels are compiled with numba and cached on disk.
 """
 
@@ -26,6 +30,7 @@ from .fk import forward_kinematics
 from .fk_kernel import parent_frame, rotate_columns
 from .motion import Posture
 from .skeleton import Skeleton
+from .target import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
 from .validation import check_chain, check_posture
 
 
@@ -107,21 +112,71 @@ def stack_jacobian(axes, pivots, points, reach, jacobian) -> None:
                 jacobian[3 * t + 2, k] = 0.0
 
 
-def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.ndarray:
-    """The exact Jacobian of a chain's effector point at a posture.
+@numba.njit(cache=True)
+def orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian) -> None:
+    """The orientation rows of the oriented targets, below the 3 T position rows.
+
+    Parameters
+    ----------
+    axes : ndarray, shape (D, 3)
+        From :func:`dof_axes`.
+    reach : ndarray of bool, shape (T, D)
+    keeps : ndarray of int, shape (T,)
+        Each target's :data:`kinematics.target.KEEP_CODES` code, or ``FREE``.
+    pointing : ndarray, shape (T, 3)
+        The effector bones' unit directions now, ``u_t = G_b · direction_b``.
+    row_weights : ndarray, shape (T,)
+        Factor of each target's orientation rows (length units per radian).
+    jacobian : ndarray, shape (3 T + 3 O, D)
+        Output rows ``3 T + 3 o : 3 T + 3 o + 3`` of the o-th oriented target:
+        ``w a_k`` where ``reach`` (``"rotation"``), its part normal to
+        ``u_t`` (``"direction"``) or along it (``"twist"``), else 0.
+    """
+    count = keeps.shape[0]
+    row = 3 * count
+    for t in range(count):
+        keep = keeps[t]
+        if keep == FREE:
+            continue
+        ux, uy, uz = pointing[t, 0], pointing[t, 1], pointing[t, 2]
+        weight = row_weights[t]
+        for k in range(axes.shape[0]):
+            ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
+            if not reach[t, k]:
+                ax = ay = az = 0.0
+            elif keep == KEEP_DIRECTION:
+                along = ax * ux + ay * uy + az * uz
+                ax, ay, az = ax - along * ux, ay - along * uy, az - along * uz
+            elif keep == KEEP_TWIST:
+                along = ax * ux + ay * uy + az * uz
+                ax, ay, az = along * ux, along * uy, along * uz
+            jacobian[row, k] = weight * ax
+            jacobian[row + 1, k] = weight * ay
+            jacobian[row + 2, k] = weight * az
+        row += 3
+
+
+def chain_jacobian(
+    skeleton: Skeleton, posture: Posture, chain: Chain, keep: str | None = None
+) -> np.ndarray:
+    """The exact Jacobian of a chain's effector point (and orientation) at a posture.
 
     Parameters
     ----------
     skeleton : Skeleton
     posture : Posture
     chain : Chain
+    keep : {"rotation", "direction", "twist"}, optional
+        Add the three orientation rows of a target keeping this part of the
+        effector's rotation (:mod:`kinematics.target`), unweighted.
 
     Returns
     -------
-    jacobian : ndarray, shape (3, D)
+    jacobian : ndarray, shape (3, D), or (6, D) with ``keep``
         Derivative of the effector's end point (file length units) with
         respect to the chain's dofs in radians, columns in ``chain.dof_bone``
-        order.
+        order; then the angular velocity of the effector bone per radian of
+        each dof (world axes), projected as ``keep`` says.
 
     Raises
     ------
@@ -144,12 +199,12 @@ def chain_jacobian(skeleton: Skeleton, posture: Posture, chain: Chain) -> np.nda
         axes,
         pivots,
     )
-    jacobian = np.empty((3, count))
-    stack_jacobian(
-        axes,
-        pivots,
-        pose.end[chain.effector_index][None],
-        np.ones((1, count), dtype=np.bool_),
-        jacobian,
-    )
+    reach = np.ones((1, count), dtype=np.bool_)
+    jacobian = np.empty((3 if keep is None else 6, count))
+    stack_jacobian(axes, pivots, pose.end[chain.effector_index][None], reach, jacobian)
+    if keep is not None:
+        bone = chain.effector_index
+        pointing = (pose.rotation[bone] @ skeleton.direction[bone])[None]
+        keeps = np.array([KEEP_CODES[keep]], dtype=np.int64)
+        orientation_rows(axes, reach, keeps, pointing, np.ones(1), jacobian)
     return jacobian

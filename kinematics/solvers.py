@@ -17,7 +17,15 @@ points (shape (3 T,), file length units) to angle changes ``dtheta`` (shape
 - cyclic coordinate descent: one dof at a time, from the effectors towards
   the base, the angle that best turns the effectors towards their targets
   about that dof's axis (Wang and Chen 1991, "A combined optimization method
-  for solving the inverse kinematics problem of mechanical manipulators").
+  for solving the inverse kinematics problem of mechanical manipulators"),
+  positions and orientations weighted as the Jacobian rows are (:func:`ccd_sweep`).
+
+Oriented targets add three rows each below the position rows
+(:func:`kinematics.jacobian.orientation_rows`), their desired "displacement"
+the orientation error as a rotation vector times the target's rotation
+weight, so every rule works on them unchanged. Selectively damped least
+squares takes each group of three rows, position or orientation, as one end
+effector of Buss and Kim's method.
 
 The pseudo-inverse and damped least squares share one decomposition. J has
 few rows (3 per target) and many columns, so its singular value decomposition
@@ -26,7 +34,13 @@ diagonalised by cyclic Jacobi rotations (Golub and Van Loan, "Matrix
 Computations", section 8.5): then ``J^+ d = J^T U S^-2 U^T d`` over the
 singular values kept, and damped least squares replaces ``S^2`` by
 ``S^2 + lambda^2``. Singular values down to about 1e-7 of the largest are
-resolved, well below the ``PINV_RCOND`` cut.
+resolved, well below the ``PINV_RCOND`` cut. With more than three rows (an
+oriented target, or several targets) the Jacobi rotations cost more than the
+rest of an iteration, so there ``pinv`` and ``dls`` first try the Cholesky
+factor ``L L^T`` of ``J J^T + lambda^2 I``: when a guaranteed bound on its
+condition number, ``trace · |L^-1|_F^2``, is below ``CHOLESKY_CONDITION``, no
+singular value falls under the cut and ``J^T (J J^T + lambda^2 I)^-1 d`` is
+the same update (to rounding); otherwise the decomposition is used.
 
 All kernels are compiled with numba (cached on disk) and never divide by zero.
 """
@@ -35,6 +49,8 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+
+from .target import FREE, KEEP_DIRECTION, KEEP_TWIST, exp_map, swing
 
 PINV = 0
 DLS = 1
@@ -48,6 +64,9 @@ PINV_RCOND = 1e-6
 
 SDLS_MAX_ANGLE = np.pi / 4
 """gamma_max of selectively damped least squares: the largest angle change per step, radians."""
+
+CHOLESKY_CONDITION = 1e10
+"""Largest condition bound of ``J J^T + lambda^2 I`` solved by its Cholesky factor."""
 
 _JACOBI_TOLERANCE = 1e-30
 _JACOBI_SWEEPS = 30
@@ -149,6 +168,8 @@ def least_squares_update(jacobian, free, displacement, damping, out) -> None:
         Output angle changes in radians (0 for dofs not free).
     """
     m, n = jacobian.shape
+    if m > 3 and cholesky_update(jacobian, free, displacement, damping, out):
+        return
     gram, basis, largest = decompose(jacobian, free)
     weights = np.zeros(m)
     for i in range(m):
@@ -164,6 +185,65 @@ def least_squares_update(jacobian, free, displacement, damping, out) -> None:
         for j in range(m):
             weights[j] += basis[j, i] * projection / squared
     transpose_times(jacobian, free, weights, out)
+
+
+@numba.njit(cache=True)
+def cholesky_update(jacobian, free, displacement, damping, out) -> bool:
+    """``out = J^T (J J^T + damping^2 I)^-1 d`` by Cholesky, when that is well conditioned.
+
+    Shapes as :func:`least_squares_update`. Returns False, leaving ``out``
+    undefined, when the factorisation fails or its condition bound
+    ``trace(G) |L^-1|_F^2`` (at least the condition number of G) exceeds
+    :data:`CHOLESKY_CONDITION`.
+    """
+    m, n = jacobian.shape
+    lower = np.zeros((m, m))
+    trace = 0.0
+    for i in range(m):
+        for k in range(i + 1):
+            total = 0.0
+            for j in range(n):
+                if free[j]:
+                    total += jacobian[i, j] * jacobian[k, j]
+            lower[i, k] = total
+        lower[i, i] += damping * damping
+        trace += lower[i, i]
+    for i in range(m):
+        for k in range(i + 1):
+            value = lower[i, k]
+            for j in range(k):
+                value -= lower[i, j] * lower[k, j]
+            if i == k:
+                if not value > 0.0:
+                    return False
+                lower[i, i] = np.sqrt(value)
+            else:
+                lower[i, k] = value / lower[k, k]
+    # |L^-1|_F^2, column by column of the inverse
+    inverse_norm = 0.0
+    column = np.empty(m)
+    for c in range(m):
+        for i in range(m):
+            value = 1.0 if i == c else 0.0
+            for j in range(c, i):
+                value -= lower[i, j] * column[j]
+            column[i] = value / lower[i, i] if i >= c else 0.0
+            inverse_norm += column[i] * column[i]
+    if not trace * inverse_norm <= CHOLESKY_CONDITION:
+        return False
+    solution = np.empty(m)
+    for i in range(m):
+        value = displacement[i]
+        for j in range(i):
+            value -= lower[i, j] * solution[j]
+        solution[i] = value / lower[i, i]
+    for i in range(m - 1, -1, -1):
+        value = solution[i]
+        for j in range(i + 1, m):
+            value -= lower[j, i] * solution[j]
+        solution[i] = value / lower[i, i]
+    transpose_times(jacobian, free, solution, out)
+    return True
 
 
 @numba.njit(cache=True)
@@ -289,15 +369,68 @@ def _offset(points, t, pivots, k):
 
 
 @numba.njit(cache=True)
-def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, upper, step) -> None:
+def _turn_sums(ax, ay, az, u, w, factor):
+    """``factor`` times the sine and cosine terms of turning vector ``u`` towards ``w`` about a."""
+    ux, uy, uz = u
+    wx, wy, wz = w
+    sine = ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
+    cosine = (
+        ux * wx + uy * wy + uz * wz - (ax * ux + ay * uy + az * uz) * (ax * wx + ay * wy + az * wz)
+    )
+    return factor * sine, factor * cosine
+
+
+@numba.njit(cache=True)
+def _rotate(ax, ay, az, c, s, x, y, z):
+    """Vector (x, y, z) turned by the angle of cosine c and sine s about unit axis a."""
+    along = (ax * x + ay * y + az * z) * (1.0 - c)
+    return (
+        x * c + (ay * z - az * y) * s + ax * along,
+        y * c + (az * x - ax * z) * s + ay * along,
+        z * c + (ax * y - ay * x) * s + az * along,
+    )
+
+
+@numba.njit(cache=True)
+def ccd_sweep(
+    axes,
+    pivots,
+    reach,
+    sweep_order,
+    points,
+    targets,
+    weights,
+    keeps,
+    currents,
+    goals,
+    directions,
+    row_weights,
+    theta,
+    lower,
+    upper,
+    step,
+) -> None:
     """One sweep of cyclic coordinate descent over all dofs, in place.
 
     Each dof k turns by ``step`` times the angle ``phi`` about its axis a_k
-    through its pivot r_k that best brings the points it moves towards their
-    targets, ``phi = atan2(sum a.(u x w), sum u_perp . w_perp)`` with
-    ``u = p_t - r_k`` and ``w = target_t - r_k`` (exact for one or many points),
-    then the new angle is clamped to ``[lower, upper]`` and the moved points
-    are rotated by the angle actually applied (Rodrigues' formula).
+    through its pivot r_k that minimises the weighted sum of squares
+
+        sum_t w_t^2 |p_t - target_t|^2 + sum_t (w_t c_t)^2 D_t
+
+    over the targets it moves, ``c_t`` the target's ``rotation_weight`` and
+    ``D_t`` its orientation error: for ``keep="rotation"`` half the squared
+    chordal distance ``|R - R_target|_F^2 / 2`` of the rotations, for
+    ``"direction"`` ``|u - u_target|^2`` of the bone's directions (both
+    ``angle^2`` for small angles, so the weights mean what they mean for the
+    Jacobian rules); for ``"twist"`` the chordal term of ``"rotation"``
+    against ``S · R_target``, the target turned onto the bone's direction
+    of the moment by the shortest turn S (so CCD also holds that direction;
+    the Jacobian rules leave it free). Each term is a sum of vectors ``u``
+    turned about a_k towards ``w`` (a point about the pivot, or a column of
+    a rotation), so the minimum is exact:
+    ``phi = atan2(sum f a.(u x w), sum f u_perp . w_perp)``. The new angle is
+    clamped to ``[lower, upper]`` and the moved points and rotations are
+    turned by the angle actually applied (Rodrigues' formula).
 
     Parameters
     ----------
@@ -310,6 +443,19 @@ def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, u
     points : ndarray, shape (T, 3)
         Effector points, updated.
     targets : ndarray, shape (T, 3)
+    weights : ndarray, shape (T,)
+        The targets' weights w_t.
+    keeps : ndarray of int, shape (T,)
+        :data:`kinematics.target.KEEP_CODES` codes, or ``FREE``.
+    currents : ndarray, shape (T, 3, 3)
+        The effector bones' global rotations, updated (rows of ``FREE``
+        targets are ignored).
+    goals : ndarray, shape (T, 3, 3)
+        The targets' rotations.
+    directions : ndarray, shape (T, 3)
+        The effector bones' rest directions.
+    row_weights : ndarray, shape (T,)
+        ``w_t c_t``, length units per radian.
     theta : ndarray, shape (D,)
         Dof angles in radians, updated.
     lower, upper : ndarray, shape (D,)
@@ -317,29 +463,68 @@ def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, u
     step : float
         Fraction of the best angle taken.
     """
+    count = points.shape[0]
+    u = np.empty(3)
+    w = np.empty(3)
+    turn = np.empty(3)
     for k in sweep_order:
         ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
         sine = 0.0
         cosine = 0.0
-        for t in range(points.shape[0]):
+        for t in range(count):
             if not reach[t, k]:
                 continue
             ux, uy, uz = _offset(points, t, pivots, k)
             wx, wy, wz = _offset(targets, t, pivots, k)
-            sine += ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
-            cosine += (
+            factor = weights[t] * weights[t]
+            sine += factor * (
+                ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
+            )
+            cosine += factor * (
                 ux * wx
                 + uy * wy
                 + uz * wz
                 - (ax * ux + ay * uy + az * uz) * (ax * wx + ay * wy + az * wz)
             )
+            keep = keeps[t]
+            if keep == FREE:
+                continue
+            factor = row_weights[t] * row_weights[t]
+            current, goal, direction = currents[t], goals[t], directions[t]
+            if keep == KEEP_DIRECTION:
+                for i in range(3):
+                    u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
+                    u[i] += current[i, 2] * direction[2]
+                    w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
+                    w[i] += goal[i, 2] * direction[2]
+                more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, factor)
+                sine += more_sine
+                cosine += more_cosine
+                continue
+            shortest = np.eye(3)
+            if keep == KEEP_TWIST:
+                for i in range(3):
+                    u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
+                    u[i] += current[i, 2] * direction[2]
+                    w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
+                    w[i] += goal[i, 2] * direction[2]
+                swing(w, u, turn)
+                shortest = exp_map(turn)
+            for j in range(3):
+                for i in range(3):
+                    u[i] = current[i, j]
+                    w[i] = shortest[i, 0] * goal[0, j] + shortest[i, 1] * goal[1, j]
+                    w[i] += shortest[i, 2] * goal[2, j]
+                more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, 0.5 * factor)
+                sine += more_sine
+                cosine += more_cosine
         if sine == 0.0 and cosine == 0.0:
             continue
         new = min(max(theta[k] + step * np.arctan2(sine, cosine), lower[k]), upper[k])
         angle = new - theta[k]
         theta[k] = new
         c, s = np.cos(angle), np.sin(angle)
-        for t in range(points.shape[0]):
+        for t in range(count):
             if not reach[t, k]:
                 continue
             ux, uy, uz = _offset(points, t, pivots, k)
@@ -347,3 +532,8 @@ def ccd_sweep(axes, pivots, reach, sweep_order, points, targets, theta, lower, u
             points[t, 0] = pivots[k, 0] + ux * c + (ay * uz - az * uy) * s + ax * along
             points[t, 1] = pivots[k, 1] + uy * c + (az * ux - ax * uz) * s + ay * along
             points[t, 2] = pivots[k, 2] + uz * c + (ax * uy - ay * ux) * s + az * along
+            if keeps[t] != FREE:
+                current = currents[t]
+                for j in range(3):
+                    x, y, z = _rotate(ax, ay, az, c, s, current[0, j], current[1, j], current[2, j])
+                    current[0, j], current[1, j], current[2, j] = x, y, z

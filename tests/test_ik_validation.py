@@ -266,6 +266,9 @@ def test_non_finite_numbers_are_printed_as_null(synthetic):
         np.array([1.0, np.inf]),
         float("nan"),
         np.array([[np.inf, 0.0, 1.0]]),
+        np.eye(3)[None],
+        np.array([np.inf]),
+        np.array([np.nan]),
     )
     summary = _strict_json(summary_json(result, [chain], [[1.0, 2.0, 3.0]]))
     assert summary["error"] is None and summary["seconds"] is None
