@@ -5,7 +5,7 @@ from ``ik_pose.amc``. Per iteration: an unreachable point (30 units away, all
 1000 iterations run) with and without the effector's rotation of a random
 posture; per solve: a reachable target made by FK of a posture whose chain
 dofs turn by up to 20 degrees, with and without that posture's rotation.
-Prints medians of several runs and the ratio oriented / position-only; the
+Prints medians of runs taken in turn and the ratio oriented / position-only; the
 issue asks for at most 1.5 per iteration. Never asserts on time.
 
 Run: ``.venv/bin/python benchmarks/bench_ik_orientation.py [--repeats N]``
@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -24,13 +26,24 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from timing import SAMPLE_DATA, median_seconds  # noqa: E402
+from timing import SAMPLE_DATA  # noqa: E402
 
 from kinematics import Target, forward_kinematics, read_amc, read_asf, solve_ik  # noqa: E402
 from kinematics.chain import Chain  # noqa: E402
 
 UNREACHABLE_OFFSET = np.array([30.0, 0.0, 0.0])
 SPREAD_DEGREES = 20.0
+
+
+def alternate_medians(functions, repeats: int) -> list[float]:
+    """Median seconds of each function, run in turn ``repeats`` times (load hits all alike)."""
+    times = [[] for _ in functions]
+    for _ in range(repeats):
+        for function, spent in zip(functions, times, strict=True):
+            started = time.perf_counter()
+            function()
+            spent.append(time.perf_counter() - started)
+    return [statistics.median(spent) for spent in times]
 
 
 def main() -> int:
@@ -58,7 +71,7 @@ def main() -> int:
         f"chain {chain}, {chain.num_dofs} dofs; median of {repeats} runs; "
         f"{os.cpu_count()} cpus, load {os.getloadavg()[0]:.2f}"
     )
-    print(f"{'figure':<58} {'position':>10} {'oriented':>10} {'ratio':>7}")
+    print(f"{'figure':<66} {'position':>10} {'oriented':>10} {'ratio':>7}")
     cases = (
         (
             "per iteration, us [pinv, plain clamp, one descent]",
@@ -74,20 +87,25 @@ def main() -> int:
         ("reachable solve, ms [dls]", point, {"solver": "dls"}),
     )
     for label, where, options in cases:
-        figures = []
-        for goal in (Target(where), Target(where, rotation)):
-            result = solve_ik(skeleton, posture, [(chain, goal)], **options)
-            seconds = median_seconds(
-                lambda goal=goal: solve_ik(skeleton, posture, [(chain, goal)], **options),
-                repeats,
+        goals = (Target(where), Target(where, rotation))
+        results = [solve_ik(skeleton, posture, [(chain, goal)], **options) for goal in goals]
+        seconds = alternate_medians(
+            [
+                lambda goal=goal, options=options: solve_ik(
+                    skeleton, posture, [(chain, goal)], **options
+                )
+                for goal in goals
+            ],
+            repeats,
+        )
+        if "per iteration" in label:
+            plain, oriented = (
+                1e6 * t / r.iterations for t, r in zip(seconds, results, strict=True)
             )
-            per_iteration = "per iteration" in label
-            figures.append(
-                (1e6 * seconds / result.iterations if per_iteration else 1e3 * seconds, result)
-            )
-        (plain, plain_result), (oriented, oriented_result) = figures
-        iterations = f" ({plain_result.iterations}/{oriented_result.iterations} it)"
-        print(f"{label + iterations:<58} {plain:>10.3f} {oriented:>10.3f} {oriented / plain:>7.2f}")
+        else:
+            plain, oriented = (1e3 * t for t in seconds)
+        iterations = f" ({results[0].iterations}/{results[1].iterations} it)"
+        print(f"{label + iterations:<66} {plain:>10.3f} {oriented:>10.3f} {oriented / plain:>7.2f}")
     return 0
 
 

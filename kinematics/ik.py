@@ -480,7 +480,7 @@ def target_arrays(
 def effector_points(
     skeleton: Skeleton, values: DofArrays, active, effectors, scale: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (serial FK of ``active``)."""
+    """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (FK of ``active``)."""
     count = skeleton.num_bones
     start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
     pose_bones(

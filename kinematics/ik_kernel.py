@@ -169,10 +169,10 @@ def solve_kernel(
     calls of any budgets give the very same iterations and result as one
     call (:class:`SolveState`). ``goal`` is a :class:`TargetArrays`; the
     error of a pose is the worst over the targets of the distance and the
-    orientation angle times ``goal.angle_scale``. ``angles`` (B, 3, radians) holds the start posture before the
-    first call (its dofs are then clamped to ``[lower, upper]``), the pose
-    reached between calls, and the returned pose once finished: the last
-    one, or with ``keep_best`` the best one when not converged. Without
+    orientation angle times ``goal.angle_scale``. ``angles`` (B, 3,
+    radians) holds the start posture before the first call (its dofs are
+    then clamped to ``[lower, upper]``), the pose reached between calls,
+    and the returned pose once finished: the last one, or with ``keep_best`` the best one when not converged. Without
     dofs (D = 0) nothing can move and no iteration is made.
 
     Returns
