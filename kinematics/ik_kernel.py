@@ -172,8 +172,9 @@ def solve_kernel(
     orientation angle times ``goal.angle_scale``. ``angles`` (B, 3,
     radians) holds the start posture before the first call (its dofs are
     then clamped to ``[lower, upper]``), the pose reached between calls,
-    and the returned pose once finished: the last one, or with ``keep_best`` the best one when not converged. Without
-    dofs (D = 0) nothing can move and no iteration is made.
+    and the returned pose once finished: the last one, or with
+    ``keep_best`` the best one when not converged. Without dofs (D = 0)
+    nothing can move and no iteration is made.
 
     Returns
     -------
