@@ -10,7 +10,7 @@ from ik_helpers import (
     finite_difference_jacobian,
 )
 
-from kinematics import Posture
+from kinematics import Posture, forward_kinematics
 from kinematics.chain import Chain
 from kinematics.jacobian import chain_jacobian
 
@@ -65,3 +65,61 @@ def test_jacobian_columns_of_no_dof_and_zero_length_bones(synthetic):
     # The zero-length bone's dof turns what lies below it, so its column is not zero.
     column = chain_jacobian(skeleton, posture, Chain(skeleton, "joint", "forearm"))[:, 0]
     assert np.linalg.norm(column) > 0.1
+
+
+# --- orientation rows ------------------------------------------------------------------------
+
+
+def orientation_rows_by_finite_differences(skeleton, posture, chain, keep, h=1e-6):
+    """Minus the derivative of the orientation error towards a target at ``posture``'s own
+    rotation: the rows an exact Jacobian must have (the error shrinks along them)."""
+    from kinematics.target import KEEP_CODES, orientation_error
+
+    bone = chain.effector_index
+    goal = forward_kinematics(skeleton, posture).rotation[bone]
+    scratch, out = np.empty((3, 3)), np.empty(3)
+
+    def error(moved):
+        current = forward_kinematics(skeleton, moved).rotation[bone]
+        orientation_error(KEEP_CODES[keep], goal, current, skeleton.direction[bone], scratch, out)
+        return out.copy()
+
+    columns = []
+    for dof_bone, axis in zip(chain.dof_bone, chain.dof_axis, strict=True):
+        plus, minus = posture.copy(), posture.copy()
+        plus.angles[dof_bone, axis] += np.degrees(h)
+        minus.angles[dof_bone, axis] -= np.degrees(h)
+        columns.append(-(error(plus) - error(minus)) / (2 * h))
+    return np.array(columns).T.reshape(3, -1)
+
+
+@pytest.mark.parametrize("keep", ["rotation", "direction", "twist"])
+@pytest.mark.parametrize("base, effector", SAMPLE_CHAINS)
+def test_orientation_rows_match_finite_differences(sample, base, effector, keep):
+    skeleton, posture = sample
+    chain = Chain(skeleton, base, effector)
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        moved = posture.copy()
+        moved.angles = moved.angles + rng.uniform(-60, 60, moved.angles.shape) * skeleton.dof_mask
+        exact = chain_jacobian(skeleton, moved, chain, keep=keep)
+        assert exact.shape == (6, chain.num_dofs)
+        np.testing.assert_array_equal(exact[:3], chain_jacobian(skeleton, moved, chain))
+        np.testing.assert_allclose(
+            exact[3:],
+            orientation_rows_by_finite_differences(skeleton, moved, chain, keep),
+            atol=1e-7,
+        )
+
+
+def test_orientation_rows_are_the_dof_axes_on_the_synthetic_arm(synthetic):
+    skeleton, posture = synthetic
+    chain = Chain(skeleton, "spine", "hand")
+    rows = chain_jacobian(skeleton, posture, chain, keep="rotation")[3:]
+    # every column is a unit world axis: a dof turns the hand about it, one radian per radian
+    np.testing.assert_allclose(np.linalg.norm(rows, axis=0), 1.0)
+    np.testing.assert_allclose(
+        rows,
+        orientation_rows_by_finite_differences(skeleton, posture, chain, "rotation"),
+        atol=1e-7,
+    )
