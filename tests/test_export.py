@@ -296,3 +296,15 @@ def test_target_to_takes_negative_coordinates_and_a_gif_rate_of_thirds(tmp_path)
     assert main([*args, *FILES]) == 0
     gif = Image.open(out)
     assert gif.n_frames == 11 and gif.info["duration"] == 30
+
+
+def test_panel_messages_use_the_panel_words():
+    from viewer.export import in_panel_words
+
+    assert (
+        in_panel_words("--frames: the range holds no frame") == "Frames: the range holds no frame"
+    )
+    assert in_panel_words("--size 321x240: H.264 video needs an even width and height").startswith(
+        "Size 321x240"
+    )
+    assert "--" not in in_panel_words("give either a --frames step or --fps, not both")

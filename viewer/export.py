@@ -35,6 +35,8 @@ from .overlay import Overlays, draw_overlays
 from .state import Playback, ViewerState
 
 GIF_DEFAULT_FPS = 25.0
+PANEL_WORDS = {"--frames": "Frames", "--size": "Size", "--fps": "Frame rate", "--video": "File"}
+"""The export panel's names of the command line's options, for its messages."""
 """A GIF's frame rate when none is given (at most the motion's)."""
 GROUND = np.array([1.0, 0.0, 1.0])
 """Keeps the ground-plane components of a point (the camera follows the root on the floor)."""
@@ -419,7 +421,7 @@ class ExportRunner:
                 self.view = OffscreenView(settings.size, ctx=self.ctx)
             self.job = Export(state, settings, self.view)
         except (OSError, ValueError) as error:
-            state.report(str(error), error=True)
+            state.report(in_panel_words(str(error)), error=True)
             return
         controls.progress = self.job.progress
         state.report("exporting " + self.job.progress.describe())
@@ -434,3 +436,10 @@ class ExportRunner:
         self.job.cancel()
         self.job, state.export.progress = None, None
         state.report(message, error=error)
+
+
+def in_panel_words(message: str) -> str:
+    """A check's message with the command line's option names as the export panel names them."""
+    for option, field_name in PANEL_WORDS.items():
+        message = message.replace(option, field_name)
+    return message
