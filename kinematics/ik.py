@@ -228,10 +228,8 @@ def solve_ik(
         have the wrong shape or type or hold non-finite values, a chain of
         another skeleton, or a parameter out of range; the message names it.
     """
-    return IKSolve(
-        skeleton,
-        posture,
-        targets,
+    started = time.perf_counter()
+    options = IKOptions(
         solver=solver,
         step=step,
         epsilon=epsilon,
@@ -241,14 +239,17 @@ def solve_ik(
         damping=damping,
         restarts=restarts,
         angle_tolerance=angle_tolerance,
-    ).run()
+    )
+    return IKSolve(skeleton, posture, targets, options, started).run()
 
 
 class IKSolve:
     """One :func:`solve_ik` call that can run in parts (a viewer spreads a long one over frames).
 
-    ``IKSolve(skeleton, posture, targets, **options)`` checks its arguments
-    as :func:`solve_ik` does; :meth:`advance` runs some iterations, and once
+    ``IKSolve(skeleton, posture, targets, options)`` (an :class:`IKOptions`,
+    the defaults if omitted; ``started``, a ``time.perf_counter()`` reading
+    its ``seconds`` count from) checks its arguments as :func:`solve_ik`
+    does; :meth:`advance` runs some iterations, and once
     :attr:`finished`, :meth:`result` is exactly what :func:`solve_ik` returns
     for the same arguments (the same iterations and the same posture,
     whatever the parts were), but for ``seconds``, which adds up the parts.
@@ -264,28 +265,11 @@ class IKSolve:
         skeleton: Skeleton,
         posture: Posture,
         targets,
-        solver: str = _DEFAULTS.solver,
-        step: float = _DEFAULTS.step,
-        epsilon: float = _DEFAULTS.epsilon,
-        max_iterations: int = _DEFAULTS.max_iterations,
-        limits: bool | str = _DEFAULTS.limits,
-        on_failure: str = _DEFAULTS.on_failure,
-        damping: float = _DEFAULTS.damping,
-        restarts: int = _DEFAULTS.restarts,
-        angle_tolerance: float = _DEFAULTS.angle_tolerance,
+        options: IKOptions | None = None,
+        started: float | None = None,
     ):
-        started = time.perf_counter()
-        self.options = IKOptions(
-            solver=solver,
-            step=step,
-            epsilon=epsilon,
-            max_iterations=max_iterations,
-            limits=limits,
-            on_failure=on_failure,
-            damping=damping,
-            restarts=restarts,
-            angle_tolerance=angle_tolerance,
-        )
+        started = time.perf_counter() if started is None else started
+        self.options = options or IKOptions()
         chains, goals = check_target_pairs(skeleton, targets)
         points = np.array([goal.position for goal in goals])
         values = check_posture(skeleton, posture)
@@ -303,7 +287,10 @@ class IKSolve:
         self._angles = values.angles * self._scale
         self._start_theta = self._angles[self._stacked.dof_bone, self._stacked.dof_axis]
         self._state = solve_state(
-            skeleton.num_bones, len(self._stacked.dof_bone), len(chains), max_iterations
+            skeleton.num_bones,
+            len(self._stacked.dof_bone),
+            len(chains),
+            self.options.max_iterations,
         )
         self._finished = False
         self._seconds = time.perf_counter() - started

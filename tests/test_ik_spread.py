@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from ik_helpers import SOLVERS, effector_end
 
-from kinematics import IKSolve, solve_ik
+from kinematics import IKOptions, IKSolve, solve_ik
 from kinematics.chain import Chain
 
 
@@ -33,7 +33,7 @@ def test_parts_of_any_size_give_the_same_result(sample, solver, on_failure):
         options = {"solver": solver, "on_failure": on_failure, "max_iterations": 300}
         direct = solve_ik(skeleton, posture, [(arm, target)], **options)
         for part in (1, 7, 64):
-            solve = IKSolve(skeleton, posture, [(arm, target)], **options)
+            solve = IKSolve(skeleton, posture, [(arm, target)], IKOptions(**options))
             parts = 0
             while not solve.advance(part):
                 parts += 1

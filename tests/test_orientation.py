@@ -246,7 +246,7 @@ def test_oriented_solves_in_parts_equal_one_call(sample, solver):
             options = {"solver": solver, "on_failure": on_failure, "max_iterations": 150}
             direct = solve_ik(skeleton, posture, pairs, **options)
             for part in (1, 17):
-                solve = IKSolve(skeleton, posture, pairs, **options)
+                solve = IKSolve(skeleton, posture, pairs, IKOptions(**options))
                 while not solve.advance(part):
                     assert np.isfinite(solve.best_posture().angles).all()
                 result = solve.result()

@@ -314,7 +314,7 @@ class IKSession:
             return self.solution
         if self.pending is None:
             self.used = self.options
-            self.pending = IKSolve(skeleton, start, self.pairs(), **self.options.arguments())
+            self.pending = IKSolve(skeleton, start, self.pairs(), self.options)
             self.pending_inputs = inputs
         if not advance_within(self.pending, budget):
             return self.pending.best_posture()
