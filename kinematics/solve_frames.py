@@ -268,7 +268,9 @@ def _target_paths(
         if np.ndim(pair[1]) == 2:
             path = np.asarray(pair[1], dtype=np.float64)
             if not np.isfinite(path).all():
-                raise ValueError(f"target {i} for chain {chains[i]}: its path holds non-finite values")
+                raise ValueError(
+                    f"target {i} for chain {chains[i]}: its path holds non-finite values"
+                )
             paths[:, i] = path
     return chains, paths, np.array([np.ndim(pair[1]) == 2 for pair in pairs], dtype=bool)
 
