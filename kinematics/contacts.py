@@ -198,7 +198,8 @@ def detect_contacts(
         value = getattr(settings, name)
         if not np.isfinite(value) or (name != "ground" and value <= 0):
             raise ValueError(
-                f"the contact {name} must be a finite number{'' if name == 'ground' else ' > 0'}; got {value!r}"
+                f"the contact {name} must be a finite number"
+                f"{'' if name == 'ground' else ' > 0'}; got {value!r}"
             )
     if (
         isinstance(settings.min_frames, bool)

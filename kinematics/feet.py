@@ -26,7 +26,6 @@ import numpy as np
 
 from .chain import Chain
 from .contacts import Contacts, point_paths, runs
-from .fk import forward_kinematics
 from .ik_options import IKOptions
 from .motion import Motion
 from .skeleton import Skeleton
@@ -123,7 +122,7 @@ def leg_base(skeleton: Skeleton, bone: str) -> str:
     path = skeleton.ancestors(skeleton.bone_index(bone))
     if len(path) < 2:
         raise ValueError(f"{bone!r} is the root: it has no leg to move")
-    for below, above in zip(path, path[1:]):
+    for below, above in zip(path[:-1], path[1:], strict=True):
         if len(skeleton.children(above)) > 1:
             return skeleton.bone_names[below]
     return skeleton.bone_names[path[-2]]
@@ -176,7 +175,8 @@ def foot_skate(skeleton: Skeleton, motion: Motion, locks) -> dict[str, float]:
         points = paths[lock.first : lock.last + 1, bones.index(lock.bone)][:, [0, 2]]
         steps[lock.bone].append(np.linalg.norm(np.diff(points, axis=0), axis=1))
     skate = {}
-    for bone, parts in [*steps.items(), ("all", [s for parts in steps.values() for s in parts])]:
+    every = [speeds for parts in steps.values() for speeds in parts]
+    for bone, parts in [*steps.items(), ("all", every)]:
         speeds = np.concatenate(parts) if parts else np.zeros(0)
         skate[bone] = float(speeds.mean() * motion.frame_rate) if len(speeds) else 0.0
     return skate

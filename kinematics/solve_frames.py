@@ -246,7 +246,7 @@ def _start(
 def _target_paths(
     skeleton: Skeleton, targets, count: int
 ) -> tuple[list[Chain], np.ndarray, np.ndarray]:
-    """The chains, the point of each frame (count, T, 3) and which were paths (T,) of ``targets``."""
+    """The chains, the points of each frame (count, T, 3) and which were paths (T,)."""
     try:
         pairs = list(targets)
     except TypeError:
