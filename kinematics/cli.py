@@ -18,6 +18,7 @@ import numpy as np
 from .atomic import atomic_write, check_writable
 from .cli_convert import is_bvh, read_motion, read_motion_files
 from .cli_convert import register as register_convert
+from .cli_feet import register as register_feet
 from .cli_ik import register as register_ik
 from .cli_options import ArgumentParser, add_version, plural, target_arguments
 from .errors import FormatError
@@ -85,6 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     register_ik(commands)
     register_convert(commands)
+    register_feet(commands)
     return parser
 
 

@@ -27,6 +27,7 @@ from .skeleton import Skeleton
 from .study import error_curves, format_table, iterations_by_epsilon, run_study, study_targets
 from .study_plot import PLOT_FORMATS, draw_study
 from .target import Target, euler_rotation, hold_orientation
+from .warp import DisplacementKeys, apply_keys, key_from_posture
 
 STUDY_OPTIONS = ("limits", "damping", "restarts")
 """The solver options of ``study`` that are not part of its grid."""
@@ -72,6 +73,13 @@ def register(subparsers) -> None:
         "the solved posture as a one-frame BVH or AMC (by the output's extension) and print a "
         "JSON summary (each effector's distance and, when oriented, its orientation error "
         "in degrees). Exit status 0 when converged, 1 when not.",
+    )
+    ik.add_argument(
+        "--blend",
+        type=_frames,
+        metavar="W",
+        help="write the whole motion with the edit of --frame blended in and out over W frames "
+        "on each side (a displacement key; without --blend: the one solved frame)",
     )
     _add_common(ik)
     add_target_option(
@@ -186,7 +194,13 @@ def run_ik(args: argparse.Namespace) -> int:
     result = solve_ik(
         skeleton, posture, list(zip(chains, targets, strict=True)), **options.arguments()
     )
-    write_motion(args.output, skeleton, _one_frame(motion, result.posture), is_bvh(args.skeleton))
+    if args.blend is None:
+        written = _one_frame(motion, result.posture)
+    else:
+        frame = posture_index(args, motion)
+        key = key_from_posture(motion, frame, result.posture, args.blend)
+        written = apply_keys(motion, DisplacementKeys((key,)))
+    write_motion(args.output, skeleton, written, is_bvh(args.skeleton))
     print(summary_json(result, chains, args.target))
     return 0 if result.converged else 1
 
@@ -338,6 +352,13 @@ def _load(args: argparse.Namespace) -> tuple[Skeleton, Motion, Posture, list[Cha
     skeleton, motion = read_motion(args.skeleton, args.motion, args.command)
     if args.joint_limits is not None:
         skeleton = read_joint_limits(args.joint_limits, skeleton)
+    chains = [Chain.parse(skeleton, text) for text in args.chain]
+    posture = replace(motion.posture(posture_index(args, motion)), skeleton=skeleton)
+    return skeleton, motion, posture, chains
+
+
+def posture_index(args: argparse.Namespace, motion: Motion) -> int:
+    """The 0-based index of ``--frame`` (a frame number of the file) in ``motion``."""
     frame = motion.first_frame if args.frame is None else args.frame
     index = frame - motion.first_frame
     if not 0 <= index < motion.num_frames:
@@ -346,9 +367,18 @@ def _load(args: argparse.Namespace) -> tuple[Skeleton, Motion, Posture, list[Cha
             f"frame {frame} is not in {args.motion or args.skeleton} "
             f"(frames {motion.first_frame}..{last})"
         )
-    chains = [Chain.parse(skeleton, text) for text in args.chain]
-    posture = replace(motion.posture(index), skeleton=skeleton)
-    return skeleton, motion, posture, chains
+    return index
+
+
+def _frames(text: str) -> int:
+    """An argparse type for a number of frames, 0 or more."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a number of frames, 0 or more; got {text!r}")
+    return value
 
 
 def _one_frame(motion: Motion, posture: Posture) -> Motion:

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from .motion import Motion, Posture
@@ -200,32 +201,51 @@ def key_weights(keys: DisplacementKeys, num_frames: int) -> tuple[np.ndarray, np
         The frames with a nonzero weight (0-based, ascending): only these change.
     weights : ndarray, shape (R, K)
         Weight of key k at each of those frames; a frame's displacement is
-        ``weights @ displacements``.
+        ``weights @ displacements``. At most two keys weigh on a frame.
     """
-    count = len(keys)
-    weights = np.zeros((num_frames, count))
+    frames, (first, first_weight), (second, second_weight) = _key_slots(keys, num_frames)
+    weights = np.zeros((len(frames), len(keys)))
+    rows = np.arange(len(frames))
+    weights[rows, first] = first_weight
+    weights[rows, second] += second_weight
+    return frames, weights
+
+
+def _key_slots(keys: DisplacementKeys, num_frames: int):
+    """The frames keys reach, and the (key, weight) of each frame's two slots, shape (R,) each.
+
+    A frame takes at most two keys: the one before and the one after it
+    where their falloffs meet, or one key's falloff (the second slot has weight 0).
+    """
+    key_of = np.full((2, num_frames), -1, dtype=np.int64)
+    weight_of = np.zeros((2, num_frames))
     frames = np.array(keys.frames, dtype=np.int64)
     falloffs = np.array([key.falloff for key in keys], dtype=np.int64)
+    count = len(frames)
     for k in range(count):
         here, reach = frames[k], falloffs[k]
         if here < num_frames:
-            weights[here, k] = 1.0
+            key_of[0, here], weight_of[0, here] = k, 1.0
         joined_before = k > 0 and here - frames[k - 1] <= reach + falloffs[k - 1]
         joined_after = k + 1 < count and frames[k + 1] - here <= reach + falloffs[k + 1]
         if joined_after:
-            span = frames[k + 1] - here
             t = np.arange(here + 1, min(frames[k + 1], num_frames))
-            s = ease((t - here) / span)
-            weights[t, k] = 1.0 - s
-            weights[t, k + 1] = s
+            s = ease((t - here) / (frames[k + 1] - here))
+            key_of[0, t], weight_of[0, t] = k, 1.0 - s
+            key_of[1, t], weight_of[1, t] = k + 1, s
         else:
             t = np.arange(here + 1, min(here + reach + 1, num_frames))
-            weights[t, k] = ease(1.0 - (t - here) / (reach + 1.0))
+            key_of[0, t], weight_of[0, t] = k, ease(1.0 - (t - here) / (reach + 1.0))
         if not joined_before:
             t = np.arange(max(here - reach, 0), min(here, num_frames))
-            weights[t, k] = ease(1.0 - (here - t) / (reach + 1.0))
-    changed = np.flatnonzero(weights.any(axis=1))
-    return changed, weights[changed]
+            key_of[0, t], weight_of[0, t] = k, ease(1.0 - (here - t) / (reach + 1.0))
+    reached = np.flatnonzero(weight_of[0] != 0.0)
+    second = np.where(key_of[1, reached] < 0, key_of[0, reached], key_of[1, reached])
+    return (
+        reached,
+        (key_of[0, reached], weight_of[0, reached]),
+        (second, weight_of[1, reached]),
+    )
 
 
 def apply_keys(motion: Motion, keys: DisplacementKeys) -> Motion:
@@ -241,7 +261,8 @@ def apply_keys(motion: Motion, keys: DisplacementKeys) -> Motion:
     Returns
     -------
     warped : Motion
-        A new motion; frames no key reaches are equal bit for bit to the input's.
+        A new motion; frames no key reaches are equal bit for bit to the
+        input's, and so are the dofs no key moves.
 
     Raises
     ------
@@ -258,13 +279,42 @@ def apply_keys(motion: Motion, keys: DisplacementKeys) -> Motion:
                 f"the key at frame {key.frame} does not fit a motion of {frames} frames and "
                 f"{bones} bones (its angles have shape {key.angles.shape})"
             )
-    rows, weights = key_weights(keys, frames)
+    rows, (first, first_weight), (second, second_weight) = _key_slots(keys, frames)
     angles = np.stack([key.angles.reshape(-1) for key in keys])
     root = np.stack([key.root for key in keys])
     columns = np.flatnonzero(angles.any(axis=0))
-    if len(columns):
-        flat = warped.angles.reshape(frames, -1)
-        flat[rows[:, None], columns] += weights @ angles[:, columns]
+    _add_displacement(
+        warped.angles.reshape(frames, -1),
+        rows,
+        first,
+        first_weight,
+        second,
+        second_weight,
+        angles,
+        columns,
+    )
     if root.any():
-        warped.translation[rows, 0] += weights @ root
+        _add_displacement(
+            warped.translation[:, 0],
+            rows,
+            first,
+            first_weight,
+            second,
+            second_weight,
+            root,
+            np.arange(3),
+        )
     return warped
+
+
+@numba.njit(cache=True)
+def _add_displacement(values, rows, first, first_weight, second, second_weight, keys, columns):
+    """``values[rows[r], c] += w1 keys[k1, c] + w2 keys[k2, c]`` for the given columns, in place.
+
+    ``values`` (F, X), the keys' displacements ``keys`` (K, X); one pass, no temporaries.
+    """
+    for r in range(rows.shape[0]):
+        row, a, b = rows[r], first[r], second[r]
+        wa, wb = first_weight[r], second_weight[r]
+        for c in columns:
+            values[row, c] += wa * keys[a, c] + wb * keys[b, c]
