@@ -109,10 +109,11 @@ def plan_locks(skeleton: Skeleton, motion: Motion, contacts: Contacts) -> tuple[
 
 
 def leg_base(skeleton: Skeleton, bone: str) -> str:
-    """The first bone of the leg holding ``bone``: the child of its nearest branching ancestor.
+    """The first bone of the leg holding ``bone``, the base of the chain :func:`lock_feet` solves.
 
-    The branching ancestor is the nearest one with more than one child (the
-    root or the hips); the root itself is never part of a leg.
+    The leg starts below the nearest ancestor with more than one child (the
+    root, or the hips), at the first bone with a rotational dof (``lfemur``
+    below CMU's ``lhipjoint``); the root itself is never part of a leg.
 
     Raises
     ------
@@ -122,10 +123,13 @@ def leg_base(skeleton: Skeleton, bone: str) -> str:
     path = skeleton.ancestors(skeleton.bone_index(bone))
     if len(path) < 2:
         raise ValueError(f"{bone!r} is the root: it has no leg to move")
-    for below, above in zip(path[:-1], path[1:], strict=True):
-        if len(skeleton.children(above)) > 1:
-            return skeleton.bone_names[below]
-    return skeleton.bone_names[path[-2]]
+    top = len(path) - 2
+    for at in range(len(path) - 1):
+        if len(skeleton.children(path[at + 1])) > 1:
+            top = at
+            break
+    leg = path[: top + 1][::-1]  # from the top of the leg down to the bone
+    return skeleton.bone_names[next((b for b in leg if skeleton.dof_mask[b].any()), leg[-1])]
 
 
 @dataclass(eq=False)
