@@ -21,8 +21,14 @@ sys.path.insert(0, str(ROOT))
 
 from timing import SAMPLE_DATA, median_seconds  # noqa: E402
 
-from kinematics import Chain, IKOptions, forward_kinematics, read_amc, read_asf  # noqa: E402
-from kinematics import solve_frames  # noqa: E402
+from kinematics import (  # noqa: E402
+    Chain,
+    IKOptions,
+    forward_kinematics,
+    read_amc,
+    read_asf,
+    solve_frames,
+)
 from kinematics.contacts import detect_contacts  # noqa: E402
 from kinematics.edits import Edits  # noqa: E402
 from kinematics.feet import lock_feet, plan_locks  # noqa: E402
@@ -117,9 +123,9 @@ def bench_solve(skeleton, motion, repeats: int) -> None:
         ("dls, step 1", FRAME_OPTIONS),
         ("course defaults (pinv, step 0.1)", IKOptions()),
     ):
-        results = {}
+        results: dict = {}
 
-        def solve(warm, options=options):
+        def solve(warm, options=options, results=results):
             results[warm] = solve_frames(
                 skeleton, motion, targets, options=options, references=references, warm=warm
             )

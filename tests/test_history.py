@@ -24,7 +24,7 @@ def walk(assets):
 
 
 def random_edit(skeleton, motion, edits, rng, step):
-    """One edit of the kinds an editor makes: cells of a frame range, a key, a lock, a new motion."""
+    """An edit of the kinds an editor makes: cells of some frames, a key, a lock, a new motion."""
     kind = step % 5
     if kind == 4 and step % 10 == 9:  # another motion loaded: other frame count
         other = motion.copy()

@@ -139,3 +139,73 @@ def test_character_frame_is_the_root_heading_about_the_vertical(walk):
     np.testing.assert_allclose(
         from_character(to_character(point, (heading, origin)), (heading, origin)), point
     )
+
+
+def test_targets_may_follow_a_path_and_be_switched_per_frame(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    ends = forward_kinematics(skeleton, motion).end[:10, chain.effector_index]
+    path = ends + [0.0, 0.5, 0.0]
+    active = np.ones((10, 1), dtype=bool)
+    active[3:5] = False
+    result = solve_frames(skeleton, motion, [(chain, path)], 0, 9, active=active)
+    assert result.converged.all() and result.iterations[3:5].tolist() == [0, 0]
+    solved = forward_kinematics(skeleton, result.motion).end[:10, chain.effector_index]
+    on = active[:, 0]
+    assert (np.linalg.norm(solved[on] - path[on], axis=1) < IKOptions().epsilon).all()
+    np.testing.assert_array_equal(result.motion.angles[3:5], motion.angles[3:5])
+    with pytest.raises(ValueError, match="path must have shape"):
+        solve_frames(skeleton, motion, [(chain, path[:5])], 0, 9)
+    with pytest.raises(ValueError, match="active must be"):
+        solve_frames(skeleton, motion, [(chain, path)], 0, 9, active=active[:5])
+    with pytest.raises(ValueError, match="not the character"):
+        solve_frames(skeleton, motion, [(chain, path)], 0, 9, references=["character"])
+    holed = path.copy()
+    holed[5, 1] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        solve_frames(skeleton, motion, [(chain, holed)], 0, 9)
+
+
+@pytest.mark.parametrize("warm", ["solution", "change", "frame"])
+def test_every_warm_start_reaches_the_targets(walk, warm):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lfemur", "lfoot")
+    pinned = forward_kinematics(skeleton, motion.posture(20)).end[chain.effector_index]
+    result = solve_frames(skeleton, motion, [(chain, pinned)], 20, 26, warm=warm)
+    assert result.converged.all()
+    ends = forward_kinematics(skeleton, result.motion).end[20:27, chain.effector_index]
+    assert (np.linalg.norm(ends - pinned, axis=1) < IKOptions().epsilon).all()
+    with pytest.raises(ValueError, match="warm must be"):
+        solve_frames(skeleton, motion, [(chain, pinned)], 0, 1, warm="hot")
+
+
+def test_the_change_warm_start_keeps_the_motion_of_the_other_dofs(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lfemur", "lfoot")
+    pinned = forward_kinematics(skeleton, motion.posture(20)).end[chain.effector_index]
+    options = IKOptions(solver="dls", step=1.0)
+    held = solve_frames(skeleton, motion, [(chain, pinned)], 20, 40, options, warm="solution")
+    carried = solve_frames(skeleton, motion, [(chain, pinned)], 20, 40, options, warm="change")
+    assert held.converged.all() and carried.converged.all()
+
+    def departure(result):
+        change = result.motion.angles[20:41] - motion.angles[20:41]
+        return np.abs(change[:, chain.dof_bone, chain.dof_axis]).max()
+
+    assert departure(carried) < departure(held)
+
+
+def test_progress_is_reported_and_can_stop_the_solve(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    target = forward_kinematics(skeleton, motion.posture(0)).end[chain.effector_index]
+    calls = []
+
+    def progress(done, total):
+        calls.append((done, total))
+        return done < 3
+
+    result = solve_frames(skeleton, motion, [(chain, target)], 0, 9, progress=progress)
+    assert calls == [(1, 10), (2, 10), (3, 10)]
+    assert result.frames.tolist() == [0, 1, 2] and len(result.converged) == 3
+    np.testing.assert_array_equal(result.motion.angles[3:], motion.angles[3:])
