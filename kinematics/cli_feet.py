@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .atomic import check_writable
 from .cli_convert import is_bvh, motion_output, read_motion, write_motion
-from .contacts import detect_contacts
+from .contacts import UP_AXES, detect_contacts
 from .edits import Edits
 from .feet import lock_feet, plan_locks
 from .motion import CMU_FRAME_RATE
@@ -66,6 +66,12 @@ def register(subparsers) -> None:
         help="frames over which a leg eases into and out of its lock (default: 0.1 s)",
     )
     feet.add_argument(
+        "--up",
+        choices=tuple(UP_AXES),
+        default="y",
+        help="the motion's vertical axis (default y; z for Z-up exports)",
+    )
+    feet.add_argument(
         "--sidecar",
         action="store_true",
         help="also write the locks to OUT.edits.json beside the output",
@@ -92,10 +98,10 @@ def run_feet(args: argparse.Namespace) -> int:
             tuple(bone.strip() for bone in text.split(",") if bone.strip()) for text in args.feet
         ]
     contacts = detect_contacts(
-        skeleton, motion, feet, args.ground, args.height, args.speed, args.min_frames
+        skeleton, motion, feet, args.ground, args.height, args.speed, args.min_frames, up=args.up
     )
     locks = plan_locks(skeleton, motion, contacts)
-    result = lock_feet(skeleton, motion, locks, args.blend)
+    result = lock_feet(skeleton, motion, locks, args.blend, up=args.up)
     write_motion(args.output, skeleton, result.motion, is_bvh(args.skeleton))
     if args.sidecar:
         write_sidecar(sidecar_path(args.output), Edits(locks=locks), skeleton, result.motion)

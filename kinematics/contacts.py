@@ -8,7 +8,7 @@ than ``ground + height`` and slower than ``speed``, and lasts while it stays
 lower than ``ground + 1.5 height`` and slower than ``1.5 speed``. Gaps
 shorter than ``min_frames`` are closed, then contacts shorter than
 ``min_frames`` are dropped, so contacts do not flicker. The vertical axis is
-y, as in the CMU files and BVH.
+y, as in the CMU files and most BVH, or z for Z-up exports (``up="z"``).
 """
 
 from __future__ import annotations
@@ -29,6 +29,8 @@ SPEED_FRACTION = 0.25
 """Default speed threshold: this fraction of the standing height per second."""
 MIN_SECONDS = 0.05
 """Default shortest contact, and longest gap closed, in seconds."""
+UP_AXES = {"y": 1, "z": 2}
+"""The vertical axes a motion may have, and their coordinate index."""
 GROUND_PERCENTILE = 5.0
 """Default ground: this percentile of the contact points' heights over the motion."""
 
@@ -69,9 +71,16 @@ def default_feet(skeleton: Skeleton) -> list[tuple[str, ...]]:
     return feet
 
 
-def standing_height(skeleton: Skeleton) -> float:
+def vertical(up: str) -> int:
+    """The coordinate index of the up axis ``"y"`` or ``"z"``; ``ValueError`` otherwise."""
+    if up not in UP_AXES:
+        raise ValueError(f"the up axis is one of {', '.join(UP_AXES)}; got {up!r}")
+    return UP_AXES[up]
+
+
+def standing_height(skeleton: Skeleton, up: str = "y") -> float:
     """Vertical extent of the skeleton's bone ends at rest, file length units (at least 1)."""
-    ends = forward_kinematics(skeleton, Posture.rest(skeleton)).end[:, 1]
+    ends = forward_kinematics(skeleton, Posture.rest(skeleton)).end[:, vertical(up)]
     return max(float(np.ptp(ends)), 1.0)
 
 
@@ -89,12 +98,15 @@ class ContactSettings:
         ... and slower than this, file length units per second.
     min_frames : int
         Shortest contact kept and longest gap closed, frames.
+    up : {"y", "z"}
+        The vertical axis.
     """
 
     ground: float
     height: float
     speed: float
     min_frames: int
+    up: str = "y"
 
 
 @dataclass(eq=False)
@@ -143,6 +155,7 @@ def detect_contacts(
     speed: float | None = None,
     min_frames: int | None = None,
     pose: Pose | None = None,
+    up: str = "y",
 ) -> Contacts:
     """Find the frames where each foot point is near the ground and slow.
 
@@ -167,6 +180,8 @@ def detect_contacts(
         :data:`MIN_SECONDS` at the motion's frame rate (at least 1).
     pose : Pose, optional
         Forward kinematics of ``motion``, when already computed.
+    up : {"y", "z"}
+        The vertical axis of the motion's files.
 
     Returns
     -------
@@ -186,13 +201,15 @@ def detect_contacts(
             raise ValueError(
                 f"unknown foot bone {bone!r}; bones are {', '.join(skeleton.bone_names)}"
             )
+    axis = vertical(up)
     paths = point_paths(skeleton, motion, bones, pose)
-    size = standing_height(skeleton)
+    size = standing_height(skeleton, up)
     settings = ContactSettings(
-        float(np.percentile(paths[..., 1], GROUND_PERCENTILE)) if ground is None else ground,
+        float(np.percentile(paths[..., axis], GROUND_PERCENTILE)) if ground is None else ground,
         HEIGHT_FRACTION * size if height is None else height,
         SPEED_FRACTION * size if speed is None else speed,
         max(round(MIN_SECONDS * motion.frame_rate), 1) if min_frames is None else min_frames,
+        up,
     )
     for name in ("ground", "height", "speed"):
         value = getattr(settings, name)
@@ -211,7 +228,7 @@ def detect_contacts(
         speeds = np.linalg.norm(np.gradient(paths, axis=0), axis=2) * motion.frame_rate
     else:
         speeds = np.zeros(paths.shape[:2])
-    above = paths[..., 1] - settings.ground
+    above = paths[..., axis] - settings.ground
     begins = (above < settings.height) & (speeds < settings.speed)
     lasts = (above < HYSTERESIS * settings.height) & (speeds < HYSTERESIS * settings.speed)
     intervals = {

@@ -1,8 +1,9 @@
 """Locking feet on their contacts: pinned foot points, the legs solved by IK, no GL.
 
 During each contact (:mod:`kinematics.contacts`) a foot point is pinned at
-one world position: the mean of its horizontal positions over the contact,
-at its median height there but never below the ground. Every frame where a
+one world position (:func:`plan_locks`: the foot's points where they are at
+one frame of the contact, so the pins keep the foot's shape, never below the
+ground). Every frame where a
 leg has a pinned point is solved with the multi-target IK
 (:func:`kinematics.solve_frames`, all legs together, each frame starting
 from its own posture plus the previous frame's change, so the legs keep
@@ -25,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .chain import Chain
-from .contacts import Contacts, point_paths, runs
+from .contacts import Contacts, point_paths, runs, vertical
 from .ik_options import IKOptions
 from .motion import Motion
 from .skeleton import Skeleton
@@ -79,6 +80,7 @@ def plan_locks(skeleton: Skeleton, motion: Motion, contacts: Contacts) -> tuple[
     mean position over its contact. The foot's pins are raised together
     when the lowest is below the ground.
     """
+    axis = vertical(contacts.settings.up)
     paths = point_paths(skeleton, motion, contacts.bones)
     speeds = np.zeros(paths.shape[:2])
     if motion.num_frames > 1:
@@ -101,10 +103,9 @@ def plan_locks(skeleton: Skeleton, motion: Motion, contacts: Contacts) -> tuple[
                             paths[frame, p] if at is not None else paths[start : end + 1, p].mean(0)
                         )
                         found.append((bone, start, end, pin.copy()))
-            lift = max(contacts.settings.ground - min(pin[1] for *_, pin in found), 0.0)
-            locks.extend(
-                Lock(bone, start, end, pin + [0.0, lift, 0.0]) for bone, start, end, pin in found
-            )
+            lift = np.zeros(3)
+            lift[axis] = max(contacts.settings.ground - min(pin[axis] for *_, pin in found), 0.0)
+            locks.extend(Lock(bone, start, end, pin + lift) for bone, start, end, pin in found)
     return tuple(sorted(locks, key=lambda lock: (lock.first, lock.bone)))
 
 
@@ -162,8 +163,10 @@ class LockResult:
     seconds: float
 
 
-def foot_skate(skeleton: Skeleton, motion: Motion, locks) -> dict[str, float]:
+def foot_skate(skeleton: Skeleton, motion: Motion, locks, up: str = "y") -> dict[str, float]:
     """Mean horizontal speed of each locked point over its contacts, file length units per second.
+
+    Horizontal is across the ``up`` axis (``"y"`` or ``"z"``).
 
     Returns
     -------
@@ -172,11 +175,12 @@ def foot_skate(skeleton: Skeleton, motion: Motion, locks) -> dict[str, float]:
         contact lasts two frames).
     """
     locks = list(locks)
+    across = [a for a in range(3) if a != vertical(up)]
     bones = tuple(dict.fromkeys(lock.bone for lock in locks))
     paths = point_paths(skeleton, motion, bones) if bones else np.zeros((0, 0, 3))
     steps: dict[str, list[np.ndarray]] = {bone: [] for bone in bones}
     for lock in locks:
-        points = paths[lock.first : lock.last + 1, bones.index(lock.bone)][:, [0, 2]]
+        points = paths[lock.first : lock.last + 1, bones.index(lock.bone)][:, across]
         steps[lock.bone].append(np.linalg.norm(np.diff(points, axis=0), axis=1))
     skate = {}
     every = [speeds for parts in steps.values() for speeds in parts]
@@ -193,6 +197,7 @@ def lock_feet(
     blend: int | None = None,
     options: IKOptions | None = None,
     progress=None,
+    up: str = "y",
 ) -> LockResult:
     """Pin the foot points of ``locks`` during their contacts; ease the legs in and out.
 
@@ -212,6 +217,8 @@ def lock_feet(
     progress : callable, optional
         As for :func:`kinematics.solve_frames`; stopping early leaves the
         unsolved frames as they were.
+    up : {"y", "z"}
+        The vertical axis, for foot skate.
 
     Returns
     -------
@@ -225,7 +232,7 @@ def lock_feet(
         raise ValueError(f"blend must be a number of frames >= 0; got {blend}")
     bones = tuple(dict.fromkeys(lock.bone for lock in locks))
     legs = {bone: leg_base(skeleton, bone) for bone in bones}
-    before = foot_skate(skeleton, motion, locks)
+    before = foot_skate(skeleton, motion, locks, up)
     if not locks:
         return LockResult(motion.copy(), locks, {}, before, before, legs, 0.0)
     for lock in locks:
@@ -267,7 +274,7 @@ def lock_feet(
         frames = np.flatnonzero(active[:, t]) + first
         distance = np.linalg.norm(ends[frames, t] - paths[frames - first, t], axis=1)
         unreached[bone] = frames[~(distance < options.epsilon)]
-    after = foot_skate(skeleton, locked, locks)
+    after = foot_skate(skeleton, locked, locks, up)
     seconds = time.perf_counter() - started
     return LockResult(locked, locks, unreached, before, after, legs, seconds)
 

@@ -54,9 +54,11 @@ STEP = 60  # frames per step; each foot stands for STANCE frames, then swings
 STANCE = 36
 
 
-def stepper(tmp_path):
+def stepper(tmp_path, up="y"):
     """A two-footed skeleton whose foot ends are set directly, walking with known contacts."""
     text = STEPPER_ASF + LEG.format(id=1, next=2, side="l") + LEG.format(id=3, next=4, side="r")
+    if up == "z":
+        text = text.replace("position 0 1 0", "position 0 0 1").replace("0 -1 0", "0 0 -1")
     path = tmp_path / "stepper.asf"
     path.write_text(text + HIERARCHY)
     skeleton = read_asf(path)
@@ -82,7 +84,7 @@ def stepper(tmp_path):
                 position[t] = (x + s, 0.3 * np.sin(np.pi * s), 0.2 if side == "l" else -0.2)
                 if u == STEP - 1:
                     x += 1.0
-        translation[:, hip] = position
+        translation[:, hip] = position if up == "y" else position[:, [0, 2, 1]]
         known[f"{side}foot"] = stances
     motion = Motion(
         np.zeros((frames, skeleton.num_bones, 3)),
@@ -94,11 +96,13 @@ def stepper(tmp_path):
     return skeleton, motion, known
 
 
-def test_contacts_of_a_synthetic_walk_are_the_stances(tmp_path):
-    skeleton, motion, known = stepper(tmp_path)
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_contacts_of_a_synthetic_walk_are_the_stances(tmp_path, up):
+    skeleton, motion, known = stepper(tmp_path, up)
     paths = point_paths(skeleton, motion, ["lfoot", "rfoot"])
-    assert paths[:, :, 1].min() >= 0.0  # the foot ends are where the test put them
-    contacts = detect_contacts(skeleton, motion, feet=[["lfoot"], ["rfoot"]], ground=0.0)
+    axis = {"y": 1, "z": 2}[up]
+    assert paths[:, :, axis].min() >= 0.0 and paths[:, :, axis].max() > 0.25
+    contacts = detect_contacts(skeleton, motion, [["lfoot"], ["rfoot"]], ground=0.0, up=up)
     for bone, stances in known.items():
         found = contacts.intervals[bone].tolist()
         assert len(found) == len(stances), (bone, found, stances)
