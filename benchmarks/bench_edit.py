@@ -194,7 +194,7 @@ def bench_history(skeleton, motion) -> None:
             current = current.copy()
             first = int(rng.integers(0, motion.num_frames - 200))
             current.angles[first : first + 200][:, arm.dof_bone, arm.dof_axis] += rng.normal()
-        history.record(f"edit {step}", before, current, before_edits, edits)
+        history.record(f"edit {step}", before, current, before_edits)
     whole = 100 * sum(getattr(motion, name).nbytes for name in ("angles", "translation", "stretch"))
     print(f"\nedit history: 100 edits on {motion.num_frames} frames (keys, arm bakes, feet locks)")
     row("whole motion copies", whole / 1e6, "MB")

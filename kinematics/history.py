@@ -145,14 +145,12 @@ class History:
         self._undo: list[Step] = []
         self._redo: list[Step] = []
 
-    def record(
-        self, name: str, before: Motion, after: Motion, edits_before: Edits, edits_after: Edits
-    ) -> Step:
-        """Record an edit from (``before``, ``edits_before``) to (``after``, ``edits_after``).
+    def record(self, name: str, before: Motion, after: Motion, edits_before: Edits) -> Step:
+        """Record an edit that turned ``before`` into ``after`` (the edits were ``edits_before``).
 
-        ``edits_after`` is what the document holds now; it is only compared
-        (a step that changes nothing is still recorded, under its name). The
-        redo stack is cleared.
+        Undoing it gives back ``before`` and ``edits_before``; a step that
+        changes nothing is still recorded, under its name. The redo stack is
+        cleared.
         """
         step = make_step(name, before, after, edits_before)
         self._undo.append(step)

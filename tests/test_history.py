@@ -66,7 +66,7 @@ def test_undo_then_redo_of_random_edits_restores_the_arrays_exactly(walk, seed):
     states = [snapshot(motion, edits)]
     for step in range(25):
         edited, new_edits = random_edit(skeleton, motion, edits, rng, step)
-        history.record(f"edit {step}", motion, edited, edits, new_edits)
+        history.record(f"edit {step}", motion, edited, edits)
         motion, edits = edited, new_edits
         states.append(snapshot(motion, edits))
     assert history.undo_names[-1] == "edit 24" and not history.redo_names
@@ -88,12 +88,12 @@ def test_a_new_edit_clears_redo_and_steps_store_only_what_changed(walk):
     history = History()
     edited = motion.copy()
     edited.angles[10:20, 3, 0] += 1.0
-    step = history.record("bend", motion, edited, Edits(), Edits())
+    step = history.record("bend", motion, edited, Edits())
     assert step.patches[0].values.shape == (10, 1) and step.patches[1].values.size == 0
     assert step.nbytes < 1000
     back, _, _ = history.undo(edited, Edits())
     assert history.redo_names == ["bend"]
-    history.record("other", back, edited, Edits(), Edits())
+    history.record("other", back, edited, Edits())
     assert history.redo_names == [] and history.undo_names == ["other"]
 
 
@@ -103,7 +103,7 @@ def test_a_byte_limit_drops_the_oldest_steps(walk):
     for step in range(10):
         edited = motion.copy()
         edited.angles[:, 2, 0] += step + 1
-        history.record(f"edit {step}", motion, edited, Edits(), Edits())
+        history.record(f"edit {step}", motion, edited, Edits())
         motion = edited
     assert history.nbytes <= 12000 and history.undo_names == ["edit 8", "edit 9"]
 
@@ -118,7 +118,7 @@ def test_a_hundred_edits_of_a_long_motion_stay_small(mocap):
         if step % 20 == 0:  # a lock of both legs over the whole motion
             edited = motion.copy()
             edited.angles[:, 2:6] += 0.5
-        history.record(f"edit {step}", motion, edited, edits, new_edits)
+        history.record(f"edit {step}", motion, edited, edits)
         motion, edits = edited, new_edits
     assert history.nbytes < 50e6
 
