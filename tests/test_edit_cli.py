@@ -120,3 +120,15 @@ def test_ik_blend_must_be_a_number_of_frames(walk, tmp_path, capsys):
     argv = ["ik", str(asf), str(amc), "--chain", "lhumerus:lhand", "--target", "0,0,0"]
     assert main([*argv, "--blend", "-1", "-o", str(tmp_path / "x.amc")]) == 2
     assert "--blend" in capsys.readouterr().err
+
+
+def test_feet_exits_1_and_names_the_frames_a_leg_cannot_reach(walk, tmp_path, capsys):
+    asf, amc = walk
+    out = tmp_path / "locked.amc"
+    argv = ["feet", str(asf), str(amc), "-o", str(out), "--feet", "lfoot", "--ground", "6"]
+    assert main(argv + ["--height", "8"]) == 1  # pins lifted to a floor 6 units up
+    summary = strict(capsys.readouterr().out)
+    missed = summary["unreached"]["lfoot"]
+    contacts = summary["contacts"]["lfoot"]
+    assert missed and all(any(a <= f <= b for a, b in contacts) for f in missed)
+    assert read_amc(out, read_asf(asf)).num_frames == 360
