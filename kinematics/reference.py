@@ -2,9 +2,9 @@
 
 A target in the **world** frame stays where it was put (a planted foot). A
 target in the **character** frame keeps its place relative to the character's
-heading frame: the root position, turned about the vertical (y) axis by the
-root's heading, ignoring the root's pitch and roll, so a hand held up while
-walking stays up as the body bobs and turns.
+heading frame: the root position, turned about the vertical axis (y, or z for
+Z-up files) by the root's heading, ignoring the root's pitch and roll, so a
+hand held up while walking stays up as the body bobs and turns.
 """
 
 from __future__ import annotations
@@ -13,10 +13,16 @@ import numpy as np
 
 from .fk import forward_kinematics
 from .motion import Posture
+from .rotations import axis_rotation
 from .skeleton import Skeleton
 
 REFERENCES = ("world", "character")
 """The frames of reference a target can be given in."""
+UP_AXES = {"y": 1, "z": 2}
+"""The vertical axis of a file, by name: its index."""
+FORWARD = {1: 2, 2: 1}
+"""For each vertical axis, the root axis whose turn on the floor is the heading (z for y up,
+y for z up); the third axis stands in when that one points straight up."""
 
 
 def check_reference(reference: str) -> str:
@@ -28,22 +34,41 @@ def check_reference(reference: str) -> str:
     return reference
 
 
-def character_frame(skeleton: Skeleton, posture: Posture) -> tuple[np.ndarray, np.ndarray]:
+def character_frame(
+    skeleton: Skeleton, posture: Posture, up: str = "y"
+) -> tuple[np.ndarray, np.ndarray]:
     """The character's heading frame in a posture.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    posture : Posture
+    up : {"y", "z"}
+        The file's vertical axis.
 
     Returns
     -------
     heading : ndarray, shape (3, 3)
-        Rotation about the y axis by the root's heading: the angle of the
-        root's z axis (its x axis when z is vertical) projected on the floor.
+        Rotation about the vertical axis by the root's heading: the turn on
+        the floor of the root's :data:`FORWARD` axis (of its x axis when that
+        one is vertical) from where it is at rest.
     origin : ndarray, shape (3,)
         The root position, file length units.
     """
+    if up not in UP_AXES:
+        raise ValueError(f"the vertical axis is y or z; got {up!r}")
+    vertical = UP_AXES[up]
     rotation = forward_kinematics(skeleton, posture).rotation[0]
-    forward = rotation[:, 2] if np.hypot(rotation[0, 2], rotation[2, 2]) > 1e-6 else rotation[:, 0]
-    yaw = np.arctan2(forward[0], forward[2])
-    c, s = np.cos(yaw), np.sin(yaw)
-    heading = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    axis = FORWARD[vertical]
+    forward = rotation[:, axis].copy()
+    forward[vertical] = 0.0
+    if np.linalg.norm(forward) < 1e-6:
+        axis = 0
+        forward = rotation[:, 0].copy()
+        forward[vertical] = 0.0
+    rest = np.eye(3)[axis]
+    yaw = np.arctan2(np.cross(rest, forward)[vertical], rest @ forward)
+    heading = axis_rotation(vertical, yaw)
     return heading, np.asarray(posture.translation[0], dtype=np.float64).copy()
 
 

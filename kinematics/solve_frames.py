@@ -99,6 +99,7 @@ def solve_frames(
     active=None,
     warm: str = "solution",
     progress=None,
+    up: str = "y",
 ) -> FramesResult:
     """Solve the (chain, target) pairs on frames ``first`` to ``last`` of a motion.
 
@@ -143,6 +144,8 @@ def solve_frames(
     progress : callable, optional
         Called as ``progress(done, total)`` after each frame; when it returns
         ``False`` the solve stops and the result holds the frames solved so far.
+    up : {"y", "z"}
+        The file's vertical axis, for targets that follow the character.
 
     Returns
     -------
@@ -174,7 +177,7 @@ def solve_frames(
             raise ValueError(f"target {t}: a path is given in the world, not the character frame")
     if any(following):
         placed = character_frame(
-            skeleton, motion.posture(first if placed_at is None else placed_at)
+            skeleton, motion.posture(first if placed_at is None else placed_at), up
         )
         for t in np.flatnonzero(following):
             paths[:, t] = to_character(paths[0, t], placed)
@@ -192,7 +195,7 @@ def solve_frames(
         else:
             posture = motion.posture(frame)
             if any(following):
-                here = character_frame(skeleton, posture)
+                here = character_frame(skeleton, posture, up)
             points = [
                 from_character(paths[row, t], here) if following[t] else paths[row, t] for t in on
             ]

@@ -209,3 +209,18 @@ def test_progress_is_reported_and_can_stop_the_solve(walk):
     assert calls == [(1, 10), (2, 10), (3, 10)]
     assert result.frames.tolist() == [0, 1, 2] and len(result.converged) == 3
     np.testing.assert_array_equal(result.motion.angles[3:], motion.angles[3:])
+
+
+def test_the_heading_of_a_z_up_character_turns_about_z(walk):
+    skeleton, motion = walk
+    posture = motion.posture(0)
+    heading, _ = character_frame(skeleton, posture, up="z")
+    np.testing.assert_allclose(heading[2], [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(heading[:, 2], [0, 0, 1], atol=1e-12)
+    rotation = forward_kinematics(skeleton, posture).rotation[0]
+    forward = rotation[:, 1] * [1, 1, 0]
+    turned = heading @ [0, 1, 0]
+    assert np.cross(turned, forward / np.linalg.norm(forward))[2] == pytest.approx(0, abs=1e-9)
+    assert turned @ forward > 0, "the heading points the rest y axis where the root's y is"
+    with pytest.raises(ValueError, match="y or z"):
+        character_frame(skeleton, posture, up="x")

@@ -182,6 +182,8 @@ class IKSession:
         next frame (:attr:`solving`).
     pending_inputs : tuple or None
         What ``pending`` started from.
+    up : {"y", "z"}
+        The files' vertical axis (the scene's), for targets that follow the character.
     """
 
     enabled: bool = True
@@ -194,6 +196,7 @@ class IKSession:
     solved_inputs: tuple | None = None
     pending: IKSolve | None = None
     pending_inputs: tuple | None = None
+    up: str = "y"
 
     @property
     def solving(self) -> bool:
@@ -232,7 +235,7 @@ class IKSession:
         ]
         color = TARGET_COLORS[len(self.targets) % len(TARGET_COLORS)]
         target = IKTarget(chain, position.copy(), color, reference)
-        target.follow(character_frame(skeleton, posture))
+        target.follow(character_frame(skeleton, posture, self.up))
         self.targets.append(target)
         return target
 
@@ -326,7 +329,7 @@ class IKSession:
     def follow(self, skeleton: Skeleton, frame_posture: Posture) -> None:
         """Give every target the character frame of ``frame_posture`` (following ones move)."""
         if self.targets:
-            frame = character_frame(skeleton, frame_posture)
+            frame = character_frame(skeleton, frame_posture, self.up)
             for target in self.targets:
                 target.follow(frame)
 
@@ -381,6 +384,7 @@ class IKSession:
             self.solution,
             references=[target.reference for target in self.targets],
             placed_at=shown,
+            up=self.up,
         )
         self.solution, self.solved_inputs = result.solution, None
         return result

@@ -340,6 +340,7 @@ class ViewerState:
             self.ik_controls.targets_changed(0)
             self.ik_controls.custom = None
         self.scene = scene
+        self.ik.up = scene.up
         self.select(max(len(scene.motions) - 1, 0))
         self.report(message)
 

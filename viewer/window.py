@@ -321,6 +321,7 @@ class ViewerWindow:
         self._dropped.extend(str(path) for path in requests.open_paths)
         if requests.up is not None and self.state.scene is not None:
             self.state.scene = self.state.scene.with_up(requests.up)
+            self.state.ik.up = requests.up
             frame_camera(self.state)
             self._followed_root = None
         if points is not None and requests.frame_camera:
