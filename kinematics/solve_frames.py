@@ -7,7 +7,7 @@ smoothly from frame to frame and the rest of the body keeps the motion.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -17,6 +17,7 @@ from .ik_options import IKOptions
 from .motion import Motion, Posture
 from .reference import character_frame, check_reference, from_character, to_character
 from .skeleton import Skeleton
+from .target import Target
 from .validation import check_motion, check_targets
 
 
@@ -167,7 +168,7 @@ def solve_frames(
     last = motion.num_frames - 1 if last is None else last
     first, last = max(min(first, last), 0), min(max(first, last), motion.num_frames - 1)
     frames = np.arange(first, last + 1)
-    chains, paths, given = _target_paths(skeleton, targets, len(frames))
+    chains, paths, given, goals = _target_paths(skeleton, targets, len(frames))
     references = ["world"] * len(chains) if references is None else list(references)
     if len(references) != len(chains):
         raise ValueError(f"got {len(references)} references for {len(chains)} targets")
@@ -181,6 +182,8 @@ def solve_frames(
         )
         for t in np.flatnonzero(following):
             paths[:, t] = to_character(paths[0, t], placed)
+            if goals[t] is not None and goals[t].rotation is not None:
+                goals[t] = replace(goals[t], rotation=placed[0].T @ goals[t].rotation)
     active = _active(active, len(frames), len(chains))
     converged = np.zeros(len(frames), dtype=bool)
     iterations = np.zeros(len(frames), dtype=np.int64)
@@ -199,7 +202,10 @@ def solve_frames(
             points = [
                 from_character(paths[row, t], here) if following[t] else paths[row, t] for t in on
             ]
-            pairs = [(chains[t], point) for t, point in zip(on, points, strict=True)]
+            pairs = [
+                (chains[t], _goal_at(goals[t], point, here if following[t] else None))
+                for t, point in zip(on, points, strict=True)
+            ]
             result = solve_ik(
                 skeleton,
                 _start(posture, solution, original, chains, warm),
@@ -248,12 +254,23 @@ def _start(
 
 def _target_paths(
     skeleton: Skeleton, targets, count: int
-) -> tuple[list[Chain], np.ndarray, np.ndarray]:
-    """The chains, the points of each frame (count, T, 3) and which were paths (T,)."""
+) -> tuple[list[Chain], np.ndarray, np.ndarray, list[Target | None]]:
+    """The chains, the points of each frame (count, T, 3), which were paths (T,), and each
+    pair's :class:`~kinematics.Target` (None for a plain point or path)."""
     try:
         pairs = list(targets)
     except TypeError:
         raise ValueError("targets must be a sequence of (chain, xyz) pairs") from None
+    goals = [
+        pair[1]
+        if isinstance(pair, (tuple, list)) and len(pair) == 2 and isinstance(pair[1], Target)
+        else None
+        for pair in pairs
+    ]
+    pairs = [
+        (pair[0], goal.position) if goal is not None else pair
+        for pair, goal in zip(pairs, goals, strict=True)
+    ]
     fixed = []
     for i, pair in enumerate(pairs):
         point = pair[1] if isinstance(pair, (tuple, list)) and len(pair) == 2 else None
@@ -275,7 +292,18 @@ def _target_paths(
                     f"target {i} for chain {chains[i]}: its path holds non-finite values"
                 )
             paths[:, i] = path
-    return chains, paths, np.array([np.ndim(pair[1]) == 2 for pair in pairs], dtype=bool)
+    given = np.array([np.ndim(pair[1]) == 2 for pair in pairs], dtype=bool)
+    return chains, paths, given, goals
+
+
+def _goal_at(goal: Target | None, point: np.ndarray, heading_frame) -> Target | np.ndarray:
+    """What a frame solves for: the point, or the target there (turned with the heading)."""
+    if goal is None:
+        return point
+    rotation = goal.rotation
+    if rotation is not None and heading_frame is not None:
+        rotation = heading_frame[0] @ rotation
+    return replace(goal, position=point, rotation=rotation)
 
 
 def _active(active, count: int, targets: int) -> np.ndarray:

@@ -224,3 +224,20 @@ def test_the_heading_of_a_z_up_character_turns_about_z(walk):
     assert turned @ forward > 0, "the heading points the rest y axis where the root's y is"
     with pytest.raises(ValueError, match="y or z"):
         character_frame(skeleton, posture, up="x")
+
+
+def test_oriented_targets_over_frames_hold_the_foot(walk):
+    from kinematics import hold_orientation
+
+    skeleton, motion = walk
+    leg = Chain(skeleton, "lfemur", "lfoot")
+    held = hold_orientation(skeleton, motion.posture(0), leg)
+    result = solve_frames(skeleton, motion, [(leg, held)], 0, 5)
+    assert result.converged.all()
+    foot = leg.effector_index
+    pose = forward_kinematics(skeleton, result.motion)
+    for frame in range(6):
+        np.testing.assert_allclose(pose.end[frame, foot], held.position, atol=IKOptions().epsilon)
+        turn = pose.rotation[frame, foot] @ held.rotation.T
+        angle = np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1)))
+        assert angle <= IKOptions().angle_tolerance
