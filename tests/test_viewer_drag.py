@@ -25,6 +25,7 @@ from xwindow import (
     read_trace,
     run_script,
     wait_for,
+    wait_idle,
     xdotool,
 )
 
@@ -371,5 +372,50 @@ def test_ik_over_playback_holds_the_hand_while_the_motion_waves_it(
         assert (
             np.linalg.norm(np.subtract(target["effector"], target["target"])) < EPSILON + ROUNDING
         )
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+
+def test_rotate_gizmo_sets_the_orientation_and_the_solver_follows(
+    display, tmp_path, viewer_process
+):
+    """E switches the gizmo to rotate; dragging its ring turns the target, the hand follows."""
+    process, trace, window = start_viewer(display, tmp_path, "--paused")
+    viewer_process.append(process)
+    before = latest(trace)
+    assert before["targets"][0]["orientation"] == "free" and before["gizmo"]["mode"] == "translate"
+    xdotool(display, "key", "e")
+    after_frames(trace, lambda r: r["gizmo"]["mode"] == "rotate", "E to switch to rotate")
+    start = np.array(before["targets"][0]["target_screen"])
+    found = None
+    for offset in range(40, 200, 4):  # find the rotation rings along a line from the centre
+        cursor = np.round(start + [offset, offset * 0.15]).astype(int)
+        xdotool(display, "mousemove", "--window", window, str(cursor[0]), str(cursor[1]))
+        wait_idle(trace, quiet=0.3)  # the frames of this cursor place are all drawn
+        record = latest(trace)
+        if record["gizmo"]["busy"] and record["hovered"] is None:
+            found = cursor
+            break
+    assert found is not None, "the cursor met a rotation ring"
+    xdotool(display, "mousedown", "1")
+    for step in range(1, 6):
+        cursor = found + [0, 10 * step]
+        xdotool(display, "mousemove", "--window", window, str(cursor[0]), str(cursor[1]))
+        after_frames(trace, lambda r: True, "a frame")
+    xdotool(display, "mouseup", "1")
+    turned = after_frames(
+        trace,
+        lambda r: (
+            r["targets"][0]["orientation"] == "set"
+            and r["targets"][0]["orientation_error"] is not None
+            and not r["ik"]["solving"]
+        ),
+        "the target's orientation set and solved",
+    )
+    rotation = np.array(turned["targets"][0]["rotation"])
+    np.testing.assert_allclose(rotation @ rotation.T, np.eye(3), atol=1e-4)
+    assert not np.allclose(rotation, np.eye(3), atol=1e-3), "the target turned"
+    assert np.allclose(turned["targets"][0]["target"], before["targets"][0]["target"], atol=1e-4)
+    assert not turned["dragging"] and turned["camera"] == before["camera"]
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()

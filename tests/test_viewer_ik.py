@@ -253,7 +253,9 @@ def test_a_hand_following_the_character_walks_along(assets):
     ik, skeleton = state.ik, state.scene.skeleton
     target = state.add_target("lclavicle:lhand")
     assert target.reference == "character"
-    assert state.add_target("rfemur:rfoot").reference == "world"
+    foot = state.add_target("rfemur:rfoot")
+    assert foot.reference == "world" and foot.orientation == "hold", "a planted foot stays flat"
+    state.remove_target(1)
     raised = target.position + [0.0, 1.0, 0.0]
     target.position = raised.copy()
     update_ik(state)
@@ -427,3 +429,46 @@ def test_a_long_solve_goes_on_over_frames_and_ends_as_one_call(rest_state):
     np.testing.assert_array_equal(result.errors, direct.errors)
     update_ik(rest_state, budget=1e-4)
     assert not ik.solving, "the same inputs are not solved again"
+
+
+def test_orientation_hold_and_free_reach_the_solver(rest_state):
+    from kinematics import Target
+
+    ik, skeleton = rest_state.ik, rest_state.scene.skeleton
+    target = rest_state.add_target("lhumerus:lhand@world")
+    assert target.orientation == "free" and target.goal() is target.position
+    target.set_orientation("hold", skeleton, rest_state.shown_posture())
+    hand = forward_kinematics(skeleton, rest_state.shown_posture()).rotation[
+        target.chain.effector_index
+    ]
+    np.testing.assert_allclose(target.rotation, hand)
+    assert isinstance(target.goal(), Target)
+    target.position = target.position + [0.3, 0.3, 0.0]
+    update_ik(rest_state)
+    assert target.result.converged
+    assert target.orientation_error() <= ik.options.angle_tolerance
+    solved = forward_kinematics(skeleton, rest_state.shown_posture()).rotation[
+        target.chain.effector_index
+    ]
+    angle = np.degrees(np.arccos(np.clip((np.trace(solved @ hand.T) - 1) / 2, -1, 1)))
+    assert angle <= ik.options.angle_tolerance
+    target.set_orientation("free", skeleton, rest_state.shown_posture())
+    assert target.rotation is None and target.orientation_error() is None
+    with pytest.raises(ValueError, match="orientation"):
+        target.set_orientation("upright", skeleton, rest_state.shown_posture())
+    foot = rest_state.add_target("rfemur:rfoot")
+    assert foot.orientation == "hold" and foot.rotation is not None
+
+
+def test_a_held_orientation_turns_with_a_character_target(assets):
+    state = walk_state(assets)
+    skeleton = state.scene.skeleton
+    target = state.add_target("lclavicle:lhand")
+    target.set_orientation("hold", skeleton, state.shown_posture())
+    held = target.rotation.copy()
+    start = character_frame(skeleton, state.posture())[0]
+    frame_rate = state.frame_rate()
+    state.playback.advance(30 / frame_rate, frame_rate, state.num_frames())
+    update_ik(state)
+    now = character_frame(skeleton, state.posture())[0]
+    np.testing.assert_allclose(target.rotation, now @ start.T @ held, atol=1e-12)

@@ -21,6 +21,10 @@ class IKControls:
         Target under the mouse cursor.
     dragging : int or None
         Target being dragged with the mouse.
+    gizmo_mode : {"translate", "rotate"}
+        What the gizmo does to the selected target (keys W and E).
+    gizmo_busy : bool
+        Whether the gizmo had the mouse (hovered or in use) in the last frame.
     show_gizmo : bool
         Show the translate gizmo on the selected target.
     preset : int
@@ -37,6 +41,8 @@ class IKControls:
     selected_target: int = 0
     hovered: int | None = None
     dragging: int | None = None
+    gizmo_mode: str = "translate"
+    gizmo_busy: bool = False
     show_gizmo: bool = True
     preset: int = 0
     custom: list[int] | None = None

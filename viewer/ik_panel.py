@@ -17,7 +17,7 @@ from kinematics import Chain
 from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.reference import REFERENCES
 
-from .ik_session import IKTarget
+from .ik_session import ORIENTATIONS, IKTarget
 from .motion_edit import save_path
 from .panels import (
     ERROR_COLOR,
@@ -182,29 +182,36 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
         controls.selected_target = index
     imgui.same_line()
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
-    opened = imgui.begin_combo("##reference", target.reference)
-    requests.widget(f"reference_{index}")
-    if opened:
-        for reference in REFERENCES:
-            chosen = imgui.selectable(reference, reference == target.reference)[0]
-            requests.widget(f"reference_{index}_{reference}")
-            if chosen and reference != target.reference:
-                target.set_reference(reference)
-        imgui.end_combo()
+    picked = choice(requests, f"reference_{index}", target.reference, REFERENCES)
+    if picked is not None:
+        target.set_reference(picked)
     imgui.same_line()
     if imgui.small_button("Remove"):
         state.remove_target(index)
         return
+    imgui.text("orientation")
+    imgui.same_line()
+    imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
+    picked = choice(requests, f"orientation_{index}", target.orientation, ORIENTATIONS)
+    if picked is not None:
+        target.set_orientation(picked, state.scene.skeleton, state.shown_posture())
+    if target.orientation != "free":
+        imgui.same_line()
+        imgui.text_colored(MUTED_COLOR, "W move, E rotate")
     error = target.error()
     if error is None:
         imgui.text_colored(MUTED_COLOR, "not solved yet")
     else:
-        reached = error < ik.options.epsilon
+        angle = target.orientation_error()
+        reached = error < ik.options.epsilon and (
+            angle is None or angle <= ik.options.angle_tolerance
+        )
         result = target.result
+        turned = "" if angle is None else f", {angle:.2g} deg"
         imgui.push_style_color(imgui.Col_.text, OK_COLOR if reached else ERROR_COLOR)
         imgui.text_wrapped(
             f"{'converged' if reached else 'unreachable'}: {result.iterations} it, "
-            f"error {error:.3g}, {result.seconds * 1000:.2f} ms"
+            f"error {error:.3g}{turned}, {result.seconds * 1000:.2f} ms"
         )
         imgui.pop_style_color()
     imgui.set_next_item_width(-1)
@@ -214,6 +221,25 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
         target.position = np.array(position, dtype=float)
     if requests.widget(f"to_effector_{index}", imgui.small_button("Target to effector")):
         ik.target_to_effector(index)
+
+
+def choice(requests: Requests, name: str, current: str, choices) -> str | None:
+    """A combo of ``choices`` showing ``current``; the one picked, if another, else None.
+
+    The combo and each of its entries are recorded in ``requests`` as
+    ``name`` and ``name_CHOICE``, so that a script can click them.
+    """
+    picked = None
+    opened = imgui.begin_combo(f"##{name}", current)
+    requests.widget(name)
+    if opened:
+        for option in choices:
+            chosen = imgui.selectable(option, option == current)[0]
+            requests.widget(f"{name}_{option}")
+            if chosen and option != current:
+                picked = option
+        imgui.end_combo()
+    return picked
 
 
 def solver_section(state: ViewerState, requests: Requests) -> None:

@@ -28,6 +28,7 @@ from kinematics import (
     Motion,
     Posture,
     Skeleton,
+    Target,
     forward_kinematics,
     solve_frames,
     warm_start,
@@ -43,6 +44,8 @@ FRAME_BUDGET = 0.004
 """Seconds of IK solving a frame may take; a longer solve goes on in the next frames."""
 FIRST_PART = 16
 """Iterations of the first part of a solve in a frame (the time per iteration is not known yet)."""
+ORIENTATIONS = ("free", "hold", "set")
+"""Whether a target's orientation is free, held where it was, or set with the rotate gizmo."""
 PLANTED = ("foot", "toe")
 """Effectors whose name holds one of these stay in the world by default; others follow."""
 TARGET_COLORS = np.array(
@@ -73,9 +76,13 @@ def parse_target_text(skeleton: Skeleton, text: str) -> tuple[Chain, str]:
     chain_text, at, reference = text.partition("@")
     chain = Chain.parse(skeleton, chain_text)
     if not at:
-        planted = any(word in chain.effector.lower() for word in PLANTED)
-        reference = "world" if planted else "character"
+        reference = "world" if planted(chain) else "character"
     return chain, check_reference(reference.strip())
+
+
+def planted(chain: Chain) -> bool:
+    """Whether the chain ends in a foot or toe (:data:`PLANTED`): pinned and held flat."""
+    return any(word in chain.effector.lower() for word in PLANTED)
 
 
 @dataclass(eq=False)
@@ -99,6 +106,12 @@ class IKTarget:
     placed : ndarray, shape (3,) or None
         ``position`` as :meth:`follow` last left it: a different ``position``
         means the target was moved since, and is anchored where it now is.
+    orientation : {"free", "hold", "set"}
+        Whether the effector bone's orientation is free, held where it was
+        when chosen, or set (by the rotate gizmo).
+    rotation : ndarray, shape (3, 3) or None
+        The effector bone's global rotation to reach (``Pose.rotation``, file
+        axes) when not free; it turns with the heading of a character target.
     result : IKResult or None
         The last solve that included this target.
     result_row : int
@@ -112,6 +125,8 @@ class IKTarget:
     anchor: np.ndarray | None = None
     frame: tuple[np.ndarray, np.ndarray] | None = None
     placed: np.ndarray | None = None
+    orientation: str = "free"
+    rotation: np.ndarray | None = None
     result: IKResult | None = None
     result_row: int = 0
 
@@ -127,7 +142,36 @@ class IKTarget:
                 self.anchor = to_character(self.position, self.frame or frame)
             self.position = from_character(self.anchor, frame)
             self.placed = self.position.copy()
+            if self.rotation is not None and self.frame is not None:
+                self.rotation = frame[0] @ self.frame[0].T @ self.rotation
         self.frame = frame
+
+    def set_orientation(self, orientation: str, skeleton: Skeleton, posture: Posture) -> None:
+        """Free the orientation, or hold or set it (from the effector's in ``posture``)."""
+        if orientation not in ORIENTATIONS:
+            raise ValueError(
+                f"orientation is one of {', '.join(ORIENTATIONS)}; got {orientation!r}"
+            )
+        self.orientation = orientation
+        if orientation == "free":
+            self.rotation = None
+        elif self.rotation is None:
+            self.rotation = (
+                forward_kinematics(skeleton, posture).rotation[self.chain.effector_index].copy()
+            )
+
+    def goal(self):
+        """What the solver reaches for: the point, or a :class:`kinematics.Target` with rotation."""
+        if self.orientation == "free" or self.rotation is None:
+            return self.position
+        return Target(self.position, self.rotation)
+
+    def orientation_error(self) -> float | None:
+        """Degrees between the effector's orientation and the target's (None when free)."""
+        if self.result is None or self.orientation == "free":
+            return None
+        value = float(self.result.orientation_errors[self.result_row])
+        return None if np.isnan(value) else value
 
     def set_reference(self, reference: str) -> None:
         """Switch the frame of reference, keeping the target where it is now."""
@@ -215,14 +259,15 @@ class IKSession:
         """The targets' chains, in target order."""
         return [target.chain for target in self.targets]
 
-    def pairs(self) -> list[tuple[Chain, np.ndarray]]:
-        """The ``(chain, position)`` pairs :func:`kinematics.solve_ik` takes."""
-        return [(target.chain, target.position) for target in self.targets]
+    def pairs(self) -> list[tuple]:
+        """The ``(chain, position or Target)`` pairs :func:`kinematics.solve_ik` takes."""
+        return [(target.chain, target.goal()) for target in self.targets]
 
     def add(self, skeleton: Skeleton, text: str, posture: Posture) -> IKTarget:
         """Add ``BASE:EFFECTOR[@REFERENCE]`` with its target on the effector of ``posture``.
 
-        See :func:`parse_target_text` for the frame of reference.
+        See :func:`parse_target_text` for the frame of reference; a foot or toe
+        effector also holds its orientation (:func:`planted`).
 
         Raises
         ------
@@ -236,6 +281,8 @@ class IKSession:
         color = TARGET_COLORS[len(self.targets) % len(TARGET_COLORS)]
         target = IKTarget(chain, position.copy(), color, reference)
         target.follow(character_frame(skeleton, posture, self.up))
+        if planted(chain):  # a planted foot stays flat
+            target.set_orientation("hold", skeleton, self.start_posture(posture))
         self.targets.append(target)
         return target
 
@@ -338,7 +385,14 @@ class IKSession:
         return (
             start.angles.tobytes(),
             start.translation.tobytes(),
-            tuple((str(t.chain), t.position.tobytes()) for t in self.targets),
+            tuple(
+                (
+                    str(t.chain),
+                    t.position.tobytes(),
+                    None if t.goal() is t.position else t.rotation.tobytes(),
+                )
+                for t in self.targets
+            ),
             self.options,
         )
 

@@ -18,6 +18,7 @@ SHORTCUTS = (
     ("Left / Right", "step one frame back / forward (held: repeat)"),
     ("Home / End", "first / last frame"),
     ("F", "frame the character"),
+    ("W / E", "the gizmo moves / turns the selected target (turning sets its orientation)"),
     ("F1", "show / hide this list"),
     ("F12", "screenshot (PNG next to the motion)"),
     ("Escape", "quit (asking first about unsaved changes)"),
@@ -58,6 +59,10 @@ def handle_keyboard(state: ViewerState, requests: Requests) -> None:
         requests.frame_camera = True
     if imgui.is_key_pressed(imgui.Key.f12, False):
         requests.screenshot = True
+    if imgui.is_key_pressed(imgui.Key.w, False):
+        state.ik_controls.gizmo_mode = "translate"
+    if imgui.is_key_pressed(imgui.Key.e, False):
+        state.ik_controls.gizmo_mode = "rotate"
     if imgui.is_key_pressed(imgui.Key.f1, False):
         state.panels.help_open = not state.panels.help_open
     if imgui.is_key_pressed(imgui.Key.escape, False):

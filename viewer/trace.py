@@ -94,6 +94,7 @@ def frame_record(
         "up": None if state.scene is None else state.scene.up,
         "dragging": controls.dragging is not None,
         "dragged": controls.dragging,
+        "gizmo": {"mode": controls.gizmo_mode, "busy": controls.gizmo_busy},
         "hovered": controls.hovered,
         "selected": controls.selected_target,
         "ik": {
@@ -140,7 +141,8 @@ def target_record(
         units; effector None before the first solve), ``target_screen``
         (window points, origin top left), ``converged`` (this effector within
         epsilon), ``solve_converged`` (the whole solve), ``reference`` (``world``
-        or ``character``), ``iterations``,
+        or ``character``), ``orientation`` (``free``, ``hold`` or ``set``),
+        ``rotation`` (3x3 or None), ``orientation_error`` (degrees or None), ``iterations``,
         ``restarts``, ``error`` (this effector's distance, file units), ``seconds`` and
         ``angles`` (the chain's dof values in the shown posture).
     """
@@ -149,6 +151,9 @@ def target_record(
     return {
         "chain": target.name,
         "reference": target.reference,
+        "orientation": target.orientation,
+        "rotation": None if target.rotation is None else np.round(target.rotation, DIGITS).tolist(),
+        "orientation_error": target.orientation_error(),
         "target": [round(float(v), DIGITS) for v in target.position],
         "target_screen": [round(float(v), 2) for v in screen],
         "effector": None if effector is None else [round(float(v), DIGITS) for v in effector],

@@ -26,7 +26,7 @@ from .browser_panel import draw_browser
 from .export import ExportRunner
 from .file_browser import FileBrowser
 from .frame import current_points, frame_camera, update_ik, upload_points
-from .gizmo import gizmo, target_gizmo
+from .gizmo import draw_triads, gizmo, target_gizmo
 from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .ik_session import FRAME_BUDGET
@@ -232,6 +232,7 @@ class ViewerWindow:
         window_size = glfw.get_window_size(self.window)
         hover_target(state, window_size)
         handle_mouse(state, window_size, target_gizmo(state, window_size))
+        draw_triads(state, window_size)
         self._take_files()
 
         state.playback.advance(seconds, state.frame_rate(), state.num_frames())
