@@ -284,6 +284,10 @@ def solver_section(state: ViewerState, requests: Requests) -> None:
     edit("restarts", imgui.slider_int("Restarts", options.restarts, 0, MAX_RESTARTS, "%d", clamp))
     if imgui.is_item_hovered():
         imgui.set_tooltip("New starts when a descent stalls short of the target; 0: one descent")
+    angle = imgui.slider_float("Angle tol.", options.angle_tolerance, 0.01, 10.0, "%.2f deg", log)
+    edit("angle_tolerance", angle)
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("Convergence angle of oriented targets, degrees")
     imgui.pop_item_width()
     edited = replace(options, **edits)
     if edited != options:
