@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test fuzz lint assets bench docs-gif clean clean-cache
+.PHONY: install run test fuzz soak lint assets bench docs-gif clean clean-cache
 
 install: $(STAMP)
 
@@ -29,6 +29,12 @@ FUZZ_EXAMPLES ?= 2000
 fuzz: install
 	KINEMATICS_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -q \
 		tests/test_fuzz_readers.py tests/test_fuzz_solver.py
+
+# The viewer's soak test (benchmarks/soak_viewer.py): its own Xvfb, minutes of scripted use;
+# fails if memory grows by more than 10% after the warm-up or any step raised.
+SOAK_MINUTES ?= 3
+soak: install
+	$(BIN)/python benchmarks/soak_viewer.py --minutes $(SOAK_MINUTES)
 
 lint: install
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
