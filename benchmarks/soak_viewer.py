@@ -66,6 +66,8 @@ MAX_GROWTH = 0.10
 FRAME_SECONDS = 0.1
 """Clock time passed to each frame: playback moves 12 motion frames per frame at 120 Hz."""
 FRAMES_PER_ACTION = 4
+INPUT_FRAMES = 100
+"""Frames drawn at most while waiting for real X input to arrive."""
 """Frames drawn after each scripted action (open, option switch, bake...)."""
 DRAG_FRAMES = 40
 BAKE_FRAMES = 24
@@ -141,7 +143,8 @@ class SoakReport:
     rss_start, rss_end : float
         RSS after the warm-up cycles and at the end, MiB.
     rss_frames : list of tuple
-        ``(frames drawn, RSS in MiB)`` after each cycle past the warm-up.
+        ``(frames drawn, RSS in MiB)`` after the warm-up and after each round
+        of the scene sets past it.
     failures : Counter
         ``"step: error"`` to the number of times it happened.
     """
@@ -214,6 +217,17 @@ class Soak:
             self.state.stats.record(FRAME_SECONDS)
             self.window.frame(FRAME_SECONDS)
             self.report.frames += 1
+
+    def frames_until(self, condition) -> bool:
+        """Draw frames until ``condition()`` holds, at most :data:`INPUT_FRAMES`; whether it did.
+
+        X input reaches the window when the server has passed it on, a frame or more later.
+        """
+        for _ in range(INPUT_FRAMES):
+            self.frames(1)
+            if condition():
+                return True
+        return False
 
     def check(self, step: str, holds: bool, what: str) -> None:
         """Count a failure of ``step`` unless ``holds``."""
@@ -407,16 +421,16 @@ class Soak:
         """Space twice, F12 and a mouse drag on the 3D view (orbit), through the X server."""
         state, display, window = self.state, self.display, self.window_id
         xdotool(display, "windowfocus", "--sync", window)
-        xdotool(display, "key", "F12")
-        self.frames(2)
-        shot = state.messages.get("view")
-        self.check("xdotool", shot is not None and not shot.error, "F12 saved no screenshot")
         state.messages.pop("view", None)
+        xdotool(display, "key", "F12")
+        saved = self.frames_until(lambda: "view" in state.messages)
+        shot = state.messages.get("view")
+        self.check("xdotool", saved and not shot.error, f"F12 saved no screenshot: {shot}")
         for _ in range(2):
             playing = state.playback.playing
             xdotool(display, "key", "space")
-            self.frames(2)
-            self.check("xdotool", state.playback.playing != playing, "space did not toggle play")
+            toggled = self.frames_until(lambda p=playing: state.playback.playing != p)
+            self.check("xdotool", toggled, "space did not toggle play")
         yaw = state.camera.yaw
         centre_x, centre_y = self.size[0] // 2, self.size[1] // 2
         xdotool(display, "mousemove", "--window", window, str(centre_x), str(centre_y))
@@ -429,8 +443,9 @@ class Soak:
             )
             self.frames(1)
         xdotool(display, "mouseup", "1")
+        orbited = self.frames_until(lambda: state.camera.yaw != yaw)
+        self.check("xdotool", orbited, "the mouse drag did not orbit")
         self.frames(2)
-        self.check("xdotool", state.camera.yaw != yaw, "the mouse drag did not orbit")
 
     def remove_chains(self) -> None:
         """Remove the targets one by one, from the middle."""
@@ -455,6 +470,10 @@ def soak(
     samples: int | None = None,
 ) -> SoakReport:
     """Run the soak cycle on ``$DISPLAY`` for ``minutes`` (after warm-up) or ``cycles`` in all.
+
+    A timed run goes on to the end of a round of the scene sets (each cycle
+    opens the next), so that RSS is measured at the end on the scene it was
+    measured on after the warm-up.
 
     Parameters
     ----------
@@ -484,11 +503,20 @@ def soak(
             run.report.rss_start = settled_rss()
             run.report.rss_frames.append((run.report.frames, run.report.rss_start))
             deadline = time.monotonic() + 60.0 * (minutes or DEFAULT_MINUTES)
+            rounds = len(run.sets)
+
+            def more(number: int) -> bool:
+                """Whether to run cycle ``number``: time left, or a round of scenes unfinished."""
+                if cycles is not None:
+                    return number < cycles
+                return time.monotonic() < deadline or (number - warmup_cycles) % rounds != 0
+
             number = warmup_cycles
-            while (number < cycles) if cycles is not None else (time.monotonic() < deadline):
+            while more(number):
                 run.cycle(number)
-                run.report.rss_frames.append((run.report.frames, rss_mib()))
                 number += 1
+                if (number - warmup_cycles) % rounds == 0:
+                    run.report.rss_frames.append((run.report.frames, settled_rss()))
             run.report.rss_end = settled_rss()
         finally:
             run.close()
@@ -507,7 +535,7 @@ def print_report(report: SoakReport) -> None:
     if slope is not None:
         low, high = min(r for _, r in report.rss_frames), max(r for _, r in report.rss_frames)
         print(
-            f"soak: RSS after each cycle {low:.1f} to {high:.1f} MiB, "
+            f"soak: RSS after each round of scenes {low:.1f} to {high:.1f} MiB, "
             f"trend {slope:+.0f} KiB per 1000 frames"
         )
     for failure, count in report.failures.most_common():
