@@ -10,19 +10,21 @@ The script starts its own Xvfb server (``tests/xwindow.py``) and drives the real
 loop does but with no idle frames and a clock advancing :data:`FRAME_SECONDS`
 per frame. One cycle, repeated until the time is up:
 
-- open a skeleton and its motions (the big CMU ``01.asf`` + ``01_01.amc`` and the
-  course skeleton with its motions from ``KINEMATICS_SAMPLE_DATA`` or
-  ``../shared/mocap`` when present, the bundled ``assets/`` otherwise), which
-  unloads the previous scene;
+- open a skeleton and its motions, which unloads the previous scene: in turn
+  the big CMU ``01.asf`` + ``01_01.amc`` with a joint-limits file, the
+  course skeleton with its motions (from ``KINEMATICS_SAMPLE_DATA`` or
+  ``../shared/mocap`` when present, the bundled ``assets/`` otherwise), and
+  a BVH written from the course skeleton's walk;
 - play each motion at several speeds, with and without looping;
 - add the preset chains (and a bad chain, which must be refused);
 - drag every target along a scripted path, reachable and not;
 - switch solvers, joint-limit modes, failure policies, step, damping,
   iterations and restarts while dragging; switch frames of reference; IK off and on;
 - bake IK into a range of frames and save it as AMC (into a temporary folder);
-- open bad files (a broken AMC, a broken ASF, a missing file, a wrong
-  suffix, a good skeleton with a broken motion): each must report an error
-  and leave the scene, its motions, targets and shown frame as they were;
+- open bad files (a broken AMC, ASF, BVH and joint-limits file, a missing
+  file, a wrong suffix, a good skeleton with a broken motion): each must
+  report an error naming the file and leave the scene, its motions, targets
+  and shown frame as they were;
 - drop one more motion on the window;
 - remove the chains one by one;
 - resize the window and back;
@@ -43,6 +45,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import gc
+import json
 import os
 import sys
 import tempfile
@@ -60,7 +63,8 @@ from xwindow import find_window, xdotool, xvfb  # noqa: E402  (the tests' Xvfb h
 from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES  # noqa: E402
 
 DEFAULT_MINUTES = 3.0
-WARMUP_CYCLES = 2
+WARMUP_CYCLES = 3
+"""One round of :func:`scene_sets`."""
 MAX_GROWTH = 0.10
 """The largest allowed growth of RSS from the end of the warm-up to the end, a fraction."""
 FRAME_SECONDS = 0.1
@@ -98,33 +102,55 @@ def settled_rss() -> float:
     return rss_mib()
 
 
-def scene_sets(data: Path) -> list[list[Path]]:
-    """The skeleton-and-motions sets a cycle opens in turn: the CMU files, else the assets."""
-    if (data / "01.asf").is_file() and (data / "01_01.amc").is_file():
-        course = ["skeleton.asf", "walk.amc", "running.amc", "ik_pose.amc"]
-        sets = [[data / "01.asf", data / "01_01.amc"]]
-        if all((data / name).is_file() for name in course):
-            sets.append([data / name for name in course])
-        return sets
+LIMITS = {"lhumerus": {"rx": [-100, 60], "rz": [-80, 90]}, "rfemur": {"rx": [-120, 20]}}
+"""Joint limits opened with the first skeleton (a JSON file)."""
+
+
+def scene_sets(data: Path, folder: Path) -> list[list[Path]]:
+    """The sets of files a cycle opens in turn, each starting a new scene.
+
+    The CMU files (``01.asf`` and ``01_01.amc`` with joint limits, the course
+    skeleton with its motions) or, without them, the bundled assets; then a
+    BVH written into ``folder`` from the second set's skeleton and first motion.
+    """
+    from kinematics import read_amc, read_asf, write_bvh
+
     assets = ROOT / "assets"
-    return [
-        [assets / "skeleton.asf", assets / "walk.amc", assets / "wave.amc"],
-        [assets / "skeleton.asf", assets / "rest.amc"],
-    ]
+    if (data / "01.asf").is_file() and (data / "01_01.amc").is_file():
+        first = [data / "01.asf", data / "01_01.amc"]
+        second = [
+            data / name for name in ("skeleton.asf", "walk.amc", "running.amc", "ik_pose.amc")
+        ]
+        second = second if all(path.is_file() for path in second) else first
+    else:
+        first = [assets / "skeleton.asf", assets / "walk.amc", assets / "wave.amc"]
+        second = [assets / "skeleton.asf", assets / "rest.amc"]
+    limits = folder / "limits.json"
+    limits.write_text(json.dumps(LIMITS))
+    skeleton = read_asf(second[0])
+    bvh = folder / f"{second[1].stem}.bvh"
+    write_bvh(bvh, skeleton, read_amc(second[1], skeleton))
+    return [[*first, limits], second, [bvh]]
 
 
-def write_bad_files(folder: Path, skeleton: Path, motion: Path) -> list[list[Path]]:
+def write_bad_files(folder: Path, skeleton: Path, motion: Path, bvh: Path) -> list[list[Path]]:
     """Files that must fail to open, each list opened at once; written into ``folder``."""
     lines = motion.read_text().splitlines(keepends=True)
     broken_amc = folder / "broken.amc"
     broken_amc.write_text("".join(lines[:40]) + "lhumerus 1 2 three\n")
     broken_asf = folder / "broken.asf"
     broken_asf.write_text(skeleton.read_text().replace("length", "lenght", 3))
+    broken_bvh = folder / "broken.bvh"
+    broken_bvh.write_text(bvh.read_text().replace("CHANNELS", "CHANELS", 2))
+    broken_limits = folder / "broken.json"
+    broken_limits.write_text(json.dumps({"nobone": {"rx": [0, 1]}}))
     wrong_suffix = folder / "motion.txt"
     wrong_suffix.write_text("1\n")
     return [
         [broken_amc],
         [broken_asf],
+        [broken_bvh],
+        [broken_limits],
         [folder / "missing.amc"],
         [wrong_suffix],
         [skeleton, broken_amc],
@@ -191,9 +217,9 @@ class Soak:
         from viewer.window import ViewerWindow
 
         self.folder = folder
-        self.sets = scene_sets(data)
+        self.sets = scene_sets(data, folder)
         first = self.sets[0]
-        self.bad = write_bad_files(folder, first[0], first[1])
+        self.bad = write_bad_files(folder, first[0], first[1], self.sets[-1][0])
         self.state = ViewerState()
         self.state.open(load_files(first, None), "opened")
         self.size = size
@@ -244,7 +270,7 @@ class Soak:
             ("ik options", self.switch_options),
             ("bake", self.bake),
             ("bad files", self.open_bad_files),
-            ("drop motion", lambda: self.drop_motion(self.sets[number % len(self.sets)][-1])),
+            ("drop motion", self.drop_motion),
             ("remove chains", self.remove_chains),
             ("resize", self.resize),
             ("xdotool", self.real_input),
@@ -398,10 +424,10 @@ class Soak:
             now = (state.motion_index, state.playback.frame)
             self.check("bad files", now == shown, f"{name} changed the frame shown")
 
-    def drop_motion(self, path: Path) -> None:
-        """Drop a motion on the window: it is appended to the scene's motions."""
+    def drop_motion(self) -> None:
+        """Drop the scene's first motion file on the window again: it is appended."""
         count = len(self.state.scene.motions)
-        self.window.on_drop(self.window.window, [str(path)])
+        self.window.on_drop(self.window.window, [str(self.state.scene.motions[0].path)])
         self.frames()
         added = len(self.state.scene.motions) == count + 1
         self.check("drop motion", added, f"not added: {self.state.message}")
