@@ -162,7 +162,15 @@ class Skeleton:
 
     def children(self, bone: int) -> list[int]:
         """Indices of the direct children of bone index ``bone``."""
-        return [int(i) for i in np.flatnonzero(self.parent == bone)]
+        return list(self._children[bone])
+
+    @cached_property
+    def _children(self) -> tuple[tuple[int, ...], ...]:
+        """The children of every bone, computed once (the viewer asks every frame)."""
+        return tuple(
+            tuple(int(i) for i in np.flatnonzero(self.parent == bone))
+            for bone in range(self.num_bones)
+        )
 
     def ancestors(self, bone: int) -> list[int]:
         """Indices from ``bone`` up to the root, ``bone`` first."""
