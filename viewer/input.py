@@ -19,6 +19,8 @@ SHORTCUTS = (
     ("Home / End", "first / last frame"),
     ("F", "frame the character"),
     ("W / E", "the gizmo moves / turns the selected target (turning sets its orientation)"),
+    ("Ctrl+Z", "undo the selected motion's latest edit"),
+    ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
     ("F1", "show / hide this list"),
     ("F12", "screenshot (PNG next to the motion)"),
     ("Escape", "quit (asking first about unsaved changes)"),
@@ -67,6 +69,11 @@ def handle_keyboard(state: ViewerState, requests: Requests) -> None:
         state.panels.help_open = not state.panels.help_open
     if imgui.is_key_pressed(imgui.Key.escape, False):
         requests.quit = True
+    io = imgui.get_io()
+    if io.key_ctrl and imgui.is_key_pressed(imgui.Key.z, False):
+        requests.redo, requests.undo = io.key_shift, not io.key_shift
+    if io.key_ctrl and imgui.is_key_pressed(imgui.Key.y, False):
+        requests.redo = True
 
 
 def handle_mouse(state: ViewerState, size: tuple[float, float], gizmo_busy: bool = False) -> None:

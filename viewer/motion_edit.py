@@ -11,7 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from kinematics.cli_convert import MOTION_FORMATS, write_motion
+from kinematics.sidecar import sidecar_path, write_sidecar
 
+from .editing import commit_motion
 from .scene import LoadedMotion
 from .state import ViewerState
 
@@ -19,8 +21,9 @@ from .state import ViewerState
 def bake_selected(state: ViewerState) -> None:
     """Write the IK-adjusted postures into the selected motion's bake range.
 
-    The motion is replaced by a baked copy and marked unsaved; the status
-    line tells how many frames were baked and how many failed.
+    The motion is replaced by a baked copy and marked unsaved, as the
+    undoable step "Bake frames A-B"; the status line tells how many frames
+    were baked and how many failed.
     """
     loaded, ik = state.motion(), state.ik
     if state.scene is None or loaded is None or not ik.targets:
@@ -29,10 +32,9 @@ def bake_selected(state: ViewerState) -> None:
     offset = loaded.motion.first_frame
     first, last = (number - offset for number in state.ik_controls.bake_range)
     baked = ik.bake(state.scene.skeleton, loaded.motion, first, last, state.playback.frame)
-    loaded.motion = baked.motion
-    loaded.modified = True
-    note = f", {baked.failed} not reached and left as they were" if baked.failed else ""
     numbers = baked.frames + offset
+    commit_motion(loaded, f"Bake frames {numbers[0]}-{numbers[-1]}", baked.motion)
+    note = f", {baked.failed} not reached and left as they were" if baked.failed else ""
     state.report(
         f"baked IK into frames {numbers[0]}-{numbers[-1]} of {loaded.name}{note}", place="bake"
     )
@@ -60,7 +62,10 @@ def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
 def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     """Save ``loaded`` (atomically) to :func:`save_path`, AMC or BVH by its extension.
 
-    The message next to the save button names the files written, or why
+    Its keys and locks go to the sidecar beside it (``walk-ik.amc.edits.json``,
+    :mod:`kinematics.sidecar`), so that reopening it restores them; a motion
+    without edits removes a stale sidecar there. The message next to the save
+    button names the files written, or why
     nothing was (an extension that is neither, a folder that cannot be
     written, a skeleton that BVH cannot hold).
 
@@ -80,11 +85,22 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     scene = state.scene
     try:
         asf = write_motion(path, scene.skeleton, loaded.motion, asf_beside=scene.source == "bvh")
+        beside = sidecar_path(path)
+        if len(loaded.edits.keys) or loaded.edits.locks:
+            write_sidecar(beside, loaded.edits, scene.skeleton, loaded.motion)
+        else:
+            beside.unlink(missing_ok=True)
+            beside = None
     except (OSError, ValueError) as error:
         state.report(f"could not save {path}: {error}", error=True, place="bake")
         return False
     loaded.modified = False
-    state.report(f"saved {path}" + (f" and its skeleton {asf}" if asf else ""), place="bake")
+    state.report(
+        f"saved {path}"
+        + (f" and its skeleton {asf}" if asf else "")
+        + (f" and its edits {beside.name}" if beside else ""),
+        place="bake",
+    )
     return True
 
 
@@ -100,7 +116,7 @@ def save_selected(state: ViewerState) -> bool:
         return False
     if not loaded.modified:
         state.report(
-            f"nothing to save: {loaded.name} has no baked changes (bake IK into frames first)",
+            f"nothing to save: {loaded.name} has no changes (bake IK, key a pose or lock the feet)",
             error=True,
             place="bake",
         )

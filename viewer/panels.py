@@ -9,11 +9,13 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from .edit_panel import edit_section
 from .export_panel import export_section
 from .figure import UP_AXES
 from .layout import covered, dock
 from .requests import Requests
 from .state import MAX_SPEED, MIN_SPEED, ViewerState
+from .timeline_panel import timeline_section
 
 VISIBLE_MOTIONS = 4
 DOCKED_FLAGS = (
@@ -100,6 +102,8 @@ def draw_panels(state: ViewerState) -> Requests:
     if panels.left_open:
         files_panel(state, requests)
         playback_panel(state, requests)
+        timeline_section(state, requests)
+        edit_section(state, requests)
         view_panel(state, requests)
         stats_line(state)
         imgui.end()

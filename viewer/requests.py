@@ -36,6 +36,8 @@ class Requests:
         Show the files with this vertical axis (and frame the character).
     open_paths : list of Path
         Files picked in the in-window browser, to open.
+    undo, redo : bool
+        Undo the selected motion's latest edit, or redo the latest undone one.
     answer : {"save", "discard", "cancel"} or None
         The reply to the unsaved-changes prompt.
     widgets : dict of str to list of float
@@ -54,6 +56,8 @@ class Requests:
     save_motion: bool = False
     up: str | None = None
     open_paths: list = field(default_factory=list)
+    undo: bool = False
+    redo: bool = False
     answer: str | None = None
     widgets: dict[str, list[float]] = field(default_factory=dict)
 

@@ -32,8 +32,13 @@ from kinematics import (
     read_bvh,
     read_joint_limits,
 )
+from kinematics.edits import Edits
+from kinematics.history import History
 
 from . import figure
+
+HISTORY_BYTES = 50 * 2**20
+"""Most bytes a motion's undo history keeps (the oldest steps are dropped beyond it)."""
 
 SKELETON_SUFFIX = ".asf"
 MOTION_SUFFIX = ".amc"
@@ -68,9 +73,16 @@ class LoadedMotion:
     floor_height : float
         Floor y in metres: under the lowest joint of all its frames.
     modified : bool
-        IK was baked into ``motion`` and it was not saved since.
+        It was edited and not saved since.
     path : Path or None
         The file it was read from (saves go next to it by default).
+    base : Motion
+        The motion before its keys: ``motion`` is ``apply_keys(base, edits.keys)``
+        (:mod:`viewer.editing`); ``motion`` itself by default.
+    edits : Edits
+        Its displacement keys and foot locks.
+    history : History
+        Its undo and redo steps, at most :data:`HISTORY_BYTES`.
     """
 
     name: str
@@ -78,6 +90,13 @@ class LoadedMotion:
     floor_height: float
     modified: bool = False
     path: Path | None = None
+    base: Motion | None = None
+    edits: Edits = field(default_factory=Edits)
+    history: History = field(default_factory=lambda: History(HISTORY_BYTES))
+
+    def __post_init__(self) -> None:
+        if self.base is None:
+            self.base = self.motion
 
 
 @dataclass(eq=False)
@@ -182,7 +201,11 @@ class Scene:
         """This scene with the joint limits of ``path`` on its skeleton (and its motions')."""
         skeleton = read_joint_limits(path, self.skeleton)
         motions = [
-            replace(loaded, motion=replace(loaded.motion, skeleton=skeleton))
+            replace(
+                loaded,
+                motion=replace(loaded.motion, skeleton=skeleton),
+                base=replace(loaded.base, skeleton=skeleton),
+            )
             for loaded in self.motions
         ]
         return replace(self, skeleton=skeleton, motions=motions, limited_from=self.skeleton)

@@ -11,6 +11,7 @@ from kinematics import Posture
 from kinematics.motion import CMU_FRAME_RATE
 
 from .camera import OrbitCamera
+from .editing import EditControls, restore_sidecar
 from .export_controls import ExportControls
 from .file_browser import FileBrowser
 from .ik_controls import IKControls
@@ -147,9 +148,9 @@ class FrameStats:
         self.fps = 1000.0 / self.frame_ms
 
 
-PLACES = ("files", "chains", "ik", "bake", "view")
+PLACES = ("files", "chains", "ik", "bake", "view", "edit")
 """Where the panels show messages: under the files list, the chain rows, the IK switch,
-the bake and save buttons, and the view buttons."""
+the bake and save buttons, the view buttons, and the Edit section (undo, keys, feet)."""
 
 
 @dataclass(frozen=True)
@@ -215,6 +216,8 @@ class ViewerState:
         The in-window file browser, while it is shown.
     export : ExportControls
         The "Export video..." form and the running export's progress.
+    edit : EditControls
+        The Edit section's fields, detected contacts and the running foot lock.
     """
 
     scene: Scene | None = None
@@ -232,6 +235,7 @@ class ViewerState:
     panels: PanelState = field(default_factory=PanelState)
     browser: FileBrowser | None = None
     export: ExportControls = field(default_factory=ExportControls)
+    edit: EditControls = field(default_factory=EditControls)
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""
@@ -331,7 +335,16 @@ class ViewerState:
 
         IK targets are kept while the skeleton stays, and moved onto it when
         only its joint limits changed (a limits file); another skeleton drops them.
+        A newly read motion with a sidecar beside it (:mod:`kinematics.sidecar`)
+        gets its keys and locks back.
         """
+        kept = {id(loaded.history) for loaded in self.scene.motions} if self.scene else set()
+        errors = [
+            error
+            for loaded in scene.motions
+            if id(loaded.history) not in kept
+            and (error := restore_sidecar(loaded, scene.skeleton)) is not None
+        ]
         old = None if self.scene is None else self.scene.skeleton
         if old is not None and scene.skeleton is not old and scene.limited_from is old:
             self.ik.rebind(scene.skeleton)
@@ -343,6 +356,8 @@ class ViewerState:
         self.ik.up = scene.up
         self.select(max(len(scene.motions) - 1, 0))
         self.report(message)
+        if errors:
+            self.report("; ".join(errors), error=True, place="edit")
 
     def add_target(self, text: str) -> IKTarget:
         """Add the chain ``BASE:EFFECTOR`` with its target on its effector, and select it.

@@ -58,7 +58,8 @@ def frame_record(
         passed to the latest solve and the last iterating solve's ``errors``), ``targets``
         (see :func:`target_record`), ``unsaved`` (motion names), ``prompt``
         (the pending unsaved-changes question or None), ``panels`` (which are
-        open, and the in-window browser's folder or None) and ``widgets``.
+        open, and the in-window browser's folder or None), ``edit`` (see
+        :func:`edit_record`) and ``widgets``.
     """
     loaded = state.motion()
     camera = state.camera
@@ -108,6 +109,7 @@ def frame_record(
             for target, pixels in zip(ik.targets, screen, strict=True)
         ],
         "unsaved": state.unsaved(),
+        "edit": edit_record(state),
         "prompt": None if state.prompt is None else state.prompt.action,
         "panels": {
             "left_open": state.panels.left_open,
@@ -116,6 +118,42 @@ def frame_record(
             "browser": None if state.browser is None else str(state.browser.folder),
         },
         "widgets": widgets or {},
+    }
+
+
+def edit_record(state: ViewerState) -> dict:
+    """The selected motion's edits in the trace.
+
+    ``undo`` and ``redo`` (step names, the next one last), ``keys`` (the
+    file's frame numbers), ``selected_key`` (number or None), ``locks``
+    (count), ``contacts`` (detected contact intervals shown, or None), and
+    ``busy`` (the feet being locked: frames done and of all, or None).
+    """
+    loaded, controls = state.motion(), state.edit
+    job = controls.lock
+    busy = None if job is None else [job.done, job.total]
+    if loaded is None:
+        return {
+            "undo": [],
+            "redo": [],
+            "keys": [],
+            "selected_key": None,
+            "locks": 0,
+            "contacts": None,
+            "busy": busy,
+        }
+    first = loaded.motion.first_frame
+    contacts = controls.shown_contacts(loaded)
+    return {
+        "undo": loaded.history.undo_names,
+        "redo": loaded.history.redo_names,
+        "keys": [first + frame for frame in loaded.edits.keys.frames],
+        "selected_key": None if controls.selected_key is None else first + controls.selected_key,
+        "locks": len(loaded.edits.locks),
+        "contacts": None
+        if contacts is None
+        else sum(len(runs) for runs in contacts.intervals.values()),
+        "busy": busy,
     }
 
 

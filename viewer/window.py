@@ -23,6 +23,7 @@ import moderngl
 import numpy as np
 
 from .browser_panel import draw_browser
+from .editing import finish_lock, redo, undo
 from .export import ExportRunner
 from .file_browser import FileBrowser
 from .frame import current_points, frame_camera, update_ik, upload_points
@@ -217,6 +218,7 @@ class ViewerWindow:
             or self._dialog is not None
             or bool(self._dropped)
             or self.exporter.running
+            or state.edit.lock is not None
         )
 
     def frame(self, seconds: float) -> None:
@@ -253,6 +255,7 @@ class ViewerWindow:
         imgui.render()
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
         self.exporter.advance(state)  # a few export frames, offscreen, after the window's
+        finish_lock(state)
         self._carry_out(requests, points)
         self._carry_out(panel_requests, points)
         self._centre_beside_panel(panel_requests.covered_left, panel_requests.covered_right)
@@ -331,6 +334,10 @@ class ViewerWindow:
             self.state.camera.reset(points.end)
         if requests.screenshot:
             self.save_screenshot()
+        if requests.undo:
+            undo(self.state)
+        if requests.redo:
+            redo(self.state)
         if requests.bake:
             bake_selected(self.state)
         if requests.save_motion:

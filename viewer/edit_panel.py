@@ -1,0 +1,137 @@
+"""The Edit section of the side panel: undo and redo, the history, keys and feet.
+
+Plain ImGui functions over the state; the operations are in :mod:`viewer.editing`.
+"""
+
+from __future__ import annotations
+
+from imgui_bundle import imgui
+
+from . import editing
+from .requests import Requests
+from .state import ViewerState
+
+MUTED_COLOR = imgui.ImVec4(0.7, 0.75, 0.8, 1.0)
+HISTORY_ROWS = 5
+"""Rows of the history list shown before it scrolls."""
+
+
+def edit_section(state: ViewerState, requests: Requests) -> None:
+    """Undo and redo buttons naming their step, the history list, keys and feet."""
+    if not imgui.collapsing_header("Edit", imgui.TreeNodeFlags_.default_open):
+        return
+    loaded = state.motion()
+    if loaded is None:
+        imgui.text_colored(MUTED_COLOR, "open a motion to edit it")
+        return
+    history = loaded.history
+    undo_names, redo_names = history.undo_names, history.redo_names
+    imgui.begin_disabled(not undo_names)
+    label = f"Undo {undo_names[-1]}" if undo_names else "Undo"
+    if requests.widget("undo", imgui.button(f"{label}##undo")):
+        requests.undo = True
+    imgui.end_disabled()
+    imgui.begin_disabled(not redo_names)
+    label = f"Redo {redo_names[-1]}" if redo_names else "Redo"
+    if requests.widget("redo", imgui.button(f"{label}##redo")):
+        requests.redo = True
+    imgui.end_disabled()
+    history_list(undo_names, redo_names)
+    keys_part(state, requests, loaded)
+    feet_part(state, requests)
+    message = state.messages.get("edit")
+    if message is not None:
+        color = imgui.ImVec4(1.0, 0.45, 0.4, 1.0) if message.error else MUTED_COLOR
+        imgui.push_text_wrap_pos(0.0)
+        imgui.text_colored(color, message.text)
+        imgui.pop_text_wrap_pos()
+
+
+def history_list(undo_names: list[str], redo_names: list[str]) -> None:
+    """The steps done (oldest first) and, greyed, those undone that can be redone."""
+    if not undo_names and not redo_names:
+        imgui.text_colored(MUTED_COLOR, "no edits yet")
+        return
+    rows = min(len(undo_names) + len(redo_names), HISTORY_ROWS)
+    height = (
+        rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2
+    )
+    if imgui.begin_list_box("##history", imgui.ImVec2(-1, height)):
+        for name in undo_names:
+            imgui.text(name)
+        for name in reversed(redo_names):
+            imgui.text_colored(MUTED_COLOR, f"(undone) {name}")
+        if not redo_names:
+            imgui.set_scroll_here_y(1.0)  # the latest step in view
+        imgui.end_list_box()
+
+
+def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
+    """ "Key this pose" with its falloff, and the selected key's frame and Delete."""
+    controls = state.edit
+    imgui.separator_text("Keys")
+    if requests.widget("key_pose", imgui.button("Key this pose")):
+        editing.key_pose(state)
+    imgui.same_line()
+    imgui.set_next_item_width(-60)
+    changed, falloff = imgui.slider_int("Falloff", controls.falloff, 0, editing.MAX_FALLOFF)
+    requests.widget("falloff")
+    if changed:
+        controls.falloff = max(int(falloff), 0)
+    keys = loaded.edits.keys
+    first = loaded.motion.first_frame
+    if not len(keys):
+        imgui.text_colored(MUTED_COLOR, "no keys: pose the character with IK, then key it")
+        return
+    imgui.text(f"{len(keys)} keys at " + ", ".join(str(first + f) for f in keys.frames[:8]))
+    selected = controls.selected_key
+    if selected is None or keys.at(selected) is None:
+        imgui.text_colored(MUTED_COLOR, "click a key on the timeline to select it")
+        return
+    key = keys.at(selected)
+    imgui.set_next_item_width(110)
+    changed, number = imgui.input_int(
+        "Key frame", first + selected, 1, 10, imgui.InputTextFlags_.enter_returns_true
+    )
+    requests.widget("key_frame")
+    if changed:
+        editing.move_key(state, selected, number)
+    imgui.same_line()
+    if requests.widget("delete_key", imgui.button("Delete key")):
+        editing.delete_key(state, selected)
+    imgui.text_colored(MUTED_COLOR, f"falloff {key.falloff} frames; re-key: pose, Key this pose")
+
+
+def feet_part(state: ViewerState, requests: Requests) -> None:
+    """ "Detect contacts" with its thresholds, and "Lock feet" with progress and Cancel."""
+    controls = state.edit
+    imgui.separator_text("Feet")
+    job = controls.lock
+    if job is not None:
+        imgui.progress_bar(job.fraction, imgui.ImVec2(-70, 0), f"{job.done}/{job.total} frames")
+        requests.widget("lock_progress")
+        imgui.same_line()
+        if requests.widget("cancel_lock", imgui.button("Cancel")):
+            job.cancelled = True
+        return
+    if requests.widget("detect_contacts", imgui.button("Detect contacts")):
+        editing.detect(state)
+    imgui.same_line()
+    if requests.widget("lock_feet", imgui.button("Lock feet")):
+        editing.start_lock(state)
+    if controls.height is None:
+        return
+    changed = False
+    imgui.set_next_item_width(-90)
+    moved, height = imgui.slider_float(
+        "Height", controls.height, 0.0, max(4.0 * controls.height, 1.0), "%.3g"
+    )
+    changed |= moved
+    imgui.set_next_item_width(-90)
+    moved, speed = imgui.slider_float(
+        "Speed##contact", controls.speed, 0.0, max(4.0 * controls.speed, 1.0), "%.3g"
+    )
+    changed |= moved
+    if changed:
+        controls.height, controls.speed = float(height), float(speed)
+        editing.detect(state)  # a live preview of the bands on the timeline
