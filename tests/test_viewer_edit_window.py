@@ -1,0 +1,116 @@
+"""Editing in the real window under Xvfb with xdotool: drag, key, scrub, undo, redo, save, reopen.
+
+Checked in the per-frame trace (its ``edit`` record and widget rectangles).
+Skips without Xvfb and xdotool.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_viewer_drag import ASSETS, CHAIN, SIZE, grab, latest, settled, steady_widget
+from xwindow import (
+    PATIENCE,
+    after_frames,
+    click,
+    environment,
+    find_window,
+    latest_when,
+    read_trace,
+    wait_for,
+    xdotool,
+)
+
+from kinematics import read_amc, read_asf
+from kinematics.sidecar import sidecar_path
+
+
+def launch(display: str, folder: Path, motion: str) -> tuple[subprocess.Popen, Path, str]:
+    """Start the viewer, paused with the chain, on ``folder``'s skeleton and ``motion``."""
+    trace = folder / f"{motion}.trace.jsonl"
+    command = [sys.executable, "-m", "viewer", "--trace", str(trace), "--paused"]
+    command += ["--size", f"{SIZE[0]}x{SIZE[1]}", "--chain", CHAIN]
+    command += [str(folder / "skeleton.asf"), str(folder / motion)]
+    process = subprocess.Popen(
+        command,
+        cwd=folder,
+        env=environment(display),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    wait_for(lambda: process.poll() is not None or settled(read_trace(trace)), "a steady layout")
+    assert process.poll() is None, process.stderr.read()
+    return process, trace, find_window(display)
+
+
+@pytest.fixture
+def processes():
+    """Kills the viewers a test started if they are still running at the end."""
+    started: list[subprocess.Popen] = []
+    yield started
+    for process in started:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
+
+
+def inside(rect: list[float], size: tuple[int, int]) -> bool:
+    x, y, width, height = rect
+    return x >= 0 and y >= 0 and x + width <= size[0] and y + height <= size[1]
+
+
+def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
+    for name in ("skeleton.asf", "walk.amc"):  # saves go next to the motion
+        shutil.copy(ASSETS / name, tmp_path / name)
+    frames = read_amc(tmp_path / "walk.amc", read_asf(tmp_path / "skeleton.asf")).num_frames
+    process, trace, window = launch(display, tmp_path, "walk.amc")
+    processes.append(process)
+    x, y = grab(display, window, trace)
+    xdotool(display, "mousemove", "--window", window, str(x - 40), str(y - 60))
+    after_frames(trace, lambda r: r["targets"][0]["converged"], "the drag to be solved")
+    xdotool(display, "mouseup", "1")
+    after_frames(trace, lambda r: not r["dragging"], "the drag to end")
+
+    key_button = steady_widget(trace, "key_pose")
+    assert inside(key_button, (1280, 800)) and inside(
+        latest(trace)["widgets"]["timeline"], (1280, 800)
+    )
+    click(display, window, key_button)
+    keyed = after_frames(trace, lambda r: r["edit"]["keys"] == [1], "a key at frame 1")
+    assert keyed["edit"]["undo"] == ["Key frame 1"] and keyed["unsaved"] == ["walk.amc"]
+
+    left, top, width, height = latest(trace)["widgets"]["timeline_ruler"]
+    row = str(round(top + height / 2))
+    xdotool(display, "mousemove", "--window", window, str(round(left + width / 2)), row)
+    xdotool(display, "mousedown", "1")
+    xdotool(display, "mousemove", "--window", window, str(round(left + width)), row)
+    scrubbed = after_frames(trace, lambda r: r["frame"] >= 0.9 * frames, "scrub to the end")
+    xdotool(display, "mouseup", "1")
+    assert scrubbed["edit"]["keys"] == [1]
+
+    xdotool(display, "mousemove", "--window", window, "700", "700")  # off the panels
+    xdotool(display, "key", "ctrl+z")
+    undone = after_frames(trace, lambda r: r["edit"]["keys"] == [], "the key undone")
+    assert undone["edit"]["redo"] == ["Key frame 1"]
+    xdotool(display, "key", "ctrl+y")
+    redone = after_frames(trace, lambda r: r["edit"]["keys"] == [1], "the key redone")
+    assert redone["edit"]["undo"] == ["Key frame 1"]
+
+    click(display, window, steady_widget(trace, "save"))
+    latest_when(trace, lambda r: r["unsaved"] == [], "the save")
+    saved = tmp_path / "walk-ik.amc"
+    assert saved.is_file() and sidecar_path(saved).is_file()
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+    again, trace, window = launch(display, tmp_path, saved.name)
+    processes.append(again)
+    reopened = latest(trace)
+    assert reopened["motion"] == "walk-ik.amc" and reopened["edit"]["keys"] == [1]
+    xdotool(display, "key", "Escape")
+    assert again.wait(timeout=PATIENCE) == 0, again.stderr.read()
