@@ -59,6 +59,14 @@ def processes():
             process.wait()
 
 
+def chord(display: str, *keys: str) -> None:
+    """Hold the modifiers, press the last key, let go: as a hand does, not all in one instant."""
+    *held, key = keys
+    args = [word for name in held for word in ("keydown", name, "sleep", "0.2")]
+    args += ["key", key, "sleep", "0.2"] + [word for name in held for word in ("keyup", name)]
+    xdotool(display, *args)
+
+
 def inside(rect: list[float], size: tuple[int, int]) -> bool:
     x, y, width, height = rect
     return x >= 0 and y >= 0 and x + width <= size[0] and y + height <= size[1]
@@ -94,12 +102,18 @@ def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
     assert scrubbed["edit"]["keys"] == [1]
 
     xdotool(display, "mousemove", "--window", window, "700", "700")  # off the panels
-    xdotool(display, "key", "ctrl+z")
+    chord(display, "ctrl", "z")
     undone = after_frames(trace, lambda r: r["edit"]["keys"] == [], "the key undone")
     assert undone["edit"]["redo"] == ["Key frame 1"]
-    xdotool(display, "key", "ctrl+y")
+    chord(display, "ctrl", "y")
     redone = after_frames(trace, lambda r: r["edit"]["keys"] == [1], "the key redone")
     assert redone["edit"]["undo"] == ["Key frame 1"]
+
+    click(display, window, steady_widget(trace, "detect_contacts"))
+    after_frames(trace, lambda r: r["edit"]["contacts"], "contacts detected")
+    click(display, window, steady_widget(trace, "lock_feet"))
+    locked = after_frames(trace, lambda r: r["edit"]["locks"], "the feet locked")
+    assert locked["edit"]["undo"] == ["Key frame 1", "Lock feet"] and locked["edit"]["busy"] is None
 
     click(display, window, steady_widget(trace, "save"))
     latest_when(trace, lambda r: r["unsaved"] == [], "the save")
@@ -112,5 +126,6 @@ def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
     processes.append(again)
     reopened = latest(trace)
     assert reopened["motion"] == "walk-ik.amc" and reopened["edit"]["keys"] == [1]
+    assert reopened["edit"]["locks"] == locked["edit"]["locks"]
     xdotool(display, "key", "Escape")
     assert again.wait(timeout=PATIENCE) == 0, again.stderr.read()
