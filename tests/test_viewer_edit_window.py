@@ -22,6 +22,7 @@ from xwindow import (
     latest_when,
     read_trace,
     wait_for,
+    wait_idle,
     xdotool,
 )
 
@@ -54,6 +55,8 @@ def processes():
     started: list[subprocess.Popen] = []
     yield started
     for process in started:
+        if process.poll() is not None and process.returncode:
+            print(process.stderr.read()[-3000:])
         if process.poll() is None:
             process.kill()
             process.wait()
@@ -114,6 +117,22 @@ def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
     click(display, window, steady_widget(trace, "lock_feet"))
     locked = after_frames(trace, lambda r: r["edit"]["locks"], "the feet locked")
     assert locked["edit"]["undo"] == ["Key frame 1", "Lock feet"] and locked["edit"]["busy"] is None
+
+    header = steady_widget(trace, "curves_header")
+    while not inside(header, (1280, 800)):  # below the side panel's fold: scroll it
+        xdotool(display, "mousemove", "--window", window, "100", "400")
+        xdotool(display, "click", "5")
+        header = steady_widget(trace, "curves_header")
+    click(display, window, header)
+    after_frames(trace, lambda r: "curve_bone" in r["widgets"], "the Curves section open")
+    for _ in range(10):  # scroll the side panel until the plot is in view
+        plot = latest(trace)["widgets"].get("curves")
+        if plot and inside(plot, (1280, 800)):
+            break
+        xdotool(display, "mousemove", "--window", window, "100", "400")
+        xdotool(display, "click", "5")
+        wait_idle(trace)
+    assert plot and inside(plot, (1280, 800)) and plot[2] > 100
 
     click(display, window, steady_widget(trace, "save"))
     latest_when(trace, lambda r: r["unsaved"] == [], "the save")

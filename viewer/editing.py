@@ -102,6 +102,9 @@ class EditControls:
         The motion the contacts were detected on (they are shown only for it).
     lock : LockJob or None
         Locking the feet, while it runs.
+    curve_bone : int or None
+        The bone whose dofs the Curves section plots; None until chosen (then
+        the selected target's effector, or the first bone below the root with rotations).
     """
 
     falloff: int = DEFAULT_FALLOFF
@@ -111,6 +114,7 @@ class EditControls:
     contacts: Contacts | None = None
     contacts_of: Motion | None = field(default=None, repr=False)
     lock: LockJob | None = None
+    curve_bone: int | None = None
 
     def shown_contacts(self, loaded: LoadedMotion | None) -> Contacts | None:
         """The detected contacts, when they belong to ``loaded``'s shown motion."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from .curves_panel import curves_section
 from .edit_panel import edit_section
 from .export_panel import export_section
 from .figure import UP_AXES
@@ -104,6 +105,7 @@ def draw_panels(state: ViewerState) -> Requests:
         playback_panel(state, requests)
         timeline_section(state, requests)
         edit_section(state, requests)
+        curves_section(state, requests)
         view_panel(state, requests)
         stats_line(state)
         imgui.end()
