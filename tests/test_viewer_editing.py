@@ -124,6 +124,7 @@ def test_bake_is_an_undoable_step_and_keeps_the_keys(assets):
     assert loaded.history.undo_names == ["Key frame 3", "Bake frames 1-4"]
     assert len(loaded.edits.keys) == 1
     assert not np.array_equal(loaded.motion.angles[:4], before[1].angles[:4])
+    assert np.array_equal(loaded.base.angles[4:], before[0].angles[4:]), "the rest bit for bit"
     editing.undo(state)
     editing.undo(state)
     assert_document(state, before)
@@ -202,3 +203,24 @@ def test_timeline_ticks_are_round_and_fit(frames, width):
     assert frame_at(frame_x(frames // 3, 10.0, width, frames), 10.0, width, frames) == frames // 3
     assert frame_at(-50.0, 10.0, width, frames) == 0
     assert frame_at(10.0 + width + 50.0, 10.0, width, frames) == frames - 1
+
+
+def test_a_hundred_edits_of_01_01_keep_the_history_under_50_mb(mocap):
+    state = ViewerState()
+    state.open(load_files([mocap / "01.asf", mocap / "01_01.amc"], None), "opened")
+    loaded, rng = state.motion(), np.random.default_rng(3)
+    frames = loaded.motion.num_frames
+    for step in range(100):
+        frame = int(rng.integers(frames))
+        if step % 2:
+            posture = loaded.base.posture(frame)
+            posture.angles[:] += rng.normal(0.0, 3.0, posture.angles.shape)
+            key = key_from_posture(loaded.base, frame, posture, 60)
+            keys = loaded.edits.keys.with_key(key)
+            editing.commit(loaded, "key", loaded.base, replace(loaded.edits, keys=keys))
+        else:  # a bake of 120 frames
+            baked = loaded.motion.copy()
+            baked.angles[frame : frame + 120] += rng.normal(0.0, 1.0, 3)
+            editing.commit_motion(loaded, "bake", baked)
+    assert len(loaded.history.undo_names) == 100
+    assert loaded.history.nbytes < 50 * 2**20

@@ -166,8 +166,27 @@ def show(loaded: LoadedMotion, base: Motion, edits: Edits) -> None:
 def commit_motion(
     loaded: LoadedMotion, name: str, motion: Motion, edits: Edits | None = None
 ) -> None:
-    """Make ``motion`` the shown motion of ``loaded`` (its keys kept on top) as step ``name``."""
-    commit(loaded, name, unwarp(motion, loaded.edits.keys), edits or loaded.edits)
+    """Make ``motion`` the shown motion of ``loaded`` (its keys kept on top) as step ``name``.
+
+    Only the cells ``motion`` changes in the shown motion change in the base
+    (the others stay bit for bit), so the step keeps only those.
+    """
+    commit(loaded, name, rebase(loaded, motion), edits or loaded.edits)
+
+
+def rebase(loaded: LoadedMotion, motion: Motion) -> Motion:
+    """The base whose keys warp into ``motion``, equal to ``loaded.base`` where ``motion``
+    equals the shown motion."""
+    base = unwarp(motion, loaded.edits.keys)
+    shown = loaded.motion
+    if base is motion or np.shape(shown.angles) != np.shape(motion.angles):
+        return base
+    arrays = {}
+    for array in ("angles", "translation", "stretch"):
+        new, old = getattr(motion, array), getattr(shown, array)
+        same = new.view(np.uint64) == old.view(np.uint64)
+        arrays[array] = np.where(same, getattr(loaded.base, array), getattr(base, array))
+    return replace(base, **arrays)
 
 
 def undo(state: ViewerState) -> bool:
