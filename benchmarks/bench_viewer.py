@@ -60,16 +60,18 @@ class Viewer:
         self._watcher.start()
 
     def _watch(self) -> None:
-        """Note the time each new trace line appears (polling the file every millisecond)."""
-        seen = 0
+        """Note the time each new trace line appears, reading only what was added (every ms)."""
+        offset = 0
         while self._watching:
             try:
-                count = self.trace.read_bytes().count(b"\n")
+                with open(self.trace, "rb") as trace:
+                    trace.seek(offset)
+                    added = trace.read()
             except OSError:
-                count = 0
+                added = b""
+            offset += len(added)
             now = time.perf_counter()
-            self.arrivals.extend([now] * (count - seen))
-            seen = max(seen, count)
+            self.arrivals.extend([now] * added.count(b"\n"))
             time.sleep(0.001)
 
     def records(self) -> list[dict]:
