@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -12,11 +10,8 @@ import pytest
 from xwindow import (
     after_frames,
     click,
-    environment,
-    find_window,
     latest_when,
-    read_trace,
-    wait_for,
+    launch_viewer,
     xdotool,
 )
 
@@ -30,19 +25,9 @@ def viewer(display, tmp_path):
     for name in FILES:
         shutil.copy(ASSETS / name, tmp_path / name)
     trace = tmp_path / "trace.jsonl"
-    command = [sys.executable, "-m", "viewer", "--trace", str(trace), "--size", "1280x800"]
-    command += ["--paused", *(str(tmp_path / name) for name in FILES)]
-    process = subprocess.Popen(
-        command,
-        cwd=tmp_path,
-        env=environment(display),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    wait_for(lambda: len(read_trace(trace)) >= 2 or process.poll() is not None, "frames")
-    assert process.poll() is None, process.stderr.read()
-    yield process, trace, find_window(display)
+    command = ["--size", "1280x800", "--paused", *(str(tmp_path / name) for name in FILES)]
+    process, window = launch_viewer(display, trace, command, tmp_path)
+    yield process, trace, window
     if process.poll() is None:
         process.kill()
         process.wait()

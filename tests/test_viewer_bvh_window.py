@@ -7,20 +7,15 @@ Skips without Xvfb and xdotool.
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import numpy as np
 from bvh_humanoid import write_humanoid
 from xwindow import (
     PATIENCE,
     after_frames,
     click,
-    environment,
-    find_window,
     latest_when,
+    launch_viewer,
     read_trace,
-    wait_for,
     xdotool,
 )
 
@@ -44,15 +39,10 @@ def near(record: dict, cursor: tuple[int, int], tolerance: float = 1.5) -> bool:
 def test_drag_a_target_on_a_z_up_bvh_add_a_preset_and_switch_up(display, tmp_path):
     path = write_humanoid(tmp_path, "run.bvh", up="z", frames=4)  # frame 2: arms down
     trace = tmp_path / "trace.jsonl"
-    command = [sys.executable, "-m", "viewer", "--trace", str(trace), "--paused", "--up", "z"]
-    command += ["--size", f"{SIZE[0]}x{SIZE[1]}", "--frame", "2", "--chain", ARM, str(path)]
-    process = subprocess.Popen(
-        command, cwd=tmp_path, env=environment(display), stderr=subprocess.PIPE, text=True
-    )
+    command = ["--paused", "--up", "z", "--size", f"{SIZE[0]}x{SIZE[1]}", "--frame", "2"]
+    command += ["--chain", ARM, str(path)]
+    process, window = launch_viewer(display, trace, command, tmp_path, settled)
     try:
-        wait_for(lambda: process.poll() is not None or settled(read_trace(trace)), "the layout")
-        assert process.poll() is None, process.stderr.read()
-        window = find_window(display)
         before = read_trace(trace)[-1]
         assert before["up"] == "z" and before["motion"] == "run.bvh"
         start = before["targets"][0]

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,8 +19,7 @@ from xwindow import (
     PATIENCE,
     after_frames,
     click,
-    environment,
-    find_window,
+    launch_viewer,
     read_trace,
     run_script,
     wait_for,
@@ -50,22 +48,12 @@ def start_viewer(
     are laid out and the target stays put on screen.
     """
     trace = tmp_path / "trace.jsonl"
-    command = [sys.executable, "-m", "viewer", "--trace", str(trace)]
-    command += ["--screenshot", str(tmp_path / "drag.png"), "--size", f"{SIZE[0]}x{SIZE[1]}"]
+    command = ["--screenshot", str(tmp_path / "drag.png"), "--size", f"{SIZE[0]}x{SIZE[1]}"]
     for name in ("skeleton.asf", motion):  # saves go next to the motion: keep them in tmp_path
         shutil.copy(ASSETS / name, tmp_path / name)
     command += ["--chain", chain, *args, str(tmp_path / "skeleton.asf"), str(tmp_path / motion)]
-    process = subprocess.Popen(
-        command,
-        cwd=tmp_path,
-        env=environment(display),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    wait_for(lambda: process.poll() is not None or settled(read_trace(trace)), "a steady layout")
-    assert process.poll() is None, process.stderr.read()
-    return process, trace, find_window(display)
+    process, window = launch_viewer(display, trace, command, tmp_path, settled)
+    return process, trace, window
 
 
 def settled(records: list[dict]) -> bool:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,11 +16,8 @@ from xwindow import (
     PATIENCE,
     after_frames,
     click,
-    environment,
-    find_window,
     latest_when,
-    read_trace,
-    wait_for,
+    launch_viewer,
     wait_idle,
     xdotool,
 )
@@ -33,20 +29,10 @@ from kinematics.sidecar import sidecar_path
 def launch(display: str, folder: Path, motion: str) -> tuple[subprocess.Popen, Path, str]:
     """Start the viewer, paused with the chain, on ``folder``'s skeleton and ``motion``."""
     trace = folder / f"{motion}.trace.jsonl"
-    command = [sys.executable, "-m", "viewer", "--trace", str(trace), "--paused"]
-    command += ["--size", f"{SIZE[0]}x{SIZE[1]}", "--chain", CHAIN]
+    command = ["--paused", "--size", f"{SIZE[0]}x{SIZE[1]}", "--chain", CHAIN]
     command += [str(folder / "skeleton.asf"), str(folder / motion)]
-    process = subprocess.Popen(
-        command,
-        cwd=folder,
-        env=environment(display),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    wait_for(lambda: process.poll() is not None or settled(read_trace(trace)), "a steady layout")
-    assert process.poll() is None, process.stderr.read()
-    return process, trace, find_window(display)
+    process, window = launch_viewer(display, trace, command, folder, settled)
+    return process, trace, window
 
 
 @pytest.fixture

@@ -18,10 +18,9 @@ from xwindow import (
     after_frames,
     click,
     environment,
-    find_window,
     latest_when,
+    launch_viewer,
     read_trace,
-    wait_for,
     wait_idle,
     xdotool,
 )
@@ -180,22 +179,12 @@ def session(display, tmp_path):
         for name in ("skeleton.asf", motion, "wave.amc"):
             shutil.copy(ASSETS / name, tmp_path / name)
         trace = tmp_path / f"trace{len(started)}.jsonl"
-        command = [sys.executable, "-m", "viewer", "--trace", str(trace)]
-        command += ["--screenshot", str(tmp_path / f"shot{len(started)}.png")]
+        command = ["--screenshot", str(tmp_path / f"shot{len(started)}.png")]
         command += ["--size", f"{size[0]}x{size[1]}", *args]
         command += [str(tmp_path / "skeleton.asf"), str(tmp_path / motion)]
-        process = subprocess.Popen(
-            command,
-            cwd=tmp_path,
-            env={**environment(display), **(env_extra or {})},
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
+        process, window = launch_viewer(display, trace, command, tmp_path, env=env_extra)
         started.append(process)
-        wait_for(lambda: len(read_trace(trace)) >= 2 or process.poll() is not None, "frames")
-        assert process.poll() is None, process.stderr.read()
-        return process, trace, find_window(display)
+        return process, trace, window
 
     yield start
     for process in started:

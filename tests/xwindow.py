@@ -73,6 +73,28 @@ def environment(display: str) -> dict:
     return {**os.environ, "DISPLAY": display, "PYTHONPATH": str(REPO)}
 
 
+def launch_viewer(
+    display: str, trace: Path, args: list[str], cwd: Path, ready=None, env: dict | None = None
+) -> tuple[subprocess.Popen, str]:
+    """Start ``python -m viewer --trace TRACE ARGS`` on ``display``; the process and its window.
+
+    Waits until ``ready(records)`` holds for the trace so far (by default: two
+    frames drawn) and fails with the viewer's error output if it stopped.
+    """
+    ready = ready or (lambda records: len(records) >= 2)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "viewer", "--trace", str(trace), *args],
+        cwd=cwd,
+        env={**environment(display), **(env or {})},
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    wait_for(lambda: process.poll() is not None or ready(read_trace(trace)), "the viewer")
+    assert process.poll() is None, process.stderr.read()
+    return process, find_window(display)
+
+
 def xdotool(display: str, *args: str) -> str:
     """Run ``xdotool ARGS`` on ``display``; its standard output, stripped.
 
