@@ -189,25 +189,26 @@ def test_presets_are_found_by_joint_names(tmp_path, scheme):
         assert target.reference == text.partition("@")[2]
 
 
+def renamed(words: dict[str, str], form: str) -> str:
+    """The LAFAN1-named humanoid with each ``LeftArm``-like joint renamed by ``form``."""
+    text = humanoid_bvh(scheme="lafan")
+    for side, letter in (("Left", "L"), ("Right", "R")):
+        for part, word in words.items():
+            text = re.sub(rf"\b{side}{part}\b", form.format(word=word, letter=letter), text)
+    return text
+
+
 def test_presets_of_blender_and_smpl_names(tmp_path):
     blender = {"Shoulder": "shoulder", "Arm": "upperarm", "ForeArm": "forearm", "Hand": "hand"}
     blender |= {"UpLeg": "thigh", "Leg": "shin", "Foot": "foot", "Toe": "toe"}
-    text = humanoid_bvh(scheme="lafan")
-    for side, letter in (("Left", "L"), ("Right", "R")):
-        for part, word in blender.items():
-            text = re.sub(rf"\b{side}{part}\b", f"{word}.{letter}", text)
-    (tmp_path / "blender.bvh").write_text(text)
+    (tmp_path / "blender.bvh").write_text(renamed(blender, "{word}.{letter}"))
     found = presets(opened(tmp_path / "blender.bvh").scene.skeleton)
     assert found["left arm"] == "shoulder.L:hand.L@character"
     assert found["right arm from shoulder"] == "upperarm.R:hand.R@character"
     assert found["left leg"] == "thigh.L:foot.L@world"
     smpl = {"Shoulder": "Collar", "Arm": "Shoulder", "ForeArm": "Elbow", "Hand": "Wrist"}
     smpl |= {"UpLeg": "Hip", "Leg": "Knee", "Foot": "Ankle", "Toe": "Foot"}
-    text = humanoid_bvh(scheme="lafan")
-    for side, letter in (("Left", "L"), ("Right", "R")):
-        for part, word in smpl.items():
-            text = re.sub(rf"\b{side}{part}\b", f"{letter}_{word}", text)
-    (tmp_path / "smpl.bvh").write_text(text)
+    (tmp_path / "smpl.bvh").write_text(renamed(smpl, "{letter}_{word}"))
     found = presets(opened(tmp_path / "smpl.bvh").scene.skeleton)
     assert found["left arm"] == "L_Collar:L_Wrist@character"
     assert found["left arm from shoulder"] == "L_Shoulder:L_Wrist@character"
