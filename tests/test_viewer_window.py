@@ -190,9 +190,14 @@ def test_window_mouse_orbits_and_zooms_the_camera(display, viewer):
         count = len(read_trace(trace))
         wait_for(lambda count=count: len(read_trace(trace)) > count, "a frame during the drag")
     xdotool(display, "mouseup", "1")
-    orbited = wait_for(
-        lambda: (c := read_trace(trace)[-1]["camera"])["yaw"] != before["yaw"] and c, "orbit"
-    )
+
+    def settled():
+        """The camera once ten frames agree on its yaw (queued mouse motion is all drawn)."""
+        cameras = [r["camera"] for r in read_trace(trace)[-10:]]
+        yaws = {c["yaw"] for c in cameras}
+        return len(cameras) == 10 and len(yaws) == 1 and cameras[-1]
+
+    orbited = wait_for(lambda: (c := settled()) and c["yaw"] != before["yaw"] and c, "orbit")
     assert orbited["yaw"] < before["yaw"], "dragging right turns the camera"
     assert orbited["distance"] == before["distance"]
 
