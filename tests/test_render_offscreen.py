@@ -152,6 +152,54 @@ def test_msaa_image_matches_the_plain_one(view, state):
     assert (warm(plain) == warm(smooth)).mean() > 0.98
 
 
+def pass_names(view: OffscreenView, state: ViewerState) -> list[str]:
+    """Draw ``state`` through ``view``'s renderer pass by pass; the passes' names."""
+    steps = view.renderer.passes(state.camera, view.target, state.display)
+    for _, draw in steps:
+        draw()
+    return [name for name, _ in steps]
+
+
+@pytest.mark.parametrize("samples", [0, 4])
+def test_still_view_copies_sky_and_floor_from_the_cache_pixel_for_pixel(view, state, samples):
+    """Once the view holds still for two frames the backdrop comes from its cache: same image."""
+    still = OffscreenView(SIZE, view.ctx, samples=samples)  # shares the context: no release
+    drawn, cached, copied = (still.render(state) for _ in range(3))
+    assert np.array_equal(drawn, cached) and np.array_equal(drawn, copied)
+    names = pass_names(still, state)
+    assert "sky and floor from the cache" in names and "floor" not in names
+    # The skeleton still changes over the cached backdrop, as a fresh renderer draws it.
+    state.display.joints = False
+    over_cache = still.render(state)
+    fresh = OffscreenView(SIZE, view.ctx, samples=samples)
+    assert np.array_equal(over_cache, fresh.render(state))
+    assert not np.array_equal(over_cache, copied)
+
+
+def test_moving_view_draws_sky_and_floor_every_frame(view, state):
+    """An orbiting camera never pays for caching the backdrop."""
+    for _ in range(3):
+        state.camera.yaw += 0.05
+        names = pass_names(view, state)
+        assert "floor" in names and "sky" in names
+        assert not any("cache" in name for name in names)
+
+
+def test_floor_holds_still_while_a_hand_moves(view, state):
+    """The floor keeps its place for small changes of the character's bounds (a dragged hand)."""
+    renderer = view.renderer
+    view.render(state)
+    placement = renderer.floor_placement()
+    start, end = state.scene.display_points(state.posture())
+    end = end.copy()
+    end[np.argmax(end[:, 0])] += [0.03, 0.0, 0.0]  # the outermost point, 3 cm further out
+    renderer.update_pose(start, end, state.scene.bone_radius, state.scene.joint_radius, 0.0)
+    assert renderer.floor_placement() == placement
+    end[np.argmax(end[:, 0])] += [0.5, 0.0, 0.0]
+    renderer.update_pose(start, end, state.scene.bone_radius, state.scene.joint_radius, 0.0)
+    assert renderer.floor_placement() != placement
+
+
 def test_resize(view, state):
     view.resize((200, 150))
     try:

@@ -77,8 +77,10 @@ def begin_docked(title: str, side: str, is_open: bool, requests: Requests) -> bo
     rect = dock(side, window, is_open, title_height, scale)
     imgui.set_next_window_pos(imgui.ImVec2(rect.x, rect.y), imgui.Cond_.always)
     imgui.set_next_window_size(imgui.ImVec2(rect.width, rect.height), imgui.Cond_.always)
-    # Opaque: the 3D view is not drawn under an open panel (Renderer.render's ``visible``).
-    imgui.set_next_window_bg_alpha(1.0)
+    # Opaque, but filled by the window (Requests.panel_rects), so ImGui draws no
+    # background; the 3D view is not drawn under an open panel (Renderer.render's ``visible``).
+    imgui.set_next_window_bg_alpha(0.0)
+    requests.panel_rects.append(rect)
     imgui.begin(title, None, DOCKED_FLAGS)
     imgui.push_style_color(imgui.Col_.header, TITLE_COLOR)
     imgui.set_next_item_open(is_open, imgui.Cond_.always)

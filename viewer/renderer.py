@@ -6,7 +6,9 @@ frame, :meth:`Renderer.update_pose` writes the instance buffers and
 one instanced draw for all bones, one for all joints, one for the marker
 spheres (IK targets and effectors), the floor, the shadow as the bones and
 joints once more squashed along the light onto the floor, the sky where
-nothing else was drawn, and with MSAA the resolve into the target.
+nothing else was drawn, and with MSAA the resolve into the target. While the
+view holds still the sky and floor come from a cached image instead
+(:mod:`viewer.backdrop`), with the floor's depth put back by a depth-only draw.
 
 On a software rasterizer (Mesa llvmpipe) every pixel the fragment shaders run
 on costs CPU time, so each pixel is shaded about once: only depth is cleared
@@ -24,6 +26,7 @@ from typing import TYPE_CHECKING
 import moderngl
 import numpy as np
 
+from .backdrop import Backdrop
 from .camera import OrbitCamera
 from .figure import BONE_COLOR, END_RADIUS_RATIO, JOINT_COLOR
 from .meshes import cylinder, sphere
@@ -38,6 +41,7 @@ DEFAULT_SAMPLES = 4
 SOFTWARE_RASTERIZERS = ("llvmpipe", "softpipe", "swrast", "swiftshader")
 LIGHT_DIRECTION = np.array([-0.6, 1.1, 0.45]) / np.linalg.norm([-0.6, 1.1, 0.45])
 FLOOR_MARGIN = 6.0
+FLOOR_SETTLE = 0.05  # metres the floor's centre or extent may lag behind the character
 BONE_FLOATS = 10  # start (3), end (3), radius (1), colour (3)
 JOINT_FLOATS = 7  # centre (3), radius (1), colour (3)
 FLOOR_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1]], dtype="f4")
@@ -99,6 +103,7 @@ class Renderer:
         self.joint_shadow_program = program("joint_shadow.vert", "shadow.frag")
         self.floor_program = program("floor.vert", "floor.frag")
         self.sky_program = program("sky.vert", "sky.frag")
+        self.floor_depth_program = program("floor.vert", "depth_only.frag")
 
         cylinder_vertices, cylinder_indices = cylinder()
         sphere_vertices, sphere_indices = sphere()
@@ -138,6 +143,9 @@ class Renderer:
         )
         floor_vbo = ctx.buffer(FLOOR_CORNERS.tobytes())
         self.floor_vao = ctx.vertex_array(self.floor_program, [(floor_vbo, "2f", "in_corner")])
+        self.floor_depth_vao = ctx.vertex_array(
+            self.floor_depth_program, [(floor_vbo, "2f", "in_corner")]
+        )
         self.sky_vao = ctx.vertex_array(self.sky_program, [])
         for prog in (self.bone_program, self.bone_shadow_program):
             prog["u_end_radius_ratio"].value = END_RADIUS_RATIO
@@ -146,8 +154,10 @@ class Renderer:
         self.marker_count = 0
         self.floor_height = 0.0
         self._bounds = np.array([[-1.0, 0.0, -1.0], [1.0, 2.0, 1.0]])
+        self._floor_placement = (0.0, 0.0, 0.0)  # centre x, z and extent, metres
         self.size = (0, 0)
         self.scene_fbo: moderngl.Framebuffer | None = None
+        self.backdrop: Backdrop | None = None
         self.resize(size)
 
     def resize(self, size: tuple[int, int]) -> None:
@@ -156,6 +166,9 @@ class Renderer:
         if size == self.size:
             return
         self.size = size
+        if self.backdrop is not None:
+            self.backdrop.release()
+        self.backdrop = Backdrop(self.ctx, size, self.samples)
         if not self.samples:
             return
         if self.scene_fbo is not None:
@@ -227,6 +240,25 @@ class Renderer:
         self.marker_instances.write(markers.tobytes())
         self.marker_count = count
 
+    def floor_placement(self) -> tuple[float, float, float]:
+        """The floor square's centre x, z and half-size, metres, for the pose last written.
+
+        Centred under the character and reaching ``FLOOR_MARGIN`` past it; it
+        keeps its last placement while the character's bounds move less than
+        ``FLOOR_SETTLE`` (a hand dragged about leaves the floor, and so the
+        cached backdrop, as it was; the fade's shift of a few centimetres
+        would not show).
+        """
+        centre = (self._bounds[0] + self._bounds[1]) / 2.0
+        extent = float(np.linalg.norm(self._bounds[1] - self._bounds[0])) + FLOOR_MARGIN
+        placement = (float(centre[0]), float(centre[2]), extent)
+        if (
+            max(abs(a - b) for a, b in zip(placement, self._floor_placement, strict=True))
+            > FLOOR_SETTLE
+        ):
+            self._floor_placement = placement
+        return self._floor_placement
+
     def passes(
         self,
         camera: OrbitCamera,
@@ -237,7 +269,9 @@ class Renderer:
         """The steps of :meth:`render` in order, each as a (name, draw) pair.
 
         Running every ``draw()`` in turn is :meth:`render`; the render benchmark
-        times them one by one. ``visible`` is as for :meth:`render`.
+        times them one by one. ``visible`` is as for :meth:`render`. Asking for
+        the steps decides whether the backdrop comes from its cache
+        (:class:`~viewer.backdrop.Backdrop`), so every step must then be run.
         """
         ctx = self.ctx
         width, height = self.size
@@ -245,39 +279,61 @@ class Renderer:
         matrix = gl_matrix(view_projection)
         count = self.bone_count
         light = tuple(float(v) for v in LIGHT_DIRECTION)
-        centre = (self._bounds[0] + self._bounds[1]) / 2.0
+        centre_x, centre_z, extent = self.floor_placement()
         floor = {
-            "u_floor_center": (float(centre[0]), float(centre[2])),
-            "u_floor_extent": float(np.linalg.norm(self._bounds[1] - self._bounds[0]))
-            + FLOOR_MARGIN,
+            "u_floor_center": (centre_x, centre_z),
+            "u_floor_extent": extent,
             "u_floor_height": self.floor_height,
             "u_grid_strength": 1.0 if options.grid else 0.0,
             "u_viewport_height": float(height),
         }
         drawn_into = target if self.scene_fbo is None else self.scene_fbo
+        backdrop = self.backdrop
+        plan = backdrop.plan((matrix, tuple(floor.items()), visible, self.size))
 
-        def clear() -> None:
-            drawn_into.scissor = visible
-            drawn_into.color_mask = (False, False, False, False)
-            drawn_into.use()
-            drawn_into.clear(depth=1.0, viewport=visible)
-            drawn_into.color_mask = (True, True, True, True)
-            drawn_into.use()
+        def clear(framebuffer: moderngl.Framebuffer = drawn_into) -> None:
+            framebuffer.scissor = visible
+            framebuffer.color_mask = (False, False, False, False)
+            framebuffer.use()
+            framebuffer.clear(depth=1.0, viewport=visible)
+            framebuffer.color_mask = (True, True, True, True)
+            framebuffer.use()
             ctx.viewport = (0, 0, width, height)
             ctx.scissor = visible
 
+        def floor_uniforms(prog: moderngl.Program) -> None:
+            prog["u_view_projection"].write(matrix)
+            for name, value in floor.items():
+                uniform = prog.get(name, None)  # the depth-only program has fewer
+                if uniform is not None:
+                    uniform.value = value
+
         def floor_pass() -> None:
             ctx.enable_only(moderngl.DEPTH_TEST)
-            prog = self.floor_program
-            prog["u_view_projection"].write(matrix)
-            prog["u_light_direction"].value = light
-            for name, value in floor.items():
-                prog[name].value = value
+            floor_uniforms(self.floor_program)
+            self.floor_program["u_light_direction"].value = light
             self.floor_vao.render()
 
         def sky() -> None:
             ctx.enable_only(moderngl.DEPTH_TEST)
             self.sky_vao.render(mode=moderngl.TRIANGLES, vertices=3)
+
+        def cache_backdrop() -> None:
+            clear(backdrop.framebuffer)
+            floor_pass()
+            sky()
+            clear(drawn_into)
+
+        def copy_backdrop() -> None:
+            ctx.enable_only(moderngl.NOTHING)
+            ctx.copy_framebuffer(drawn_into, backdrop.colors)
+            drawn_into.color_mask = (False, False, False, False)
+            drawn_into.use()
+            ctx.enable_only(moderngl.DEPTH_TEST)
+            floor_uniforms(self.floor_depth_program)
+            self.floor_depth_vao.render()
+            drawn_into.color_mask = (True, True, True, True)
+            drawn_into.use()
 
         def lit(vao: moderngl.VertexArray, instances: int) -> Callable[[], None]:
             def draw() -> None:
@@ -299,11 +355,8 @@ class Renderer:
             drawn_into.depth_mask = False
             vaos = [self.bone_shadow_vao] + ([self.joint_shadow_vao] if options.joints else [])
             for vao in vaos:
-                prog = vao.program
-                prog["u_view_projection"].write(matrix)
-                prog["u_light_direction"].value = light
-                for name, value in floor.items():
-                    prog[name].value = value
+                floor_uniforms(vao.program)
+                vao.program["u_light_direction"].value = light
                 vao.render(instances=count)
             drawn_into.depth_mask = True
             ctx.polygon_offset = (0.0, 0.0)
@@ -319,16 +372,22 @@ class Renderer:
             target.use()
 
         steps = [("clear depth", clear)]
+        if plan == "cache":
+            steps.append(("sky and floor, cached", cache_backdrop))
+        if plan != "draw":
+            steps.append(("sky and floor from the cache", copy_backdrop))
         if count:
             steps.append(("bones", lit(self.bone_vao, count)))
             if options.joints:
                 steps.append(("joints", lit(self.joint_vao, count)))
         if self.marker_count:
             steps.append(("markers", lit(self.marker_vao, self.marker_count)))
-        steps.append(("floor", floor_pass))
+        if plan == "draw":
+            steps.append(("floor", floor_pass))
         if count and options.shadows:
             steps.append(("shadow", shadow))
-        steps.append(("sky", sky))
+        if plan == "draw":
+            steps.append(("sky", sky))
         if self.scene_fbo is not None:
             steps.append(("MSAA resolve", resolve))
         steps.append(("scissor off", unscissor))

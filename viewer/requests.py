@@ -43,6 +43,11 @@ class Requests:
     widgets : dict of str to list of float
         Rectangles ``[x, y, width, height]`` of named widgets, window points
         (for the trace, so scripts can click them).
+    panel_rects : list of Rect
+        The docked panels drawn this frame, window points. Their ImGui
+        background is left transparent and the window fills these rectangles
+        with the panel colour before ImGui draws: a clear costs a software
+        rasterizer far less than a blended full-height quad.
     """
 
     open_dialog: bool = False
@@ -60,6 +65,7 @@ class Requests:
     redo: bool = False
     answer: str | None = None
     widgets: dict[str, list[float]] = field(default_factory=dict)
+    panel_rects: list = field(default_factory=list)
 
     def widget(self, name: str, drawn=None):
         """Record the last ImGui item's rectangle under ``name``; return ``drawn`` unchanged.

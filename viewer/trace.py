@@ -229,8 +229,12 @@ class TraceWriter:
         self._file: TextIO = open(path, "w", encoding="utf-8")  # noqa: SIM115
 
     def write(self, record: dict) -> None:
-        """Write one record as a JSON line and flush it."""
-        self._file.write(json.dumps(finite(record), allow_nan=False) + "\n")
+        """Write one record as a JSON line and flush it (non-finite floats as null)."""
+        try:
+            line = json.dumps(record, allow_nan=False)
+        except ValueError:  # a NaN or infinity somewhere: the slower walk replaces them
+            line = json.dumps(finite(record), allow_nan=False)
+        self._file.write(line + "\n")
         self._file.flush()
 
     def close(self) -> None:

@@ -32,6 +32,7 @@ from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .ik_session import FRAME_BUDGET
 from .input import handle_keyboard, handle_mouse, hover_target
+from .layout import Rect
 from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
 from .pacing import IDLE_WAKE, FramePacer
 from .panels import draw_panels, help_window
@@ -152,6 +153,10 @@ class ViewerWindow:
         for install in INPUT_CALLBACKS:
             install(self.window, self.pacer.note_event)
         self.ctx = moderngl.create_context(require=330)
+        # glFlush, which moderngl does not wrap: it hands the scene's draws to the
+        # rasterizer while the panels are built (llvmpipe rasterizes in its own
+        # threads, so the two overlap instead of waiting for the swap).
+        self._flush = ctypes.CFUNCTYPE(None)(glfw.get_proc_address("glFlush"))
 
         imgui.create_context()
         implot.create_context()
@@ -231,7 +236,7 @@ class ViewerWindow:
         gizmo.begin_frame()
         requests = Requests()
         handle_keyboard(state, requests)
-        window_size = glfw.get_window_size(self.window)
+        window_size, (width, height) = self._sizes()
         hover_target(state, window_size)
         handle_mouse(state, window_size, target_gizmo(state, window_size))
         draw_triads(state, window_size)
@@ -243,22 +248,26 @@ class ViewerWindow:
         self._follow_root(points)
         upload_points(self.renderer, state, points)
 
-        width, height = self.framebuffer_size()
         if width > 0 and height > 0:
             self.renderer.resize((width, height))
-            self.renderer.render(state.camera, self.ctx.screen, state.display, self._visible())
+            visible = self._visible(window_size, width, height)
+            self.renderer.render(state.camera, self.ctx.screen, state.display, visible)
+            self._flush()
         panel_requests = draw_panels(state)
         draw_ik_panel(state, panel_requests)
         help_window(state, panel_requests)
         draw_browser(state, panel_requests)
         unsaved_prompt(state, panel_requests)
         imgui.render()
+        self._fill_panels(panel_requests.panel_rects, window_size, height)
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
         self.exporter.advance(state)  # a few export frames, offscreen, after the window's
         finish_lock(state)
         self._carry_out(requests, points)
         self._carry_out(panel_requests, points)
-        self._centre_beside_panel(panel_requests.covered_left, panel_requests.covered_right)
+        self._centre_beside_panel(
+            window_size, panel_requests.covered_left, panel_requests.covered_right
+        )
         self._covered = (panel_requests.covered_left, panel_requests.covered_right)
         state.rendered_frames += 1
         state.stats.waits, state.stats.waited = self.pacer.waits, self.pacer.waited
@@ -349,17 +358,41 @@ class ViewerWindow:
         elif requests.quit:
             glfw.set_window_should_close(self.window, True)
 
-    def _visible(self) -> tuple[int, int, int, int]:
+    def _sizes(self) -> tuple[tuple[int, int], tuple[int, int]]:
+        """This frame's window size in points and framebuffer size in pixels.
+
+        Read from what ImGui's GLFW backend asked the window system for at the
+        start of the frame, so the frame makes no further round trips to the X server.
+        """
+        io = imgui.get_io()
+        points = (round(io.display_size.x), round(io.display_size.y))
+        scale = io.display_framebuffer_scale
+        return points, (round(points[0] * scale.x), round(points[1] * scale.y))
+
+    def _fill_panels(self, rects: list[Rect], window_size: tuple[int, int], height: int) -> None:
+        """Clear the docked panels' rectangles (window points) to ImGui's window colour."""
+        scale = height / max(window_size[1], 1)
+        color = imgui.get_style().color_(imgui.Col_.window_bg)
+        for rect in rects:
+            x, width = round(rect.x * scale), round(rect.width * scale)
+            top, bottom = round(rect.y * scale), round((rect.y + rect.height) * scale)
+            if width > 0 and bottom > top:
+                viewport = (x, height - bottom, width, bottom - top)
+                self.ctx.screen.clear(color.x, color.y, color.z, 1.0, viewport=viewport)
+
+    def _visible(
+        self, window_size: tuple[int, int], width: int, height: int
+    ) -> tuple[int, int, int, int]:
         """The pixels the docked panels leave to the 3D view (as they were last frame)."""
-        width, height = self.framebuffer_size()
-        points = max(glfw.get_window_size(self.window)[0], 1)
-        scale = width / points
+        scale = width / max(window_size[0], 1)
         left, right = (round(covered * scale) for covered in self._covered)
         return (left, 0, max(width - left - right, 1), height)
 
-    def _centre_beside_panel(self, covered_left: float, covered_right: float) -> None:
+    def _centre_beside_panel(
+        self, window_size: tuple[int, int], covered_left: float, covered_right: float
+    ) -> None:
         """Shift the image so the camera target sits mid-way in the area the panels leave."""
-        window_width = max(glfw.get_window_size(self.window)[0], 1)
+        window_width = max(window_size[0], 1)
         shift = (covered_left - covered_right) / window_width
         self.state.camera.center_shift = min(max(shift, -MAX_CENTER_SHIFT), MAX_CENTER_SHIFT)
 
