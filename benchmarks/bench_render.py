@@ -2,6 +2,10 @@
 
 Prints, as medians over frames and runs:
 
+- three kinds of frame: the walk playing under a still camera, a paused
+  frame under a still view (as while dragging a target: the sky and floor
+  come from the renderer's cached backdrop) and a paused frame under an
+  orbiting camera (drawn in full every frame);
 - CPU per frame: the shown frame's posture, forward kinematics and the
   instance buffer writes;
 - GPU per frame: submitting the draw calls and waiting for them to finish
@@ -10,7 +14,8 @@ Prints, as medians over frames and runs:
   timed alone between two ``glFinish`` (so their sum is a little more than
   the whole frame, which overlaps them);
 - ImGui: the viewer's panels (main and inverse kinematics) drawn over the
-  frame by the OpenGL 3 backend, as the window does each frame;
+  frame by the OpenGL 3 backend after their rectangles are cleared to the
+  panel colour, as the window does each frame;
 - startup to the first frame: ``kinematics-viewer --headless --screenshot``
   as a fresh process, the in-process steps of it, and (when Xvfb is
   installed) the real window on a private Xvfb server up to its first
@@ -99,16 +104,31 @@ def window_startup_seconds(files: list[Path]) -> float | None:
         server.wait()
 
 
-def frame_times(view, state) -> tuple[float, float]:
+MODES = {
+    "playing": "the walk playing, camera still",
+    "still": "a paused frame, view still (as while dragging a target)",
+    "orbiting": "a paused frame, camera orbiting",
+}
+
+
+def next_frame(state, mode: str, frame: int) -> None:
+    """Set ``state`` up for the ``frame``-th frame of a run in ``mode`` (a key of MODES)."""
+    if mode == "playing":
+        state.playback.seek(frame % state.num_frames(), state.num_frames())
+    elif mode == "orbiting":
+        state.camera.yaw += 0.01
+
+
+def frame_times(view, state, mode: str = "playing") -> tuple[float, float]:
     """Median CPU and GPU milliseconds per frame over RUNS runs of FRAMES frames."""
     from viewer.frame import current_points, upload_points
 
-    renderer, target, count = view.renderer, view.target, state.num_frames()
+    renderer, target = view.renderer, view.target
     cpu_runs, gpu_runs = [], []
     for _ in range(RUNS):
         cpu, gpu = [], []
         for frame in range(FRAMES):
-            state.playback.seek(frame % count, count)
+            next_frame(state, mode, frame)
             t0 = time.perf_counter()
             upload_points(renderer, state, current_points(state))
             t1 = time.perf_counter()
@@ -122,14 +142,18 @@ def frame_times(view, state) -> tuple[float, float]:
     return statistics.median(cpu_runs) * 1000, statistics.median(gpu_runs) * 1000
 
 
-def pass_times(view, state) -> dict[str, float]:
-    """Median milliseconds of each renderer pass over RUNS x FRAMES frames."""
+def pass_times(view, state, mode: str = "playing") -> dict[str, float]:
+    """Median milliseconds of each renderer pass over RUNS x FRAMES frames.
+
+    A pass that runs on only some of the frames (caching the backdrop) is
+    left out: its median would stand for a few frames only.
+    """
     from viewer.frame import current_points, upload_points
 
-    renderer, ctx, count = view.renderer, view.ctx, state.num_frames()
+    renderer, ctx = view.renderer, view.ctx
     times: dict[str, list[float]] = {}
     for frame in range(RUNS * FRAMES):
-        state.playback.seek(frame % count, count)
+        next_frame(state, mode, frame)
         upload_points(renderer, state, current_points(state))
         ctx.finish()
         for name, draw in renderer.passes(state.camera, view.target, state.display):
@@ -137,7 +161,8 @@ def pass_times(view, state) -> dict[str, float]:
             draw()
             ctx.finish()
             times.setdefault(name, []).append(time.perf_counter() - began)
-    return {name: statistics.median(t) * 1000 for name, t in times.items()}
+    most = max(len(t) for t in times.values())
+    return {name: statistics.median(t) * 1000 for name, t in times.items() if len(t) > most / 2}
 
 
 def imgui_ms(view, state) -> float:
@@ -145,7 +170,7 @@ def imgui_ms(view, state) -> float:
     from imgui_bundle import imgui, implot
 
     from viewer.ik_panel import draw_ik_panel
-    from viewer.panels import draw_panels
+    from viewer.panels import draw_panels, fill_panels
 
     imgui.create_context()
     implot.create_context()
@@ -158,11 +183,13 @@ def imgui_ms(view, state) -> float:
         view.render(state)
         imgui.backends.opengl3_new_frame()
         imgui.new_frame()
-        draw_ik_panel(state, draw_panels(state))
+        requests = draw_panels(state)
+        draw_ik_panel(state, requests)
         imgui.render()
         view.target.use()
         view.ctx.finish()
         began = time.perf_counter()
+        fill_panels(view.target, requests.panel_rects, 1.0, SIZE[1])
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
         view.ctx.finish()
         if frame:  # the first frame uploads the font atlas
@@ -178,19 +205,19 @@ def print_passes(now: dict[str, float], before: dict[str, float] | None) -> None
     print("    passes, each between two glFinish" + (f" | baseline {BASELINE}" if before else ""))
     now_rows, before_rows = list(now.items()), list((before or {}).items())
     for row in range(max(len(now_rows), len(before_rows))):
-        left = f"{now_rows[row][0]:>14} {now_rows[row][1]:6.2f} ms" if row < len(now_rows) else ""
+        left = f"{now_rows[row][0]:>28} {now_rows[row][1]:6.2f} ms" if row < len(now_rows) else ""
         right = (
             f" | {before_rows[row][0]:>14} {before_rows[row][1]:6.2f} ms"
             if row < len(before_rows)
             else (" |" if before else "")
         )
-        print(f"      {left:<25}{right}")
-    left = f"{'sum':>14} {sum(now.values()):6.2f} ms"
+        print(f"      {left:<39}{right}")
+    left = f"{'sum':>28} {sum(now.values()):6.2f} ms"
     right = f" | {'sum':>14} {sum(before.values()):6.2f} ms" if before else ""
-    print(f"      {left:<25}{right}")
+    print(f"      {left:<39}{right}")
     if before:
         frame = BASELINE_FRAME_MS
-        print(f"      {'':25} | {'whole frame':>14} {frame:6.2f} ms = {1000 / frame:.0f} fps")
+        print(f"      {'':39} | {'whole frame':>14} {frame:6.2f} ms = {1000 / frame:.0f} fps")
 
 
 def main() -> None:
@@ -224,14 +251,16 @@ def main() -> None:
     )
     for samples in (view.renderer.samples, 4):
         measured = view if samples == view.renderer.samples else OffscreenView(SIZE, ctx, samples)
-        cpu_ms, gpu_ms = frame_times(measured, state)
-        total = cpu_ms + gpu_ms
-        print(
-            f"  {samples}x MSAA: CPU (posture + FK + buffer writes) {cpu_ms:6.3f} ms,"
-            f" GPU (submit + finish) {gpu_ms:6.2f} ms, total {total:6.2f} ms"
-            f" = {1000 / total:.0f} fps"
-        )
-        print_passes(pass_times(measured, state), BASELINE_MS if samples == 0 else None)
+        for mode, what in MODES.items():
+            cpu_ms, gpu_ms = frame_times(measured, state, mode)
+            total = cpu_ms + gpu_ms
+            print(
+                f"  {samples}x MSAA, {what}: CPU (posture + FK + buffer writes)"
+                f" {cpu_ms:6.3f} ms, GPU (submit + finish) {gpu_ms:6.2f} ms,"
+                f" total {total:6.2f} ms = {1000 / total:.0f} fps"
+            )
+            baseline = BASELINE_MS if samples == 0 and mode == "playing" else None
+            print_passes(pass_times(measured, state, mode), baseline)
     print(f"  ImGui panels over the 0x MSAA frame: {imgui_ms(view, state):6.2f} ms")
     print(
         f"startup in process: imports {imported - began:.3f} s, EGL context + programs"

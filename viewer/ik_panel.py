@@ -9,6 +9,7 @@ click are reported in ``Requests.widgets`` (the trace records them).
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 from imgui_bundle import imgui, implot
@@ -123,12 +124,14 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
         add_chain(state, f"{names[controls.custom[0]]}:{names[controls.custom[1]]}")
 
 
-def chain_bases(skeleton) -> list[int]:
+@lru_cache(maxsize=4)  # the panel asks every frame; a skeleton never changes its bones
+def chain_bases(skeleton) -> tuple[int, ...]:
     """Bones that can start a chain: those with bones below them (BVH helpers left out)."""
-    return [b for b in skeleton.visible_bones if descendants(skeleton, b)]
+    return tuple(b for b in skeleton.visible_bones if descendants(skeleton, b))
 
 
-def descendants(skeleton, bone: int) -> list[int]:
+@lru_cache(maxsize=1024)
+def descendants(skeleton, bone: int) -> tuple[int, ...]:
     """The bones below ``bone``, depth first (each before the bones below it), helpers left out."""
     found, stack = [], list(reversed(skeleton.children(bone)))
     while stack:
@@ -136,7 +139,7 @@ def descendants(skeleton, bone: int) -> list[int]:
         if not skeleton.helper[below]:
             found.append(below)
         stack.extend(reversed(skeleton.children(below)))
-    return found
+    return tuple(found)
 
 
 def limb_end(skeleton, bone: int) -> int:

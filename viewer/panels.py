@@ -7,16 +7,21 @@ the :class:`viewer.requests.Requests` it returns.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from imgui_bundle import imgui
 
 from .curves_panel import curves_section
 from .edit_panel import edit_section
 from .export_panel import export_section
 from .figure import UP_AXES
-from .layout import covered, dock
+from .layout import Rect, covered, dock
 from .requests import Requests
 from .state import MAX_SPEED, MIN_SPEED, ViewerState
 from .timeline_panel import timeline_section
+
+if TYPE_CHECKING:
+    import moderngl
 
 VISIBLE_MOTIONS = 4
 DOCKED_FLAGS = (
@@ -95,6 +100,29 @@ def begin_docked(title: str, side: str, is_open: bool, requests: Requests) -> bo
     if not now_open:
         imgui.end()
     return now_open
+
+
+def fill_panels(target: moderngl.Framebuffer, rects: list[Rect], scale: float, height: int) -> None:
+    """Clear the docked panels' rectangles to ImGui's window colour, before ImGui draws.
+
+    Parameters
+    ----------
+    target : moderngl.Framebuffer
+        What ImGui draws into next (the window's screen).
+    rects : list of Rect
+        :attr:`Requests.panel_rects`, window points, origin top left.
+    scale : float
+        Framebuffer pixels per window point.
+    height : int
+        The framebuffer's height in pixels.
+    """
+    color = imgui.get_style().color_(imgui.Col_.window_bg)
+    for rect in rects:
+        x, width = round(rect.x * scale), round(rect.width * scale)
+        top, bottom = round(rect.y * scale), round((rect.y + rect.height) * scale)
+        if width > 0 and bottom > top:
+            viewport = (x, height - bottom, width, bottom - top)
+            target.clear(color.x, color.y, color.z, 1.0, viewport=viewport)
 
 
 def draw_panels(state: ViewerState) -> Requests:

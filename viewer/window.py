@@ -32,10 +32,9 @@ from .headless import save_png
 from .ik_panel import draw_ik_panel, unsaved_prompt
 from .ik_session import FRAME_BUDGET
 from .input import handle_keyboard, handle_mouse, hover_target
-from .layout import Rect
 from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
 from .pacing import IDLE_WAKE, FramePacer
-from .panels import draw_panels, help_window
+from .panels import draw_panels, fill_panels, help_window
 from .paths import shader_directory
 from .renderer import Renderer
 from .requests import Requests
@@ -259,7 +258,8 @@ class ViewerWindow:
         draw_browser(state, panel_requests)
         unsaved_prompt(state, panel_requests)
         imgui.render()
-        self._fill_panels(panel_requests.panel_rects, window_size, height)
+        scale = height / max(window_size[1], 1)
+        fill_panels(self.ctx.screen, panel_requests.panel_rects, scale, height)
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
         self.exporter.advance(state)  # a few export frames, offscreen, after the window's
         finish_lock(state)
@@ -368,17 +368,6 @@ class ViewerWindow:
         points = (round(io.display_size.x), round(io.display_size.y))
         scale = io.display_framebuffer_scale
         return points, (round(points[0] * scale.x), round(points[1] * scale.y))
-
-    def _fill_panels(self, rects: list[Rect], window_size: tuple[int, int], height: int) -> None:
-        """Clear the docked panels' rectangles (window points) to ImGui's window colour."""
-        scale = height / max(window_size[1], 1)
-        color = imgui.get_style().color_(imgui.Col_.window_bg)
-        for rect in rects:
-            x, width = round(rect.x * scale), round(rect.width * scale)
-            top, bottom = round(rect.y * scale), round((rect.y + rect.height) * scale)
-            if width > 0 and bottom > top:
-                viewport = (x, height - bottom, width, bottom - top)
-                self.ctx.screen.clear(color.x, color.y, color.z, 1.0, viewport=viewport)
 
     def _visible(
         self, window_size: tuple[int, int], width: int, height: int
