@@ -9,6 +9,7 @@ draw the scene -> draw ImGui -> swap.
 from __future__ import annotations
 
 import ctypes
+import gc
 import shutil
 import sys
 from pathlib import Path
@@ -191,6 +192,10 @@ class ViewerWindow:
         Frames are drawn on demand (:mod:`viewer.pacing`): while nothing
         moves the loop waits for input instead of drawing.
         """
+        # The imports and the loaded files leave some 10^5 objects; a full garbage
+        # collection walking them all takes ~100 ms, a dropped frame in the middle of a
+        # drag. Frozen, they are left out of every collection from now on.
+        gc.freeze()
         previous = None  # the first frame, and the first after a wait, have no duration
         try:
             while not glfw.window_should_close(self.window):
