@@ -186,18 +186,22 @@ def test_moving_view_draws_sky_and_floor_every_frame(view, state):
 
 
 def test_floor_holds_still_while_a_hand_moves(view, state):
-    """The floor keeps its place for small changes of the character's bounds (a dragged hand)."""
+    """The floor follows the root in steps, not the reach of a dragged hand."""
     renderer = view.renderer
-    view.render(state)
-    placement = renderer.floor_placement()
     start, end = state.scene.display_points(state.posture())
-    end = end.copy()
-    end[np.argmax(end[:, 0])] += [0.03, 0.0, 0.0]  # the outermost point, 3 cm further out
-    renderer.update_pose(start, end, state.scene.bone_radius, state.scene.joint_radius, 0.0)
-    assert renderer.floor_placement() == placement
-    end[np.argmax(end[:, 0])] += [0.5, 0.0, 0.0]
-    renderer.update_pose(start, end, state.scene.bone_radius, state.scene.joint_radius, 0.0)
-    assert renderer.floor_placement() != placement
+    radii = state.scene.bone_radius, state.scene.joint_radius
+    renderer.update_pose(start, end, *radii, 0.0)
+    placement = renderer.floor_placement()
+    outermost = np.argmax(end[:, 0])  # a hand or a foot: moving it moves the bounds
+    for step in range(1, 6):
+        moved = end.copy()
+        moved[outermost] += [0.01 * step, 0.0, 0.0]  # up to 5 cm further out
+        renderer.update_pose(start, moved, *radii, 0.0)
+        assert renderer.floor_placement() == placement
+    walked = end + [1.0, 0.0, 0.0]
+    renderer.update_pose(start, walked, *radii, 0.0)
+    x, z, extent = renderer.floor_placement()
+    assert (x - placement[0], z, extent) == pytest.approx((1.0, placement[1], placement[2]))
 
 
 def test_resize(view, state):

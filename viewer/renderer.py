@@ -41,7 +41,8 @@ DEFAULT_SAMPLES = 4
 SOFTWARE_RASTERIZERS = ("llvmpipe", "softpipe", "swrast", "swiftshader")
 LIGHT_DIRECTION = np.array([-0.6, 1.1, 0.45]) / np.linalg.norm([-0.6, 1.1, 0.45])
 FLOOR_MARGIN = 6.0
-FLOOR_SETTLE = 0.05  # metres the floor's centre or extent may lag behind the character
+FLOOR_CENTRE_STEP = 0.05  # metres: the floor's centre moves in steps this small
+FLOOR_EXTENT_STEP = 0.5  # metres: its half-size grows and shrinks in these steps
 BONE_FLOATS = 10  # start (3), end (3), radius (1), colour (3)
 JOINT_FLOATS = 7  # centre (3), radius (1), colour (3)
 FLOOR_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, -1], [1, 1], [-1, 1]], dtype="f4")
@@ -154,7 +155,7 @@ class Renderer:
         self.marker_count = 0
         self.floor_height = 0.0
         self._bounds = np.array([[-1.0, 0.0, -1.0], [1.0, 2.0, 1.0]])
-        self._floor_placement = (0.0, 0.0, 0.0)  # centre x, z and extent, metres
+        self._root = np.zeros(3)
         self.size = (0, 0)
         self.scene_fbo: moderngl.Framebuffer | None = None
         self.backdrop: Backdrop | None = None
@@ -219,6 +220,7 @@ class Renderer:
         self.floor_height = floor_height
         if count:
             self._bounds = np.array([end[:count].min(axis=0), end[:count].max(axis=0)])
+            self._root = np.array(end[0], dtype=float)
 
     def update_markers(self, centre: np.ndarray, radius: np.ndarray, color: np.ndarray) -> None:
         """Write the marker spheres (IK targets, effectors) drawn on top of the skeleton.
@@ -243,21 +245,16 @@ class Renderer:
     def floor_placement(self) -> tuple[float, float, float]:
         """The floor square's centre x, z and half-size, metres, for the pose last written.
 
-        Centred under the character and reaching ``FLOOR_MARGIN`` past it; it
-        keeps its last placement while the character's bounds move less than
-        ``FLOOR_SETTLE`` (a hand dragged about leaves the floor, and so the
-        cached backdrop, as it was; the fade's shift of a few centimetres
-        would not show).
+        Centred under the root and reaching ``FLOOR_MARGIN`` past the
+        character, both in steps (``FLOOR_CENTRE_STEP``, ``FLOOR_EXTENT_STEP``)
+        too small to see in the floor's fade: a hand dragged about leaves the
+        floor, and so the cached backdrop, as it was, and the same pose always
+        gets the same floor.
         """
-        centre = (self._bounds[0] + self._bounds[1]) / 2.0
-        extent = float(np.linalg.norm(self._bounds[1] - self._bounds[0])) + FLOOR_MARGIN
-        placement = (float(centre[0]), float(centre[2]), extent)
-        if (
-            max(abs(a - b) for a, b in zip(placement, self._floor_placement, strict=True))
-            > FLOOR_SETTLE
-        ):
-            self._floor_placement = placement
-        return self._floor_placement
+        size = float(np.linalg.norm(self._bounds[1] - self._bounds[0]))
+        extent = np.ceil((size + FLOOR_MARGIN) / FLOOR_EXTENT_STEP) * FLOOR_EXTENT_STEP
+        x, z = np.round(self._root[[0, 2]] / FLOOR_CENTRE_STEP) * FLOOR_CENTRE_STEP
+        return float(x), float(z), float(extent)
 
     def passes(
         self,
