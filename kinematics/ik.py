@@ -243,6 +243,181 @@ def solve_ik(
     return IKSolve(skeleton, posture, targets, options, started).run()
 
 
+def check_solve(skeleton: Skeleton, posture: Posture, targets):
+    """The checked arguments of a solve, as :func:`solve_ik` checks them.
+
+    Returns
+    -------
+    chains : list of Chain
+    goals : list of Target
+    values : DofArrays
+        The posture's arrays, float64.
+
+    Raises
+    ------
+    ValueError
+        As :func:`solve_ik`, for the targets, the posture and the targets' range.
+    """
+    chains, goals = check_target_pairs(skeleton, targets)
+    points = np.array([goal.position for goal in goals])
+    values = check_posture(skeleton, posture)
+    check_target_range(skeleton, values, chains, points)
+    return chains, goals, values
+
+
+class PreparedSolve:
+    """Solves of the same chains, kinds of targets and options, set up once.
+
+    What a solve needs besides its start posture and its target points is
+    built here once: the stacked chains, the kernel's target arrays, the
+    limits (radians, and in each posture unit) and the solve state. Each
+    solve then writes its points (:meth:`aim`) and start posture
+    (:meth:`begin`) into those arrays and runs the compiled kernel
+    (:meth:`advance`). :class:`IKSolve` (so :func:`solve_ik`) solves through
+    one; :func:`kinematics.solve_frames` keeps one for a whole range of
+    frames, so that per frame only the kernel runs.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    chains : list of Chain
+    goals : list of Target
+        Checked (:func:`kinematics.target.check_target_pairs`), one per chain.
+    options : IKOptions
+
+    Attributes
+    ----------
+    stacked : StackedChains
+    goal : TargetArrays
+        Its ``points`` (T, 3) and ``rotations`` (T, 3, 3) are written by :meth:`aim`.
+    state : SolveState
+        The kernel's state of the current solve.
+    angles : ndarray, shape (B, 3)
+        The pose of the current solve, radians: the start posture after
+        :meth:`begin`, the pose reached as it advances.
+    start_theta : ndarray, shape (D,)
+        The stacked dofs' start angles, radians, before the limits.
+    """
+
+    def __init__(
+        self, skeleton: Skeleton, chains: list[Chain], goals: list[Target], options: IKOptions
+    ):
+        self.skeleton, self.options = skeleton, options
+        self.stacked = stack_chains(skeleton, chains)
+        self.goal = target_arrays(skeleton, chains, goals, options)
+        self.limit_code = LIMIT_CODES[options.limits]
+        limits_of_dofs = self.stacked.limits
+        if self.limit_code == LIMITS_OFF:
+            limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
+        self._lower = limits_of_dofs[:, 0].copy()
+        self._upper = limits_of_dofs[:, 1].copy()
+        dofs = len(self.stacked.dof_bone)
+        self.state = solve_state(skeleton.num_bones, dofs, len(chains), options.max_iterations)
+        self.angles = np.zeros((skeleton.num_bones, 3))
+        self.start_theta = np.zeros(dofs)
+        self._translation = self._stretch = None
+        self._scale = 1.0
+        self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+
+    def aim(self, points: np.ndarray) -> None:
+        """Set the target points, shape (T, 3), file length units, of the next solves."""
+        self.goal.points[:] = points
+
+    def begin(
+        self, angles: np.ndarray, translation: np.ndarray, stretch: np.ndarray, scale: float
+    ) -> None:
+        """Start a solve from the dof arrays of a posture (checked, float64 for the last two).
+
+        ``angles`` (B, 3) is in radians times ``1 / scale``; ``translation``
+        (B, 3) and ``stretch`` (B,) are kept, not copied, and must not change
+        during the solve.
+        """
+        stacked = self.stacked
+        for array in self.state:
+            array.fill(0)
+        np.multiply(angles, scale, out=self.angles)
+        self.start_theta[:] = self.angles[stacked.dof_bone, stacked.dof_axis]
+        self._translation, self._stretch, self._scale = translation, stretch, scale
+
+    def advance(self, iterations: int) -> bool:
+        """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over."""
+        stacked, options = self.stacked, self.options
+        return bool(
+            solve_kernel(
+                self.angles,
+                self._translation,
+                self._stretch,
+                *self.skeleton.bone_arrays,
+                stacked.active,
+                stacked.dof_bone,
+                stacked.dof_axis,
+                stacked.sweep_order,
+                stacked.reach,
+                stacked.effectors,
+                self.goal,
+                self._lower,
+                self._upper,
+                SOLVERS[options.solver],
+                self.limit_code,
+                options.step,
+                options.epsilon,
+                options.max_iterations,
+                options.damping,
+                options.restarts,
+                options.on_failure == "keep",
+                self.state,
+                max(int(iterations), 1),
+            )
+        )
+
+    @property
+    def converged(self) -> bool:
+        """Whether the current pose is within ``epsilon`` of the targets (once finished)."""
+        return bool(self.state.scores[ERROR] < self.options.epsilon)
+
+    @property
+    def iterations(self) -> int:
+        """Iterations done so far, restarts included."""
+        return int(self.state.counters[ITERATIONS])
+
+    @property
+    def error(self) -> float:
+        """Error of the closest pose found, file length units (see :attr:`IKResult.error`)."""
+        return float(self.state.scores[BEST])
+
+    def write_solution(self, angles: np.ndarray, degrees: bool) -> None:
+        """Write the solved dofs into ``angles`` (B, 3), a copy of the start's, in its unit.
+
+        The dofs that moved take the reached angles; then the stacked dofs are
+        clamped exactly to the limits in that unit (:meth:`clamp`).
+        """
+        stacked = self.stacked
+        theta = self.angles[stacked.dof_bone, stacked.dof_axis]
+        moved = theta != self.start_theta
+        angles[stacked.dof_bone[moved], stacked.dof_axis[moved]] = theta[moved] / self._scale
+        self.clamp(angles, degrees)
+
+    def write_best(self, angles: np.ndarray, degrees: bool) -> None:
+        """Write the closest pose found so far into ``angles`` (B, 3), in its unit (for display)."""
+        stacked, state = self.stacked, self.state
+        best = state.best_theta if state.counters[STARTED] else self.start_theta
+        angles[stacked.dof_bone, stacked.dof_axis] = best / self._scale
+        self.clamp(angles, degrees)
+
+    def clamp(self, angles: np.ndarray, degrees: bool) -> None:
+        """Clamp the stacked dofs of ``angles`` (B, 3) to the limits in its unit, unless off."""
+        if self.limit_code == LIMITS_OFF:
+            return
+        stacked = self.stacked
+        limits = self._unit_limits.get(bool(degrees))
+        if limits is None:
+            limits = limits_in_unit(self.skeleton, stacked.dof_bone, stacked.dof_axis, degrees)
+            self._unit_limits[bool(degrees)] = limits
+        angles[stacked.dof_bone, stacked.dof_axis] = np.clip(
+            angles[stacked.dof_bone, stacked.dof_axis], *limits
+        )
+
+
 class IKSolve:
     """One :func:`solve_ik` call that can run in parts (a viewer spreads a long one over frames).
 
@@ -270,28 +445,11 @@ class IKSolve:
     ):
         started = time.perf_counter() if started is None else started
         self.options = options or IKOptions()
-        chains, goals = check_target_pairs(skeleton, targets)
-        points = np.array([goal.position for goal in goals])
-        values = check_posture(skeleton, posture)
-        check_target_range(skeleton, values, chains, points)
+        chains, goals, values = check_solve(skeleton, posture, targets)
         self._skeleton, self._posture, self._values = skeleton, posture, values
-        self._stacked = stack_chains(skeleton, chains)
-        self._goal = target_arrays(skeleton, chains, goals, self.options)
-        limits_of_dofs = self._stacked.limits
-        self._limit_code = LIMIT_CODES[self.options.limits]
-        if self._limit_code == LIMITS_OFF:
-            limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
-        self._lower = limits_of_dofs[:, 0].copy()
-        self._upper = limits_of_dofs[:, 1].copy()
+        self._prepared = PreparedSolve(skeleton, chains, goals, self.options)
         self._scale = math.pi / 180.0 if posture.degrees else 1.0
-        self._angles = values.angles * self._scale
-        self._start_theta = self._angles[self._stacked.dof_bone, self._stacked.dof_axis]
-        self._state = solve_state(
-            skeleton.num_bones,
-            len(self._stacked.dof_bone),
-            len(chains),
-            self.options.max_iterations,
-        )
+        self._prepared.begin(values.angles, values.translation, values.stretch, self._scale)
         self._finished = False
         self._seconds = time.perf_counter() - started
 
@@ -303,41 +461,14 @@ class IKSolve:
     @property
     def iterations(self) -> int:
         """Iterations done so far, restarts included."""
-        return int(self._state.counters[ITERATIONS])
+        return self._prepared.iterations
 
     def advance(self, iterations: int) -> bool:
         """Run at most ``iterations`` more iterations (>= 1); returns :attr:`finished`."""
         if self._finished:
             return True
         started = time.perf_counter()
-        stacked, options = self._stacked, self.options
-        self._finished = bool(
-            solve_kernel(
-                self._angles,
-                self._values.translation,
-                self._values.stretch,
-                *self._skeleton.bone_arrays,
-                stacked.active,
-                stacked.dof_bone,
-                stacked.dof_axis,
-                stacked.sweep_order,
-                stacked.reach,
-                stacked.effectors,
-                self._goal,
-                self._lower,
-                self._upper,
-                SOLVERS[options.solver],
-                self._limit_code,
-                options.step,
-                options.epsilon,
-                options.max_iterations,
-                options.damping,
-                options.restarts,
-                options.on_failure == "keep",
-                self._state,
-                max(int(iterations), 1),
-            )
-        )
+        self._finished = self._prepared.advance(iterations)
         self._seconds += time.perf_counter() - started
         return self._finished
 
@@ -348,43 +479,35 @@ class IKSolve:
 
     def best_posture(self) -> Posture:
         """The closest pose found so far, a new posture in the input's unit (for display)."""
-        stacked = self._stacked
-        state = self._state
-        best = state.best_theta if state.counters[STARTED] else self._start_theta
         shown = self._copy_of_input()
-        shown.angles[stacked.dof_bone, stacked.dof_axis] = best / self._scale
-        return self._within_limits(shown)
+        self._prepared.write_best(shown.angles, shown.degrees)
+        return shown
 
     def result(self) -> IKResult:
         """The outcome, once :attr:`finished`; ``ValueError`` before."""
         if not self._finished:
             raise ValueError("the solve is not finished: advance it first")
-        counters, scores = self._state.counters, self._state.scores
-        stacked, options = self._stacked, self.options
-        iterations = int(counters[ITERATIONS])
-        converged = scores[ERROR] < options.epsilon
+        prepared, options = self._prepared, self.options
+        state, stacked = prepared.state, prepared.stacked
+        iterations = prepared.iterations
+        converged = prepared.converged
         result = self._copy_of_input()
-        reached = self._state.points.copy()
-        turned = self._state.rotation[stacked.effectors]
+        reached = state.points.copy()
+        turned = state.rotation[stacked.effectors]
         if converged or options.on_failure == "keep":
-            theta = self._angles[stacked.dof_bone, stacked.dof_axis]
-            moved = theta != self._start_theta
-            result.angles[stacked.dof_bone[moved], stacked.dof_axis[moved]] = (
-                theta[moved] / self._scale
-            )
-            result = self._within_limits(result)
+            prepared.write_solution(result.angles, result.degrees)
         else:
             reached, turned = effector_points(
                 self._skeleton, self._values, stacked.active, stacked.effectors, self._scale
             )
-        goal = self._goal
+        goal = prepared.goal
         return IKResult(
             posture=result,
-            converged=bool(converged),
+            converged=converged,
             iterations=iterations,
-            restarts=int(counters[RESTARTED]),
-            error=float(scores[BEST]),
-            errors=self._state.errors[: iterations + 1].copy(),
+            restarts=int(state.counters[RESTARTED]),
+            error=prepared.error,
+            errors=state.errors[: iterations + 1].copy(),
             seconds=self._seconds,
             effectors=reached,
             rotations=turned,
@@ -402,18 +525,6 @@ class IKSolve:
             translation=values.translation.copy(),
             stretch=values.stretch.copy(),
         )
-
-    def _within_limits(self, posture: Posture) -> Posture:
-        """``posture`` with the chain dofs clamped exactly to the limits in its unit."""
-        if self._limit_code != LIMITS_OFF:
-            stacked = self._stacked
-            lower, upper = limits_in_unit(
-                self._skeleton, stacked.dof_bone, stacked.dof_axis, posture.degrees
-            )
-            posture.angles[stacked.dof_bone, stacked.dof_axis] = np.clip(
-                posture.angles[stacked.dof_bone, stacked.dof_axis], lower, upper
-            )
-        return posture
 
 
 def limits_in_unit(
