@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .fk import forward_kinematics
-from .motion import Posture
+from .fk import forward_kinematics, forward_kinematics_arrays
+from .motion import Motion, Posture
 from .rotations import axis_rotation
 from .skeleton import Skeleton
 
@@ -55,21 +55,51 @@ def character_frame(
     origin : ndarray, shape (3,)
         The root position, file length units.
     """
+    vertical = _vertical(up)
+    rotation = forward_kinematics(skeleton, posture).rotation[0]
+    heading = _headings(rotation[None], vertical)[0]
+    return heading, np.asarray(posture.translation[0], dtype=np.float64).copy()
+
+
+def character_frames(
+    skeleton: Skeleton, motion: Motion, first: int, last: int, up: str = "y"
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`character_frame` of frames ``first`` to ``last`` (0-based, inclusive), at once.
+
+    Returns
+    -------
+    headings : ndarray, shape (N, 3, 3)
+    origins : ndarray, shape (N, 3)
+        The same numbers as :func:`character_frame` of each frame's posture.
+    """
+    vertical = _vertical(up)
+    rows = slice(first, last + 1)
+    scale = np.pi / 180.0 if motion.degrees else 1.0
+    rotations = forward_kinematics_arrays(
+        skeleton, motion.angles[rows], motion.translation[rows], motion.stretch[rows], scale
+    ).rotation[:, 0]
+    origins = np.array(motion.translation[rows, 0], dtype=np.float64)
+    return _headings(rotations, vertical), origins
+
+
+def _vertical(up: str) -> int:
     if up not in UP_AXES:
         raise ValueError(f"the vertical axis is y or z; got {up!r}")
-    vertical = UP_AXES[up]
-    rotation = forward_kinematics(skeleton, posture).rotation[0]
-    axis = FORWARD[vertical]
-    forward = rotation[:, axis].copy()
-    forward[vertical] = 0.0
-    if np.linalg.norm(forward) < 1e-6:
-        axis = 0
-        forward = rotation[:, 0].copy()
-        forward[vertical] = 0.0
+    return UP_AXES[up]
+
+
+def _headings(rotations: np.ndarray, vertical: int) -> np.ndarray:
+    """The heading rotations (N, 3, 3) of root rotations (N, 3, 3) about axis ``vertical``."""
+    axis = np.full(len(rotations), FORWARD[vertical])
+    forward = rotations[:, :, FORWARD[vertical]].copy()
+    forward[:, vertical] = 0.0
+    upright = np.sqrt((forward * forward).sum(axis=1)) < 1e-6
+    axis[upright] = 0
+    forward[upright] = rotations[upright, :, 0]
+    forward[upright, vertical] = 0.0
     rest = np.eye(3)[axis]
-    yaw = np.arctan2(np.cross(rest, forward)[vertical], rest @ forward)
-    heading = axis_rotation(vertical, yaw)
-    return heading, np.asarray(posture.translation[0], dtype=np.float64).copy()
+    yaw = np.arctan2(np.cross(rest, forward)[:, vertical], (rest * forward).sum(axis=1))
+    return axis_rotation(vertical, yaw)
 
 
 def to_character(point, frame: tuple[np.ndarray, np.ndarray]) -> np.ndarray:

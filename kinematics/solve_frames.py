@@ -7,18 +7,25 @@ smoothly from frame to frame and the rest of the body keeps the motion.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .chain import Chain
-from .ik import solve_ik
+from .ik import PreparedSolve, check_solve
 from .ik_options import IKOptions
 from .motion import Motion, Posture
-from .reference import character_frame, check_reference, from_character, to_character
+from .reference import (
+    character_frame,
+    character_frames,
+    check_reference,
+    from_character,
+    to_character,
+)
 from .skeleton import Skeleton
-from .target import Target
-from .validation import check_motion, check_targets
+from .target import Target, check_target_pairs, rotation_matrix
+from .validation import TARGET_RANGE, check_motion, check_targets
 
 
 def warm_start(frame_posture: Posture, previous: Posture | None, chains: list[Chain]) -> Posture:
@@ -162,7 +169,7 @@ def solve_frames(
         each is solved).
     """
     options = options or IKOptions()
-    check_motion(skeleton, motion)
+    values = check_motion(skeleton, motion)
     if warm not in WARM_STARTS:
         raise ValueError(f"warm must be one of {', '.join(WARM_STARTS)}; got {warm!r}")
     last = motion.num_frames - 1 if last is None else last
@@ -189,37 +196,65 @@ def solve_frames(
     iterations = np.zeros(len(frames), dtype=np.int64)
     errors = np.zeros(len(frames))
     solved = motion.copy()
-    arguments = options.arguments()
-    solution, original = start, None
+    frame_range = _FrameRange(skeleton, motion, values, first, last)
+    headings = character_frames(skeleton, motion, first, last, up) if any(following) else None
+    turning = [
+        following[t] and goals[t] is not None and goals[t].rotation is not None
+        for t in range(len(chains))
+    ]
+    dofs = np.zeros(motion.angles.shape[1:], dtype=bool)
+    for chain in chains:
+        dofs[chain.dof_bone, chain.dof_axis] = True
+    scale = math.pi / 180.0 if motion.degrees else 1.0
+    prepared: dict[bytes, PreparedSolve] = {}
+    solution, original = _warm_source(start, motion), None
+    last_solution, kept_frame = start, None
     for row, frame in enumerate(frames):
         on = np.flatnonzero(active[row])
         if len(on) == 0:
             converged[row], solution, original = True, None, None
+            last_solution, kept_frame = None, None
         else:
-            posture = motion.posture(frame)
-            if any(following):
-                here = character_frame(skeleton, posture, up)
-            points = [
-                from_character(paths[row, t], here) if following[t] else paths[row, t] for t in on
-            ]
-            pairs = [
-                (chains[t], _goal_at(goals[t], point, here if following[t] else None))
-                for t, point in zip(on, points, strict=True)
-            ]
-            result = solve_ik(
-                skeleton,
-                _start(posture, solution, original, chains, warm),
-                pairs,
-                **arguments,
-            )
+            here = None if headings is None else (headings[0][row], headings[1][row])
+            points = paths[row, on]
+            for i, t in enumerate(on):
+                if following[t]:
+                    points[i] = from_character(points[i], here)
+            angles = _start_angles(motion.angles[frame], solution, original, dofs, warm)
+
+            if not frame_range.passes(row, angles, points):
+                # Something the checks of solve_ik may refuse: they say what.
+                check_solve(
+                    skeleton,
+                    frame_range.start_posture(frame, angles),
+                    _pairs(chains, goals, following, on, points, here),
+                )
+            key = on.tobytes()
+            if key not in prepared:
+                prepared[key] = PreparedSolve(
+                    skeleton,
+                    *check_target_pairs(
+                        skeleton, _pairs(chains, goals, following, on, points, here)
+                    ),
+                    options,
+                )
+            solve = prepared[key]
+            solve.aim(points)
+            for i, t in enumerate(on):
+                if turning[t]:
+                    solve.goal.rotations[i] = rotation_matrix(here[0] @ goals[t].rotation)
+            solve.begin(angles, values.translation[frame], values.stretch[frame], scale)
+            solve.advance(options.max_iterations + 1)
             converged[row], iterations[row], errors[row] = (
-                result.converged,
-                result.iterations,
-                result.error,
+                solve.converged,
+                solve.iterations,
+                solve.error,
             )
-            if result.converged or options.on_failure == "keep":
-                solved.set_posture(frame, result.posture)
-                solution, original = result.posture, posture
+            if converged[row] or options.on_failure == "keep":
+                result = np.array(angles, dtype=np.float64)
+                solve.write_solution(result, motion.degrees)
+                solved.angles[frame] = result
+                solution, original, kept_frame = result, motion.angles[frame], frame
         if progress is not None and progress(row + 1, len(frames)) is False:
             keep = slice(0, row + 1)
             frames, converged, iterations, errors = (
@@ -229,26 +264,79 @@ def solve_frames(
                 errors[keep],
             )
             break
-    return FramesResult(solved, frames, converged, iterations, errors, solution)
+    if kept_frame is not None:
+        last_solution = frame_range.start_posture(kept_frame, solution)
+    return FramesResult(solved, frames, converged, iterations, errors, last_solution)
 
 
-def _start(
-    posture: Posture,
-    solution: Posture | None,
-    original: Posture | None,
-    chains: list[Chain],
+class _FrameRange:
+    """The checks of :func:`kinematics.solve_ik` that a range of frames can make at once.
+
+    :meth:`passes` tells cheaply when a frame's start posture and points
+    surely pass them (finite values, targets well within range); any other
+    frame goes through the full checks, which say what is wrong.
+    """
+
+    def __init__(self, skeleton: Skeleton, motion: Motion, values, first: int, last: int):
+        rows = slice(first, last + 1)
+        self._motion, self._values, self._first = motion, values, first
+        translation, stretch = values.translation[rows], values.stretch[rows]
+        self._finite = np.isfinite(translation).all(axis=(1, 2)) & np.isfinite(stretch).all(axis=1)
+        size = skeleton.length.sum() + np.abs(stretch).sum(axis=1)
+        size = size + np.abs(translation).sum(axis=(1, 2))
+        # A margin below the bound keeps rounding from deciding a target on it.
+        self._reach = TARGET_RANGE * np.maximum(size, 1.0) * (1.0 - 1e-9)
+        self._roots = translation[:, 0]
+
+    def passes(self, row: int, angles: np.ndarray, points: np.ndarray) -> bool:
+        """Whether frame ``row`` of the range with start ``angles`` and ``points`` surely passes."""
+        if not (self._finite[row] and np.isfinite(angles).all() and np.isfinite(points).all()):
+            return False
+        offsets = points - self._roots[row]
+        return bool(np.sqrt((offsets * offsets).sum(axis=1)).max() <= self._reach[row])
+
+    def start_posture(self, frame: int, angles: np.ndarray) -> Posture:
+        """The posture a frame's solve starts from, with start ``angles`` (B, 3)."""
+        values = self._values
+        return Posture(
+            angles,
+            values.translation[frame].copy(),
+            values.stretch[frame].copy(),
+            self._motion.degrees,
+            self._motion.skeleton,
+        )
+
+
+def _warm_source(start: Posture | None, motion: Motion) -> np.ndarray | None:
+    """The first frame's warm start angles: ``start``'s, when of the motion's unit and shape."""
+    if start is None or start.degrees != motion.degrees:
+        return None
+    if np.shape(start.angles) != motion.angles.shape[1:]:
+        return None
+    return start.angles
+
+
+def _start_angles(
+    frame_angles: np.ndarray,
+    solution: np.ndarray | None,
+    original: np.ndarray | None,
+    dofs: np.ndarray,
     warm: str,
-) -> Posture:
-    """The start posture of a frame's solve for :func:`solve_frames`'s ``warm`` mode."""
+) -> np.ndarray:
+    """The start angles (B, 3) of a frame's solve, a new array of the motion's type.
+
+    ``solution`` holds the previous solution's angles and ``original`` those
+    of the frame it solved (None for a start given by the caller); ``dofs``
+    (B, 3) marks the chains' dofs. The same numbers as :func:`warm_start`
+    (``warm="solution"``), or the frame's angles plus the previous change.
+    """
+    start = frame_angles.copy()
     if warm == "frame" or solution is None:
-        return posture
-    if warm == "solution" or original is None or original.degrees != posture.degrees:
-        return warm_start(posture, solution, chains)
-    start = posture.copy()
-    moved = np.zeros(start.angles.shape, dtype=bool)
-    for chain in chains:
-        moved[chain.dof_bone, chain.dof_axis] = True
-    start.angles[moved] += solution.angles[moved] - original.angles[moved]
+        return start
+    if warm == "solution" or original is None:
+        start[dofs] = solution[dofs]
+        return start
+    start[dofs] += solution[dofs] - original[dofs]
     return start
 
 
@@ -294,6 +382,25 @@ def _target_paths(
             paths[:, i] = path
     given = np.array([np.ndim(pair[1]) == 2 for pair in pairs], dtype=bool)
     return chains, paths, given, goals
+
+
+def _pairs(
+    chains: list[Chain],
+    goals: list[Target | None],
+    following: list[bool],
+    on: np.ndarray,
+    points: np.ndarray,
+    here,
+) -> list:
+    """The (chain, target) pairs of a frame as :func:`kinematics.solve_ik` takes them.
+
+    For the targets ``on`` (indices), at ``points`` (len(on), 3); ``here`` is
+    the frame's character frame (None when no target follows it).
+    """
+    return [
+        (chains[t], _goal_at(goals[t], point, here if following[t] else None))
+        for t, point in zip(on, points, strict=True)
+    ]
 
 
 def _goal_at(goal: Target | None, point: np.ndarray, heading_frame) -> Target | np.ndarray:
