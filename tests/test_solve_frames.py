@@ -8,6 +8,7 @@ import pytest
 from kinematics import (
     Chain,
     IKOptions,
+    Target,
     forward_kinematics,
     read_amc,
     read_asf,
@@ -15,7 +16,12 @@ from kinematics import (
     solve_ik,
     warm_start,
 )
-from kinematics.reference import character_frame, from_character, to_character
+from kinematics.reference import (
+    character_frame,
+    character_frames,
+    from_character,
+    to_character,
+)
 
 
 @pytest.fixture(scope="module")
@@ -241,3 +247,135 @@ def test_oriented_targets_over_frames_hold_the_foot(walk):
         turn = pose.rotation[frame, foot] @ held.rotation.T
         angle = np.degrees(np.arccos(np.clip((np.trace(turn) - 1) / 2, -1, 1)))
         assert angle <= IKOptions().angle_tolerance
+
+
+@pytest.fixture(scope="module")
+def cmu(mocap):
+    skeleton = read_asf(mocap / "01.asf")
+    return skeleton, read_amc(mocap / "01_01.amc", skeleton)
+
+
+def solve_each_frame(skeleton, motion, feet, hand, first, last, options, warm, active):
+    """What solve_frames does, the plain way: solve_ik on each frame with the same warm starts.
+
+    ``feet``: (chain, path of the range) pinned in the world; ``hand``: (chain, Target)
+    following the character from frame ``first``. Returns the motion, the iterations and
+    the errors.
+    """
+    chains = [chain for chain, _ in feet] + [hand[0]]
+    dofs = np.zeros(motion.angles.shape[1:], dtype=bool)
+    for chain in chains:
+        dofs[chain.dof_bone, chain.dof_axis] = True
+    placed = character_frame(skeleton, motion.posture(first))
+    goal = hand[1]
+    anchor = to_character(goal.position, placed)
+    held = Target(goal.position, rotation=placed[0].T @ goal.rotation, keep=goal.keep).rotation
+    solved, iterations, errors = motion.copy(), [], []
+    solution = original = None
+    for row, frame in enumerate(range(first, last + 1)):
+        posture = motion.posture(frame)
+        on = np.flatnonzero(active[row])
+        if len(on) == 0:
+            solution = original = None
+            iterations.append(0)
+            errors.append(0.0)
+            continue
+        if warm == "frame" or solution is None:
+            start = posture
+        elif warm == "solution" or original is None:
+            start = warm_start(posture, solution, chains)
+        else:
+            start = posture.copy()
+            start.angles[dofs] += solution.angles[dofs] - original.angles[dofs]
+        here = character_frame(skeleton, posture)
+        pairs = [(chain, path[row]) for chain, path in feet]
+        pairs.append(
+            (
+                hand[0],
+                Target(from_character(anchor, here), rotation=here[0] @ held, keep=goal.keep),
+            )
+        )
+        result = solve_ik(skeleton, start, [pairs[t] for t in on], **options.arguments())
+        iterations.append(result.iterations)
+        errors.append(result.error)
+        if result.converged or options.on_failure == "keep":
+            solved.set_posture(frame, result.posture)
+            solution, original = result.posture, posture
+    return solved, np.array(iterations), np.array(errors)
+
+
+@pytest.mark.parametrize(
+    "options, warm",
+    [
+        (IKOptions(), "solution"),
+        (IKOptions(), "frame"),
+        (IKOptions(solver="dls", step=1.0), "change"),
+        (IKOptions(max_iterations=20, on_failure="keep", limits="clamp"), "solution"),
+    ],
+)
+def test_a_range_solves_exactly_as_solve_ik_on_each_frame(cmu, options, warm):
+    """The range's prepared solve gives the very numbers of solve_ik per frame (01_01.amc)."""
+    skeleton, motion = cmu
+    first, last = 300, 419
+    pose = forward_kinematics(skeleton, motion)
+    feet = [
+        (chain, pose.end[first : last + 1, chain.effector_index])
+        for chain in (Chain(skeleton, "root", "lfoot"), Chain(skeleton, "root", "rfoot"))
+    ]
+    arm = Chain(skeleton, "lowerback", "lhand")
+    hand = (
+        arm,
+        Target(
+            pose.end[first, arm.effector_index] + [0.0, 3.0, 0.0],
+            rotation=pose.rotation[first, arm.effector_index],
+            keep="direction",
+        ),
+    )
+    active = np.ones((last - first + 1, 3), dtype=bool)
+    active[20:35, 0] = False
+    active[60:70] = False
+    result = solve_frames(
+        skeleton,
+        motion,
+        [*feet, hand],
+        first,
+        last,
+        options,
+        references=["world", "world", "character"],
+        active=active,
+        warm=warm,
+    )
+    expected, iterations, errors = solve_each_frame(
+        skeleton, motion, feet, hand, first, last, options, warm, active
+    )
+    assert (result.iterations > 0).sum() > 50, "the frames were solved"
+    assert not np.array_equal(result.motion.angles, motion.angles)
+    np.testing.assert_array_equal(result.iterations, iterations)
+    np.testing.assert_array_equal(result.errors, errors)
+    np.testing.assert_array_equal(result.motion.angles, expected.angles)
+    np.testing.assert_array_equal(result.motion.translation, expected.translation)
+    np.testing.assert_array_equal(result.solution.angles, expected.angles[last])
+
+
+def test_the_range_checks_each_frame_as_solve_ik_does(walk):
+    skeleton, motion = walk
+    chain = Chain(skeleton, "lhumerus", "lhand")
+    target = forward_kinematics(skeleton, motion.posture(0)).end[chain.effector_index]
+    holed = motion.copy()
+    holed.translation[4, 0, 1] = np.inf
+    calls = []
+    with pytest.raises(ValueError, match="posture.translation holds non-finite values"):
+        solve_frames(skeleton, holed, [(chain, target)], 0, 9, progress=lambda *a: calls.append(a))
+    assert len(calls) == 4, "the frames before the bad one were solved"
+    with pytest.raises(ValueError, match="farther than"):
+        solve_frames(skeleton, motion, [(chain, target + [0.0, 1e9, 0.0])], 0, 9)
+
+
+def test_the_character_frames_of_a_range_are_those_of_each_frame(walk):
+    skeleton, motion = walk
+    headings, origins = character_frames(skeleton, motion, 3, 30, up="z")
+    assert headings.shape == (28, 3, 3) and origins.shape == (28, 3)
+    for row, frame in enumerate(range(3, 31)):
+        heading, origin = character_frame(skeleton, motion.posture(frame), up="z")
+        np.testing.assert_array_equal(headings[row], heading)
+        np.testing.assert_array_equal(origins[row], origin)
