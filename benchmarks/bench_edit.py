@@ -28,11 +28,14 @@ from kinematics import (  # noqa: E402
     read_amc,
     read_asf,
     solve_frames,
+    solve_ik,
+    warm_start,
 )
 from kinematics.contacts import detect_contacts  # noqa: E402
 from kinematics.edits import Edits  # noqa: E402
 from kinematics.feet import lock_feet, plan_locks  # noqa: E402
 from kinematics.history import History  # noqa: E402
+from kinematics.reference import character_frame, from_character, to_character  # noqa: E402
 from kinematics.warp import DisplacementKeys, Key, apply_keys, ease, key_weights  # noqa: E402
 
 FRAME_OPTIONS = IKOptions(solver="dls", step=1.0)
@@ -107,6 +110,30 @@ def bench_keys(skeleton, motion, repeats: int) -> None:
     row("kinematics.warp.apply_keys", 1e3 * quick, "ms", f"{slow / quick:.0f}x faster; goal < 5 ms")
 
 
+def per_frame_solve(skeleton, motion, targets, options):
+    """Baseline: :func:`solve_frames`'s warm-started solve the plain way, ``solve_ik`` per frame.
+
+    ``targets``: the feet's (chain, path) pinned in the world and the hand's (chain, point)
+    following the character from frame 0.
+    """
+    *feet, (hand, point) = targets
+    chains = [chain for chain, _ in targets]
+    anchor = to_character(point, character_frame(skeleton, motion.posture(0)))
+    solved, solution = motion.copy(), None
+    for frame in range(motion.num_frames):
+        posture = motion.posture(frame)
+        here = character_frame(skeleton, posture)
+        pairs = [(chain, path[frame]) for chain, path in feet]
+        pairs.append((hand, from_character(anchor, here)))
+        result = solve_ik(
+            skeleton, warm_start(posture, solution, chains), pairs, **options.arguments()
+        )
+        if result.converged:
+            solved.set_posture(frame, result.posture)
+            solution = result.posture
+    return solved
+
+
 def bench_solve(skeleton, motion, repeats: int) -> None:
     """Both feet pinned where the capture has them, one hand held 3 units up with the character."""
     pose = forward_kinematics(skeleton, motion)
@@ -133,7 +160,22 @@ def bench_solve(skeleton, motion, repeats: int) -> None:
         cold = median_seconds(lambda: solve("frame"), max(repeats // 3, 1))
         warm = median_seconds(lambda: solve("solution"), max(repeats // 3, 1))
         change = median_seconds(lambda: solve("change"), max(repeats // 3, 1))
+        plain = median_seconds(
+            lambda options=options, results=results: results.update(
+                plain=per_frame_solve(skeleton, motion, targets, options)
+            ),
+            max(repeats // 3, 1),
+        )
+        assert np.array_equal(results["plain"].angles, results["solution"].motion.angles), (
+            "the per-frame baseline disagrees"
+        )
         print(f" {label}:")
+        row(
+            "baseline: solve_ik per frame, warm-started",
+            plain,
+            "s",
+            f"{plain / warm:.1f}x the time of solve_frames warm-started",
+        )
         for name, seconds, kind in (
             ("cold: each frame from its own posture", cold, "frame"),
             ("warm-started from the previous solution", warm, "solution"),

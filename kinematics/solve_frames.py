@@ -3,6 +3,15 @@
 Each frame is solved from its own posture with the chains' dofs taken from
 the previous frame's solution (:func:`warm_start`), so the solved chains move
 smoothly from frame to frame and the rest of the body keeps the motion.
+
+A range is checked and set up once: the targets, the options and the motion's
+arrays, the stacked chains and the solver's arrays (a
+:class:`kinematics.ik.PreparedSolve` per set of active targets), the character
+frames of all its frames. Per frame only the start angles and the target
+points are written into those arrays and the compiled kernel runs; a frame
+whose values the cheap per-frame test does not clear goes through the checks of
+:func:`kinematics.solve_ik`, which name what is wrong. The results are those
+of :func:`kinematics.solve_ik` on each frame with the same warm start, bit for bit.
 """
 
 from __future__ import annotations
