@@ -332,9 +332,12 @@ class PreparedSolve:
         (B, 3) and ``stretch`` (B,) are kept, not copied, and must not change
         during the solve.
         """
-        stacked = self.stacked
-        for array in self.state:
-            array.fill(0)
+        stacked, state = self.stacked, self.state
+        # As new: the error history is zeroed only as far as the last solve wrote it.
+        state.errors[: int(state.counters[ITERATIONS]) + 1] = 0.0
+        for name, array in zip(state._fields, state, strict=True):
+            if name != "errors":
+                array.fill(0)
         np.multiply(angles, scale, out=self.angles)
         self.start_theta[:] = self.angles[stacked.dof_bone, stacked.dof_axis]
         self._translation, self._stretch, self._scale = translation, stretch, scale
