@@ -175,6 +175,14 @@ class History:
         self._undo.append(reverse)
         return motion, edits, reverse.name
 
+    def clear_redo(self) -> None:
+        """Drop the undone steps: an edit elsewhere (another motion's) came after them."""
+        self._redo.clear()
+
+    def forget_oldest(self, count: int) -> None:
+        """Drop the ``count`` oldest steps that can be undone (they can no longer be)."""
+        del self._undo[: max(count, 0)]
+
     @property
     def undo_names(self) -> list[str]:
         """Names of the edits that can be undone, the most recent last."""

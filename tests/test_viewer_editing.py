@@ -90,7 +90,7 @@ def test_undo_then_redo_of_random_edits_returns_exactly_the_arrays(assets):
             posture.angles[:] += rng.normal(0.0, 5.0, posture.angles.shape)
             key = key_from_posture(loaded.base, frame, posture, int(rng.integers(0, 20)))
             editing.commit(
-                loaded, "key", loaded.base, replace(loaded.edits, keys=keys.with_key(key))
+                state, loaded, "key", loaded.base, replace(loaded.edits, keys=keys.with_key(key))
             )
         elif kind == 1:
             frame = int(rng.choice(keys.frames))
@@ -101,7 +101,7 @@ def test_undo_then_redo_of_random_edits_returns_exactly_the_arrays(assets):
             baked = loaded.motion.copy()
             rows = rng.integers(frames, size=3)
             baked.angles[rows] += rng.normal(0.0, 1.0, baked.angles[rows].shape)
-            editing.commit_motion(loaded, "bake", baked)
+            editing.commit_motion(state, loaded, "bake", baked)
         if len(loaded.history.undo_names) == len(snapshots):
             snapshots.append(document(state))
     for expected in reversed(snapshots[:-1]):
@@ -217,10 +217,10 @@ def test_a_hundred_edits_of_01_01_keep_the_history_under_50_mb(mocap):
             posture.angles[:] += rng.normal(0.0, 3.0, posture.angles.shape)
             key = key_from_posture(loaded.base, frame, posture, 60)
             keys = loaded.edits.keys.with_key(key)
-            editing.commit(loaded, "key", loaded.base, replace(loaded.edits, keys=keys))
+            editing.commit(state, loaded, "key", loaded.base, replace(loaded.edits, keys=keys))
         else:  # a bake of 120 frames
             baked = loaded.motion.copy()
             baked.angles[frame : frame + 120] += rng.normal(0.0, 1.0, 3)
-            editing.commit_motion(loaded, "bake", baked)
+            editing.commit_motion(state, loaded, "bake", baked)
     assert len(loaded.history.undo_names) == 100
     assert loaded.history.nbytes < 50 * 2**20

@@ -242,6 +242,7 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
         target = state.add_target(text)
         if index < len(args.target):
             target.position = np.array(args.target[index], dtype=float)
+    state.history.clear()  # editing starts from what the command line set up
 
 
 def initial_state(files: list[Path], frame: int | None = None, up: str = "y") -> ViewerState:

@@ -20,11 +20,7 @@ def edit_section(state: ViewerState, requests: Requests) -> None:
     """Undo and redo buttons naming their step, the history list, keys and feet."""
     if not imgui.collapsing_header("Edit", imgui.TreeNodeFlags_.default_open):
         return
-    loaded = state.motion()
-    if loaded is None:
-        imgui.text_colored(MUTED_COLOR, "open a motion to edit it")
-        return
-    history = loaded.history
+    history = state.history
     undo_names, redo_names = history.undo_names, history.redo_names
     imgui.begin_disabled(not undo_names)
     label = f"Undo {undo_names[-1]}" if undo_names else "Undo"
@@ -37,8 +33,12 @@ def edit_section(state: ViewerState, requests: Requests) -> None:
         requests.redo = True
     imgui.end_disabled()
     history_list(undo_names, redo_names)
-    keys_part(state, requests, loaded)
-    feet_part(state, requests)
+    loaded = state.motion()
+    if loaded is None:
+        imgui.text_colored(MUTED_COLOR, "open a motion to key and lock it")
+    else:
+        keys_part(state, requests, loaded)
+        feet_part(state, requests)
     message = state.messages.get("edit")
     if message is not None:
         color = imgui.ImVec4(1.0, 0.45, 0.4, 1.0) if message.error else MUTED_COLOR

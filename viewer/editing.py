@@ -150,9 +150,14 @@ def unwarp(motion: Motion, keys: DisplacementKeys) -> Motion:
     )
 
 
-def commit(loaded: LoadedMotion, name: str, base: Motion, edits: Edits) -> None:
-    """Make ``base`` and ``edits`` the document of ``loaded`` as the undoable step ``name``."""
+def commit(state: ViewerState, loaded: LoadedMotion, name: str, base: Motion, edits: Edits) -> None:
+    """Make ``base`` and ``edits`` the document of ``loaded`` as the undoable step ``name``.
+
+    The step goes on ``loaded``'s own history and, in the order of all
+    edits, on the viewer's (:class:`viewer.undo.EditHistory`).
+    """
     loaded.history.record(name, loaded.base, base, loaded.edits)
+    state.history.record_motion(state, loaded)
     show(loaded, base, edits)
 
 
@@ -164,14 +169,14 @@ def show(loaded: LoadedMotion, base: Motion, edits: Edits) -> None:
 
 
 def commit_motion(
-    loaded: LoadedMotion, name: str, motion: Motion, edits: Edits | None = None
+    state: ViewerState, loaded: LoadedMotion, name: str, motion: Motion, edits: Edits | None = None
 ) -> None:
     """Make ``motion`` the shown motion of ``loaded`` (its keys kept on top) as step ``name``.
 
     Only the cells ``motion`` changes in the shown motion change in the base
     (the others stay bit for bit), so the step keeps only those.
     """
-    commit(loaded, name, rebase(loaded, motion), edits or loaded.edits)
+    commit(state, loaded, name, rebase(loaded, motion), edits or loaded.edits)
 
 
 def rebase(loaded: LoadedMotion, motion: Motion) -> Motion:
@@ -190,27 +195,13 @@ def rebase(loaded: LoadedMotion, motion: Motion) -> Motion:
 
 
 def undo(state: ViewerState) -> bool:
-    """Undo the selected motion's latest edit; the Edit section says which."""
-    return _travel(state, "undo")
+    """Undo the latest edit (of any motion, chain or target); the Edit section says which."""
+    return state.history.undo(state)
 
 
 def redo(state: ViewerState) -> bool:
-    """Redo the selected motion's latest undone edit."""
-    return _travel(state, "redo")
-
-
-def _travel(state: ViewerState, way: str) -> bool:
-    loaded = state.motion()
-    if loaded is None or not getattr(loaded.history, f"{way}_names"):
-        state.report(f"nothing to {way}", error=True, place="edit")
-        return False
-    base, edits, name = getattr(loaded.history, way)(loaded.base, loaded.edits)
-    show(loaded, base, edits)
-    state.playback.seek(state.playback.frame, loaded.motion.num_frames)
-    if state.edit.selected_key not in edits.keys.frames:
-        state.edit.selected_key = None
-    state.report(f"{way.capitalize()} {name}", place="edit")
-    return True
+    """Redo the latest undone edit."""
+    return state.history.redo(state)
 
 
 def key_pose(state: ViewerState) -> bool:
@@ -227,7 +218,7 @@ def key_pose(state: ViewerState) -> bool:
     verb = "Re-key" if loaded.edits.keys.at(frame) is not None else "Key"
     edits = replace(loaded.edits, keys=loaded.edits.keys.with_key(key))
     name = f"{verb} frame {loaded.motion.first_frame + frame}"
-    commit(loaded, name, loaded.base, edits)
+    commit(state, loaded, name, loaded.base, edits)
     state.edit.selected_key = frame
     state.report(f"{name} (falloff {key.falloff} frames)", place="edit")
     return True
@@ -243,7 +234,7 @@ def move_key(state: ViewerState, frame: int, number: int) -> bool:
     if to == frame:
         return False
     edits = replace(loaded.edits, keys=loaded.edits.keys.moved(frame, to))
-    commit(loaded, f"Move key {first + frame} to {first + to}", loaded.base, edits)
+    commit(state, loaded, f"Move key {first + frame} to {first + to}", loaded.base, edits)
     state.edit.selected_key = to
     return True
 
@@ -254,7 +245,7 @@ def delete_key(state: ViewerState, frame: int) -> bool:
     if loaded is None or loaded.edits.keys.at(frame) is None:
         return False
     edits = replace(loaded.edits, keys=loaded.edits.keys.without(frame))
-    commit(loaded, f"Delete key {loaded.motion.first_frame + frame}", loaded.base, edits)
+    commit(state, loaded, f"Delete key {loaded.motion.first_frame + frame}", loaded.base, edits)
     state.edit.selected_key = None
     return True
 
@@ -342,7 +333,9 @@ def finish_lock(state: ViewerState, wait: bool = False) -> bool:
         state.report("the motion changed while locking the feet: locked nothing", place="edit")
     else:
         result = job.result
-        commit_motion(loaded, "Lock feet", result.motion, replace(loaded.edits, locks=result.locks))
+        commit_motion(
+            state, loaded, "Lock feet", result.motion, replace(loaded.edits, locks=result.locks)
+        )
         missed = sum(len(frames) for frames in result.unreached.values())
         state.report(
             f"locked {len(result.locks)} contacts: foot skate "

@@ -52,7 +52,9 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
     """Draw the gizmo on the selected target and move or turn the target with it.
 
     In ``"rotate"`` mode (key E; W goes back to ``"translate"``) the gizmo
-    turns the target's orientation, which becomes ``"set"``.
+    turns the target's orientation, which becomes ``"set"``. A move or turn
+    from press to release is one undoable step ("Move target lhand",
+    "Rotate target lhand").
 
     Call once per frame after ``imgui.new_frame()`` and ``gizmo.begin_frame()``,
     before the mouse is given to target dragging and the camera. The gizmo
@@ -97,12 +99,19 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
         gizmo.MODE.local if rotating else gizmo.MODE.world,
         matrix,
     )
+    history = state.history
     if moved:
+        if not history.dragging("gizmo"):  # one undoable step from press to release
+            verb = "Rotate" if rotating else "Move"
+            history.begin(state, "gizmo", f"{verb} target {target.chain.effector}")
         placed = np.array(matrix.values, dtype=float).reshape(4, 4).T
         if rotating:
             target.orientation = "set"
             target.rotation = orthonormal(up.T @ placed[:3, :3])
         else:
             target.position = scene.from_display(placed[:3, 3])
-    controls.gizmo_busy = enabled and (gizmo.is_using() or gizmo.is_over())
+    using = gizmo.is_using()
+    if not using and history.dragging("gizmo"):
+        history.finish(state, "gizmo")
+    controls.gizmo_busy = enabled and (using or gizmo.is_over())
     return controls.gizmo_busy

@@ -31,6 +31,7 @@ from .panels import (
 from .presets import presets
 from .requests import Requests
 from .state import ViewerState
+from .undo import change_targets
 
 PLOT_HEIGHT = 130
 REFERENCE_WIDTH = 100  # the world/character combo of a target row, screen points
@@ -89,7 +90,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         target_row(state, index, target, requests)
         imgui.pop_id()
     if ik.targets and requests.widget("reset_posture", imgui.button("Reset posture")):
-        ik.reset_posture(skeleton, state.posture())
+        change_targets(state, "Reset posture", lambda: ik.reset_posture(skeleton, state.posture()))
 
 
 def custom_chain_row(state: ViewerState, requests: Requests) -> None:
@@ -187,7 +188,10 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
     picked = choice(requests, f"reference_{index}", target.reference, REFERENCES)
     if picked is not None:
-        target.set_reference(picked)
+        place = "in the world" if picked == "world" else "with the character"
+        change_targets(
+            state, f"Keep {target.chain.effector} {place}", lambda: target.set_reference(picked)
+        )
     imgui.same_line()
     if imgui.small_button("Remove"):
         state.remove_target(index)
@@ -197,7 +201,11 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
     picked = choice(requests, f"orientation_{index}", target.orientation, ORIENTATIONS)
     if picked is not None:
-        target.set_orientation(picked, state.scene.skeleton, state.shown_posture())
+        change_targets(
+            state,
+            f"Orientation of {target.chain.effector} {picked}",
+            lambda: target.set_orientation(picked, state.scene.skeleton, state.shown_posture()),
+        )
     if target.orientation != "free":
         imgui.same_line()
         imgui.text_colored(MUTED_COLOR, "W move, E rotate")
@@ -220,10 +228,18 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     imgui.set_next_item_width(-1)
     dragged = imgui.drag_float3("##target", target.position.tolist(), 0.05)
     changed, position = requests.widget(f"target_{index}", dragged)
+    history, field = state.history, f"field_{index}"
     if changed and np.isfinite(position).all():
+        history.begin(state, field, f"Move target {target.chain.effector}")
         target.position = np.array(position, dtype=float)
+    if history.dragging(field) and imgui.is_item_deactivated():
+        history.finish(state, field)  # typed or dragged: one step once let go
     if requests.widget(f"to_effector_{index}", imgui.small_button("Target to effector")):
-        ik.target_to_effector(index)
+        change_targets(
+            state,
+            f"Target {target.chain.effector} to effector",
+            lambda: ik.target_to_effector(index),
+        )
 
 
 def choice(requests: Requests, name: str, current: str, choices) -> str | None:

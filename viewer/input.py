@@ -140,7 +140,8 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
     """Grab the hovered IK target with the left button, move it, release it.
 
     While dragging, the target moves in the plane through it that faces the
-    camera, to where the ray through the cursor meets that plane.
+    camera, to where the ray through the cursor meets that plane. From press
+    to release it is one undoable step, "Move target EFFECTOR".
 
     Parameters
     ----------
@@ -162,6 +163,7 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
         usable = usable and imgui.is_mouse_pos_valid() and min(size) > 0
         if not usable or not imgui.is_mouse_down(imgui.MouseButton_.left):
             controls.dragging = None
+            state.history.finish(state, "drag")  # the drag is one undoable step
             return True
         scene = state.scene
         through = scene.to_display(ik.targets[dragged].position)
@@ -171,5 +173,7 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
         return True
     if controls.hovered is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
         controls.dragging = controls.selected_target = controls.hovered
+        name = f"Move target {ik.targets[controls.dragging].chain.effector}"
+        state.history.begin(state, "drag", name)
         return True
     return False

@@ -33,7 +33,7 @@ def bake_selected(state: ViewerState) -> None:
     first, last = (number - offset for number in state.ik_controls.bake_range)
     baked = ik.bake(state.scene.skeleton, loaded.motion, first, last, state.playback.frame)
     numbers = baked.frames + offset
-    commit_motion(loaded, f"Bake frames {numbers[0]}-{numbers[-1]}", baked.motion)
+    commit_motion(state, loaded, f"Bake frames {numbers[0]}-{numbers[-1]}", baked.motion)
     note = f", {baked.failed} not reached and left as they were" if baked.failed else ""
     state.report(
         f"baked IK into frames {numbers[0]}-{numbers[-1]} of {loaded.name}{note}", place="bake"

@@ -18,6 +18,7 @@ from .ik_controls import IKControls
 from .ik_session import IKSession, IKTarget
 from .layout import PanelState
 from .scene import LoadedMotion, Scene
+from .undo import EditHistory, capture
 
 MIN_SPEED = 0.1
 MAX_SPEED = 4.0
@@ -218,6 +219,8 @@ class ViewerState:
         The "Export video..." form and the running export's progress.
     edit : EditControls
         The Edit section's fields, detected contacts and the running foot lock.
+    history : EditHistory
+        Undo and redo of every edit, in the order they were made.
     """
 
     scene: Scene | None = None
@@ -236,6 +239,7 @@ class ViewerState:
     browser: FileBrowser | None = None
     export: ExportControls = field(default_factory=ExportControls)
     edit: EditControls = field(default_factory=EditControls)
+    history: EditHistory = field(default_factory=EditHistory)
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""
@@ -362,6 +366,8 @@ class ViewerState:
     def add_target(self, text: str) -> IKTarget:
         """Add the chain ``BASE:EFFECTOR`` with its target on its effector, and select it.
 
+        An undoable step, "Add chain BASE:EFFECTOR".
+
         Raises
         ------
         ValueError
@@ -369,14 +375,22 @@ class ViewerState:
         """
         if self.scene is None:
             raise ValueError("open a skeleton before adding a chain")
+        before = capture(self)
         target = self.ik.add(self.scene.skeleton, text, self.posture())
         self.ik_controls.selected_target = len(self.ik.targets) - 1
+        self.history.record(self, f"Add chain {target.name}", before)
         return target
 
     def remove_target(self, index: int) -> None:
-        """Drop target ``index``, keeping the selection on a target that exists."""
+        """Drop target ``index``, keeping the selection on a target that exists.
+
+        An undoable step, "Remove chain BASE:EFFECTOR": undone, the chain
+        comes back with its target as it was.
+        """
+        before, name = capture(self), self.ik.targets[index].name
         self.ik.remove(index)
         self.ik_controls.targets_changed(len(self.ik.targets))
+        self.history.record(self, f"Remove chain {name}", before)
 
     def time(self) -> float:
         """Time of the shown frame in seconds from the motion's start."""

@@ -124,7 +124,8 @@ def frame_record(
 def edit_record(state: ViewerState) -> dict:
     """The selected motion's edits in the trace.
 
-    ``undo`` and ``redo`` (step names, the next one last), ``keys`` (the
+    ``undo`` and ``redo`` (names of the steps of every edit, of any motion,
+    chain or target, the next one last), ``keys`` (the
     file's frame numbers), ``selected_key`` (number or None), ``locks``
     (count), ``contacts`` (detected contact intervals shown, or None), and
     ``busy`` (the feet being locked: frames done and of all, or None).
@@ -134,8 +135,8 @@ def edit_record(state: ViewerState) -> dict:
     busy = None if job is None else [job.done, job.total]
     if loaded is None:
         return {
-            "undo": [],
-            "redo": [],
+            "undo": state.history.undo_names,
+            "redo": state.history.redo_names,
             "keys": [],
             "selected_key": None,
             "locks": 0,
@@ -145,8 +146,8 @@ def edit_record(state: ViewerState) -> dict:
     first = loaded.motion.first_frame
     contacts = controls.shown_contacts(loaded)
     return {
-        "undo": loaded.history.undo_names,
-        "redo": loaded.history.redo_names,
+        "undo": state.history.undo_names,
+        "redo": state.history.redo_names,
         "keys": [first + frame for frame in loaded.edits.keys.frames],
         "selected_key": None if controls.selected_key is None else first + controls.selected_key,
         "locks": len(loaded.edits.locks),

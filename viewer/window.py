@@ -42,6 +42,7 @@ from .requests import Requests
 from .scene import BonePoints, load_files
 from .state import UnsavedPrompt, ViewerState
 from .trace import TraceWriter, frame_record
+from .undo import open_scene
 
 TITLE = "Kinematics viewer"
 GLSL_VERSION = "#version 330"
@@ -90,7 +91,8 @@ def open_files(state: ViewerState, paths: list[str | Path]) -> bool:
     except (OSError, ValueError) as error:  # FormatError is a ValueError
         state.report(str(error), error=True)
         return False
-    state.open(scene, "opened " + ", ".join(Path(p).name for p in paths))
+    names = ", ".join(Path(p).name for p in paths)
+    open_scene(state, scene, f"opened {names}", f"Open {names}")
     return True
 
 
