@@ -22,7 +22,7 @@ def bake_selected(state: ViewerState) -> None:
     """Write the IK-adjusted postures into the selected motion's bake range.
 
     The motion is replaced by a baked copy and marked unsaved, as the
-    undoable step "Bake frames A-B"; the status line tells how many frames
+    undoable step "Bake frames A-B" ("Bake frame A" for one); the status line tells how many frames
     were baked and how many failed.
     """
     loaded, ik = state.motion(), state.ik
@@ -33,7 +33,10 @@ def bake_selected(state: ViewerState) -> None:
     first, last = (number - offset for number in state.ik_controls.bake_range)
     baked = ik.bake(state.scene.skeleton, loaded.motion, first, last, state.playback.frame)
     numbers = baked.frames + offset
-    commit_motion(state, loaded, f"Bake frames {numbers[0]}-{numbers[-1]}", baked.motion)
+    span = (
+        f"frame {numbers[0]}" if numbers[0] == numbers[-1] else f"frames {numbers[0]}-{numbers[-1]}"
+    )
+    commit_motion(state, loaded, f"Bake {span}", baked.motion)
     note = f", {baked.failed} not reached and left as they were" if baked.failed else ""
     state.report(
         f"baked IK into frames {numbers[0]}-{numbers[-1]} of {loaded.name}{note}", place="bake"
