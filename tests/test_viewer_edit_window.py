@@ -26,10 +26,12 @@ from kinematics import read_amc, read_asf
 from kinematics.sidecar import sidecar_path
 
 
-def launch(display: str, folder: Path, motion: str) -> tuple[subprocess.Popen, Path, str]:
+def launch(
+    display: str, folder: Path, motion: str, *args: str
+) -> tuple[subprocess.Popen, Path, str]:
     """Start the viewer, paused with the chain, on ``folder``'s skeleton and ``motion``."""
     trace = folder / f"{motion}.trace.jsonl"
-    command = ["--paused", "--size", f"{SIZE[0]}x{SIZE[1]}", "--chain", CHAIN]
+    command = ["--paused", "--size", f"{SIZE[0]}x{SIZE[1]}", "--chain", CHAIN, *args]
     command += [str(folder / "skeleton.asf"), str(folder / motion)]
     process, window = launch_viewer(display, trace, command, folder, settled)
     return process, trace, window
@@ -79,7 +81,8 @@ def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
     )
     click(display, window, key_button)
     keyed = after_frames(trace, lambda r: r["edit"]["keys"] == [1], "a key at frame 1")
-    assert keyed["edit"]["undo"] == ["Key frame 1"] and keyed["unsaved"] == ["walk.amc"]
+    assert keyed["edit"]["undo"] == ["Move target lhand", "Key frame 1"]
+    assert keyed["unsaved"] == ["walk.amc"]
 
     left, top, width, height = latest(trace)["widgets"]["timeline_ruler"]
     row = str(round(top + height / 2))
@@ -96,13 +99,14 @@ def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
     assert undone["edit"]["redo"] == ["Key frame 1"]
     chord(display, "ctrl", "y")
     redone = after_frames(trace, lambda r: r["edit"]["keys"] == [1], "the key redone")
-    assert redone["edit"]["undo"] == ["Key frame 1"]
+    assert redone["edit"]["undo"] == ["Move target lhand", "Key frame 1"]
 
     click(display, window, steady_widget(trace, "detect_contacts"))
     after_frames(trace, lambda r: r["edit"]["contacts"], "contacts detected")
     click(display, window, steady_widget(trace, "lock_feet"))
     locked = after_frames(trace, lambda r: r["edit"]["locks"], "the feet locked")
-    assert locked["edit"]["undo"] == ["Key frame 1", "Lock feet"] and locked["edit"]["busy"] is None
+    assert locked["edit"]["undo"][-2:] == ["Key frame 1", "Lock feet"]
+    assert locked["edit"]["busy"] is None
 
     header = steady_widget(trace, "curves_header")
     while not inside(header, (1280, 800)):  # below the side panel's fold: scroll it
@@ -134,3 +138,59 @@ def test_drag_key_scrub_undo_redo_save_and_reopen(display, tmp_path, processes):
     assert reopened["edit"]["locks"] == locked["edit"]["locks"]
     xdotool(display, "key", "Escape")
     assert again.wait(timeout=PATIENCE) == 0, again.stderr.read()
+
+
+def test_a_target_drag_is_undone_and_redone_with_the_keys(display, tmp_path, processes):
+    for name in ("skeleton.asf", "walk.amc"):
+        shutil.copy(ASSETS / name, tmp_path / name)
+    shot = tmp_path / "edit.png"
+    process, trace, window = launch(display, tmp_path, "walk.amc", "--screenshot", str(shot))
+    processes.append(process)
+    start = latest(trace)["targets"][0]
+    x, y = grab(display, window, trace)
+    for step in range(1, 4):  # several moves, one step
+        xdotool(display, "mousemove", "--window", window, str(x - 15 * step), str(y - 20 * step))
+        after_frames(trace, lambda r: r["dragging"], f"the drag to go on, move {step}")
+    after_frames(trace, lambda r: r["targets"][0]["converged"], "the drag to be solved")
+    xdotool(display, "mouseup", "1")
+    released = after_frames(trace, lambda r: not r["dragging"], "the drag to end")
+    moved = released["targets"][0]
+    assert moved["target"] != start["target"]
+    assert released["edit"]["undo"] == ["Move target lhand"] and released["edit"]["redo"] == []
+
+    xdotool(display, "mousemove", "--window", window, "700", "700")  # off the panels
+    chord(display, "ctrl", "z")
+    undone = after_frames(
+        trace, lambda r: r["targets"][0]["target"] == start["target"], "the target back"
+    )
+    assert undone["edit"]["undo"] == [] and undone["edit"]["redo"] == ["Move target lhand"]
+    back = latest_when(trace, lambda r: r["targets"][0]["converged"] is not None, "solved")
+    assert back["targets"][0]["angles"] == start["angles"], "the posture from before the drag"
+
+    chord(display, "ctrl", "y")
+    redone = after_frames(
+        trace, lambda r: r["targets"][0]["target"] == moved["target"], "the target moved again"
+    )
+    assert redone["edit"]["undo"] == ["Move target lhand"] and redone["edit"]["redo"] == []
+    chord(display, "ctrl", "shift", "z")  # the other redo chord: nothing left to redo
+    latest_when(trace, lambda r: "nothing to redo" in str(r["messages"]), "nothing to redo")
+
+    click(display, window, steady_widget(trace, "add_preset"))
+    added = after_frames(trace, lambda r: len(r["targets"]) == 2, "a second chain")
+    chain = added["targets"][1]["chain"]
+    assert added["edit"]["undo"] == ["Move target lhand", f"Add chain {chain}"]
+    click(display, window, steady_widget(trace, "key_pose"))
+    after_frames(trace, lambda r: r["edit"]["keys"] == [1], "a key at frame 1")
+    xdotool(display, "key", "F12")  # the Edit section with its steps, looked at by eye
+    latest_when(trace, lambda r: "saved" in r["message"], "the screenshot")
+    assert shot.is_file()
+    xdotool(display, "mousemove", "--window", window, "700", "700")
+    chord(display, "ctrl", "z")
+    after_frames(trace, lambda r: r["edit"]["keys"] == [], "the key undone")
+    chord(display, "ctrl", "z")
+    removed = after_frames(trace, lambda r: len(r["targets"]) == 1, "the chain taken out")
+    assert removed["edit"]["redo"] == ["Key frame 1", f"Add chain {chain}"]
+    assert removed["targets"][0]["target"] == moved["target"]
+    xdotool(display, "key", "Escape")  # the key was made and undone: still asked about
+    click(display, window, steady_widget(trace, "prompt_discard"))
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()

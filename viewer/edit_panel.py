@@ -83,7 +83,8 @@ def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
     if not len(keys):
         imgui.text_colored(MUTED_COLOR, "no keys: pose the character with IK, then key it")
         return
-    imgui.text(f"{len(keys)} keys at " + ", ".join(str(first + f) for f in keys.frames[:8]))
+    count = f"{len(keys)} key{'s' if len(keys) != 1 else ''}"
+    imgui.text(f"{count} at " + ", ".join(str(first + f) for f in keys.frames[:8]))
     selected = controls.selected_key
     if selected is None or keys.at(selected) is None:
         imgui.text_colored(MUTED_COLOR, "click a key on the timeline to select it")
