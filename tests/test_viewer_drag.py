@@ -18,7 +18,9 @@ from PIL import Image
 from xwindow import (
     PATIENCE,
     after_frames,
+    chord,
     click,
+    latest_when,
     launch_viewer,
     read_trace,
     run_script,
@@ -320,6 +322,12 @@ def test_gizmo_moves_the_target_along_one_axis(display, tmp_path, viewer_process
         moved["targets"][0]["target"][1:], before["targets"][0]["target"][1:]
     )
     assert moved["camera"] == before["camera"]
+    latest_when(trace, lambda r: r["edit"]["undo"] == ["Move target lhand"], "one step")
+    xdotool(display, "mousemove", "--window", window, "700", "700")
+    chord(display, "ctrl", "z")
+    after_frames(
+        trace, lambda r: r["targets"][0]["target"] == before["targets"][0]["target"], "undone"
+    )
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
 
@@ -405,5 +413,9 @@ def test_rotate_gizmo_sets_the_orientation_and_the_solver_follows(
     assert not np.allclose(rotation, np.eye(3), atol=1e-3), "the target turned"
     assert np.allclose(turned["targets"][0]["target"], before["targets"][0]["target"], atol=1e-4)
     assert not turned["dragging"] and turned["camera"] == before["camera"]
+    latest_when(trace, lambda r: r["edit"]["undo"] == ["Rotate target lhand"], "one step")
+    xdotool(display, "mousemove", "--window", window, "700", "700")
+    chord(display, "ctrl", "z")
+    after_frames(trace, lambda r: r["targets"][0]["orientation"] == "free", "the turn undone")
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()

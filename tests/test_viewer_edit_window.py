@@ -15,6 +15,7 @@ from test_viewer_drag import ASSETS, CHAIN, SIZE, grab, latest, settled, steady_
 from xwindow import (
     PATIENCE,
     after_frames,
+    chord,
     click,
     latest_when,
     launch_viewer,
@@ -48,14 +49,6 @@ def processes():
         if process.poll() is None:
             process.kill()
             process.wait()
-
-
-def chord(display: str, *keys: str) -> None:
-    """Hold the modifiers, press the last key, let go: as a hand does, not all in one instant."""
-    *held, key = keys
-    args = [word for name in held for word in ("keydown", name, "sleep", "0.2")]
-    args += ["key", key, "sleep", "0.2"] + [word for name in held for word in ("keyup", name)]
-    xdotool(display, *args)
 
 
 def inside(rect: list[float], size: tuple[int, int]) -> bool:

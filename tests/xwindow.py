@@ -95,6 +95,14 @@ def launch_viewer(
     return process, find_window(display)
 
 
+def chord(display: str, *keys: str) -> None:
+    """Hold the modifiers, press the last key, let go: as a hand does, not all in one instant."""
+    *held, key = keys
+    args = [word for name in held for word in ("keydown", name, "sleep", "0.2")]
+    args += ["key", key, "sleep", "0.2"] + [word for name in held for word in ("keyup", name)]
+    xdotool(display, *args)
+
+
 def xdotool(display: str, *args: str) -> str:
     """Run ``xdotool ARGS`` on ``display``; its standard output, stripped.
 
