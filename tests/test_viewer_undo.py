@@ -12,7 +12,7 @@ from viewer.frame import update_ik
 from viewer.motion_edit import bake_selected
 from viewer.scene import load_files
 from viewer.state import ViewerState
-from viewer.undo import open_scene
+from viewer.undo import change_targets, open_scene
 
 CHAIN = "lhumerus:lhand"
 
@@ -291,3 +291,50 @@ def _without_selection(values: dict) -> dict:
     """Without the selected motion (switching motions is not an edit) and the IK posture
     (undoing an edit of a motion leaves IK solving the frame as it now is)."""
     return {k: v for k, v in values.items() if k not in ("motion_index", "solution")}
+
+
+def test_panel_edits_of_a_target_are_steps_and_no_change_is_none(assets):
+    state = open_state(assets)
+    target = state.add_target(f"{CHAIN}@world")
+    update_ik(state)
+    skeleton = state.scene.skeleton
+    steps = [
+        ("Keep lhand with the character", lambda: target.set_reference("character")),
+        (
+            "Orientation of lhand hold",
+            lambda: target.set_orientation("hold", skeleton, state.shown_posture()),
+        ),
+        ("Reset posture", lambda: state.ik.reset_posture(skeleton, state.posture())),
+    ]
+    target.position = target.position + 1.0  # moved off the effector, not yet a step
+    states = [session(state)]
+    for name, change in steps:
+        change_targets(state, name, change)
+        update_ik(state)
+        states.append(session(state))
+        assert state.history.undo_names[-1] == name
+    change_targets(state, "Target lhand to effector", lambda: state.ik.target_to_effector(0))
+    assert state.history.undo_names[-1] == "Reset posture", "on its effector already: no step"
+    for expected in reversed(states[:-1]):
+        assert editing.undo(state)
+        assert _targets(session(state)) == _targets(expected)
+    for expected in states[1:]:
+        assert editing.redo(state)
+        assert _targets(session(state)) == _targets(expected)
+
+
+def _targets(values: dict) -> list:
+    return values["targets"]
+
+
+def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
+    state = open_state(assets)
+    state.history.limit = 20_000
+    state.add_target(f"{CHAIN}@world")
+    for _ in range(60):
+        drag(state, 0, (0.1, 0.0, 0.0), frames=1)
+    names = state.history.undo_names
+    assert 1 < len(names) < 60 and names[-1] == "Move target lhand"
+    while editing.undo(state):
+        pass
+    assert state.ik.targets, "the oldest steps, the chain's add among them, are gone"
