@@ -16,6 +16,7 @@ from xwindow import (
     latest_when,
     launch_viewer,
     read_trace,
+    wait_idle,
     xdotool,
 )
 
@@ -73,7 +74,8 @@ def test_drag_a_target_on_a_z_up_bvh_add_a_preset_and_switch_up(display, tmp_pat
         assert added["targets"][1]["chain"] == "mixamorig:LeftShoulder:mixamorig:LeftHand"
         assert "added chain mixamorig:LeftShoulder:mixamorig:LeftHand" in added["message"]
 
-        click(display, window, added["widgets"]["up_y"])
+        wait_idle(trace)  # the Edit section lists the new step a frame later: below it moves
+        click(display, window, read_trace(trace)[-1]["widgets"]["up_y"])
         turned = latest_when(
             trace, lambda r: r["up"] == "y" and not r["dragging"], "the up axis switch"
         )
