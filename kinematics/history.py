@@ -144,6 +144,7 @@ class History:
         self.limit = limit
         self._undo: list[Step] = []
         self._redo: list[Step] = []
+        self._saved: int | None = 0  # steps done at the last save; None once out of reach
 
     def record(self, name: str, before: Motion, after: Motion, edits_before: Edits) -> Step:
         """Record an edit that turned ``before`` into ``after`` (the edits were ``edits_before``).
@@ -153,10 +154,10 @@ class History:
         cleared.
         """
         step = make_step(name, before, after, edits_before)
+        self.clear_redo()
         self._undo.append(step)
-        self._redo.clear()
         while self.limit is not None and self.nbytes > self.limit and len(self._undo) > 1:
-            self._undo.pop(0)
+            self.forget_oldest(1)
         return step
 
     def undo(self, motion: Motion, edits: Edits) -> tuple[Motion, Edits, str]:
@@ -178,10 +179,25 @@ class History:
     def clear_redo(self) -> None:
         """Drop the undone steps: an edit elsewhere (another motion's) came after them."""
         self._redo.clear()
+        if self._saved is not None and self._saved > len(self._undo):
+            self._saved = None
 
     def forget_oldest(self, count: int) -> None:
         """Drop the ``count`` oldest steps that can be undone (they can no longer be)."""
-        del self._undo[: max(count, 0)]
+        count = min(max(count, 0), len(self._undo))
+        del self._undo[:count]
+        if self._saved is not None:
+            self._saved = self._saved - count if self._saved >= count else None
+
+    def mark_saved(self) -> None:
+        """The document as it is now was saved (:attr:`at_saved` until it is edited)."""
+        self._saved = len(self._undo)
+
+    @property
+    def at_saved(self) -> bool:
+        """Whether undo and redo brought the document back to where it was last saved
+        (or opened)."""
+        return self._saved == len(self._undo)
 
     @property
     def undo_names(self) -> list[str]:

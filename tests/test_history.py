@@ -97,6 +97,27 @@ def test_a_new_edit_clears_redo_and_steps_store_only_what_changed(walk):
     assert history.redo_names == [] and history.undo_names == ["other"]
 
 
+def test_undo_back_to_the_save_is_at_the_saved_point_and_a_lost_save_never(walk):
+    _, motion = walk
+    history, edits = History(), Edits()
+    assert history.at_saved, "as opened"
+    edited = motion.copy()
+    edited.angles[0, 0, 0] += 1.0
+    history.record("one", motion, edited, edits)
+    assert not history.at_saved
+    history.mark_saved()
+    history.record("two", edited, motion, edits)
+    assert not history.at_saved
+    shown, _, _ = history.undo(motion, edits)
+    assert history.at_saved
+    shown, _, _ = history.undo(shown, edits)
+    assert not history.at_saved
+    history.record("three", shown, edited, edits)  # the saved state is out of reach now
+    assert not history.at_saved
+    history.undo(edited, edits)
+    assert not history.at_saved
+
+
 def test_a_byte_limit_drops_the_oldest_steps(walk):
     skeleton, motion = walk
     history = History(limit=12000)

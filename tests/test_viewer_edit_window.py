@@ -184,6 +184,6 @@ def test_a_target_drag_is_undone_and_redone_with_the_keys(display, tmp_path, pro
     removed = after_frames(trace, lambda r: len(r["targets"]) == 1, "the chain taken out")
     assert removed["edit"]["redo"] == ["Key frame 1", f"Add chain {chain}"]
     assert removed["targets"][0]["target"] == moved["target"]
-    xdotool(display, "key", "Escape")  # the key was made and undone: still asked about
-    click(display, window, steady_widget(trace, "prompt_discard"))
+    assert removed["unsaved"] == [], "the key undone: the motion is as it was opened"
+    xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()

@@ -9,7 +9,7 @@ import numpy as np
 from kinematics.target import euler_rotation
 from viewer import editing
 from viewer.frame import update_ik
-from viewer.motion_edit import bake_selected
+from viewer.motion_edit import bake_selected, save_selected
 from viewer.scene import load_files
 from viewer.state import ViewerState
 from viewer.undo import change_targets, open_scene
@@ -338,3 +338,27 @@ def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
     while editing.undo(state):
         pass
     assert state.ik.targets, "the oldest steps, the chain's add among them, are gone"
+
+
+def test_undo_back_to_the_opened_or_saved_motion_leaves_nothing_unsaved(assets, tmp_path):
+    state = open_state(assets)
+    state.add_target(CHAIN)
+    editing.key_pose(state)
+    assert state.unsaved() == ["walk.amc"]
+    editing.undo(state)
+    assert state.unsaved() == [], "as it was opened"
+    editing.redo(state)
+    assert state.unsaved() == ["walk.amc"]
+    state.ik_controls.save_path = str(tmp_path / "walk-ik.amc")
+    assert save_selected(state) and state.unsaved() == []
+    state.seek_number(30)
+    editing.key_pose(state)
+    editing.undo(state)
+    assert state.unsaved() == [], "as it was saved"
+    editing.undo(state)
+    assert state.unsaved() == ["walk.amc"], "before the save"
+    open_beside(state, tmp_path / "walk-ik.amc")
+    state.motion().modified = False  # what "Discard" does before opening another skeleton
+    state.scene.motions[0].modified = False
+    editing.undo(state)
+    assert state.unsaved() == ["walk.amc"], "its unsaved key back with it"

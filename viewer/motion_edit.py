@@ -98,6 +98,7 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
         state.report(f"could not save {path}: {error}", error=True, place="bake")
         return False
     loaded.modified = False
+    loaded.history.mark_saved()
     state.report(
         f"saved {path}"
         + (f" and its skeleton {asf}" if asf else "")

@@ -152,6 +152,8 @@ def restore(state: ViewerState, session: Session) -> None:
             ik.up = session.scene.up
         if old is None or session.scene is None or old.skeleton is not session.scene.skeleton:
             controls.custom = None
+        for loaded in state.scene.motions if state.scene is not None else ():
+            loaded.modified = not loaded.history.at_saved  # unsaved even if discarded to open
         state.playback.seek(state.playback.frame, state.num_frames())
     ik.targets = [copy_target(target) for target in session.targets]
     ik.solution, ik.solved_inputs = session.solution, session.solved_inputs
@@ -308,6 +310,7 @@ class EditHistory:
                     continue  # dropped by the motion's own byte limit
                 base, edits, name = history(loaded.base, loaded.edits)
                 show(loaded, base, edits)
+                loaded.modified = not loaded.history.at_saved  # back where it was saved
                 place = "" if loaded is state.motion() else f" ({loaded.name})"
                 state.motion_index = motions.index(loaded)
                 state.playback.seek(state.playback.frame, loaded.motion.num_frames)
