@@ -185,5 +185,13 @@ def test_a_target_drag_is_undone_and_redone_with_the_keys(display, tmp_path, pro
     assert removed["edit"]["redo"] == ["Key frame 1", f"Add chain {chain}"]
     assert removed["targets"][0]["target"] == moved["target"]
     assert removed["unsaved"] == [], "the key undone: the motion is as it was opened"
+
+    click(display, window, steady_widget(trace, "history_2"))  # "(undone) Key frame 1"
+    again = after_frames(trace, lambda r: r["edit"]["keys"] == [1], "redone up to the key")
+    assert again["edit"]["redo"] == [] and len(again["targets"]) == 2
+    click(display, window, steady_widget(trace, "history_0"))  # "Move target lhand"
+    back = after_frames(trace, lambda r: len(r["targets"]) == 1, "undone down to the move")
+    assert back["edit"]["undo"] == ["Move target lhand"] and back["edit"]["keys"] == []
+    assert back["unsaved"] == []
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()

@@ -362,3 +362,20 @@ def test_undo_back_to_the_opened_or_saved_motion_leaves_nothing_unsaved(assets, 
     state.scene.motions[0].modified = False
     editing.undo(state)
     assert state.unsaved() == ["walk.amc"], "its unsaved key back with it"
+
+
+def test_travel_to_a_step_of_the_list_undoes_or_redoes_up_to_it(assets):
+    state = open_state(assets)
+    states = [session(state)]
+    state.add_target(f"{CHAIN}@world")
+    states.append(session(state))
+    for offset in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
+        drag(state, 0, offset, frames=1)
+        states.append(session(state))
+    state.history.travel_to(state, 1)
+    assert state.history.undo_names == [f"Add chain {CHAIN}"] and len(state.history.redo_names) == 3
+    assert _targets(session(state)) == _targets(states[1])
+    state.history.travel_to(state, 4)
+    assert _targets(session(state)) == _targets(states[4])
+    state.history.travel_to(state, 0)
+    assert not state.ik.targets and state.history.redo_names[0] == "Move target lhand"

@@ -32,7 +32,7 @@ def edit_section(state: ViewerState, requests: Requests) -> None:
     if requests.widget("redo", imgui.button(f"{label}##redo")):
         requests.redo = True
     imgui.end_disabled()
-    history_list(undo_names, redo_names)
+    history_list(state, requests)
     loaded = state.motion()
     if loaded is None:
         imgui.text_colored(MUTED_COLOR, "open a motion to key and lock it")
@@ -47,8 +47,12 @@ def edit_section(state: ViewerState, requests: Requests) -> None:
         imgui.pop_text_wrap_pos()
 
 
-def history_list(undo_names: list[str], redo_names: list[str]) -> None:
-    """The steps done (oldest first) and, greyed, those undone that can be redone."""
+def history_list(state: ViewerState, requests: Requests) -> None:
+    """The steps done (oldest first, the latest highlighted) and, greyed, those undone.
+
+    Clicking a step undoes or redoes up to it (rows ``history_N`` in the trace's widgets).
+    """
+    undo_names, redo_names = state.history.undo_names, state.history.redo_names
     if not undo_names and not redo_names:
         imgui.text_colored(MUTED_COLOR, "no edits yet")
         return
@@ -56,14 +60,25 @@ def history_list(undo_names: list[str], redo_names: list[str]) -> None:
     height = (
         rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2
     )
+    chosen = None
     if imgui.begin_list_box("##history", imgui.ImVec2(-1, height)):
-        for name in undo_names:
-            imgui.text(name)
-        for name in reversed(redo_names):
-            imgui.text_colored(MUTED_COLOR, f"(undone) {name}")
+        latest = len(undo_names) - 1
+        for row, name in enumerate(undo_names):
+            if requests.widget(f"history_{row}", imgui.selectable(f"{name}##{row}", row == latest))[
+                0
+            ]:
+                chosen = row + 1
+        for row, name in enumerate(reversed(redo_names), start=len(undo_names)):
+            imgui.push_style_color(imgui.Col_.text, MUTED_COLOR)
+            clicked = imgui.selectable(f"(undone) {name}##{row}", False)[0]
+            imgui.pop_style_color()
+            if requests.widget(f"history_{row}", clicked):
+                chosen = row + 1
         if not redo_names:
             imgui.set_scroll_here_y(1.0)  # the latest step in view
         imgui.end_list_box()
+    if chosen is not None:
+        state.history.travel_to(state, chosen)
 
 
 def keys_part(state: ViewerState, requests: Requests, loaded) -> None:

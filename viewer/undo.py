@@ -290,6 +290,13 @@ class EditHistory:
         """Redo the latest undone edit."""
         return self._travel(state, self._redo, self._undo, "redo")
 
+    def travel_to(self, state: ViewerState, done: int) -> None:
+        """Undo or redo until ``done`` steps are done (a click on a step of the list)."""
+        while len(self._undo) > done and self.undo(state):
+            pass
+        while len(self._undo) < done and self.redo(state):
+            pass
+
     def _travel(self, state: ViewerState, source: list, other: list, way: str) -> bool:
         self.finish(state)
         while source:
