@@ -379,3 +379,18 @@ def test_travel_to_a_step_of_the_list_undoes_or_redoes_up_to_it(assets):
     assert _targets(session(state)) == _targets(states[4])
     state.history.travel_to(state, 0)
     assert not state.ik.targets and state.history.redo_names[0] == "Move target lhand"
+
+
+def test_switching_the_up_axis_keeps_every_step_and_is_not_one(assets):
+    state = open_state(assets)
+    state.add_target(CHAIN)
+    editing.key_pose(state)
+    open_beside(state, assets / "wave.amc")
+    state.select(0)
+    state.scene = state.scene.with_up("z")  # what the View section's "Z up" does
+    state.ik.up = "z"
+    assert state.history.undo_names[-1] == "Open wave.amc"
+    assert editing.undo(state) and len(state.scene.motions) == 1 and state.scene.up == "z"
+    assert editing.undo(state) and not len(state.motion().edits.keys), "the key undone"
+    assert editing.redo(state) and len(state.motion().edits.keys) == 1
+    assert editing.redo(state) and len(state.scene.motions) == 2 and state.scene.up == "z"

@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from kinematics import IKResult, Posture
+from kinematics.history import History
 
 from .editing import show
 from .ik_session import IKTarget
@@ -134,11 +135,11 @@ def motion_bytes(scene: Scene | None, beside: Scene | None) -> int:
     """Bytes of the motions (with their histories) of ``scene`` that ``beside`` does not show."""
     if scene is None:
         return 0
-    shown = set() if beside is None else {id(loaded) for loaded in beside.motions}
+    shown = set() if beside is None else {id(loaded.history) for loaded in beside.motions}
     return sum(
         loaded.motion.angles.nbytes * 2 + loaded.history.nbytes
         for loaded in scene.motions
-        if id(loaded) not in shown
+        if id(loaded.history) not in shown
     )
 
 
@@ -146,11 +147,13 @@ def restore(state: ViewerState, session: Session) -> None:
     """Put ``session`` back into ``state``: the targets and posture, and for an open the scene."""
     ik, controls = state.ik, state.ik_controls
     if session.opened:
-        old = state.scene
-        state.scene, state.motion_index = session.scene, session.motion_index
-        if session.scene is not None:
-            ik.up = session.scene.up
-        if old is None or session.scene is None or old.skeleton is not session.scene.skeleton:
+        old, scene = state.scene, session.scene
+        if old is not None and scene is not None and scene.up != old.up:
+            scene = scene.with_up(old.up)  # the up axis is a view setting, not an edit
+        state.scene, state.motion_index = scene, session.motion_index
+        if scene is not None:
+            ik.up = scene.up
+        if old is None or scene is None or old.skeleton is not scene.skeleton:
             controls.custom = None
         for loaded in state.scene.motions if state.scene is not None else ():
             loaded.modified = not loaded.history.at_saved  # unsaved even if discarded to open
@@ -165,11 +168,19 @@ def restore(state: ViewerState, session: Session) -> None:
 
 @dataclass(frozen=True, eq=False)
 class MotionEntry:
-    """The next step of ``loaded.history``, named ``name``."""
+    """The next step of a motion's ``history``, named ``name``.
 
-    loaded: LoadedMotion
+    The motion is the one of the scene shown with that history (switching
+    the up axis shows the same motions as new objects sharing their histories).
+    """
+
+    history: History
     name: str
-    nbytes: int = 0
+
+    @property
+    def nbytes(self) -> int:
+        """Nothing of its own: the motion's history holds the step."""
+        return 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -237,8 +248,8 @@ class EditHistory:
         """Forget every step (the state the command line set up is where editing starts)."""
         for entry in self._undo + self._redo:
             if isinstance(entry, MotionEntry):
-                entry.loaded.history.clear_redo()
-                entry.loaded.history.forget_oldest(len(entry.loaded.history.undo_names))
+                entry.history.clear_redo()
+                entry.history.forget_oldest(len(entry.history.undo_names))
         self._undo.clear()
         self._redo.clear()
         self.gesture = None
@@ -247,9 +258,10 @@ class EditHistory:
         """Note that ``loaded.history`` just recorded a step (:func:`viewer.editing.commit`)."""
         self.finish(state)
         self._drop_redo()
-        self._undo.append(MotionEntry(loaded, loaded.history.undo_names[-1]))
-        mine = [entry for entry in self._undo if getattr(entry, "loaded", None) is loaded]
-        stale = {id(entry) for entry in mine[: len(mine) - len(loaded.history.undo_names)]}
+        history = loaded.history
+        self._undo.append(MotionEntry(history, history.undo_names[-1]))
+        mine = [entry for entry in self._undo if getattr(entry, "history", None) is history]
+        stale = {id(entry) for entry in mine[: len(mine) - len(history.undo_names)]}
         if stale:  # the motion's history dropped its oldest steps (its byte limit)
             self._undo = [entry for entry in self._undo if id(entry) not in stale]
 
@@ -309,19 +321,20 @@ class EditHistory:
                 other.append(SessionEntry(entry.name, now))
                 place = ""
             else:
-                loaded = entry.loaded
-                history = getattr(loaded.history, way)
-                names = getattr(loaded.history, f"{way}_names")
                 motions = [] if state.scene is None else state.scene.motions
-                if not names or loaded not in motions:
+                index = next(
+                    (i for i, shown in enumerate(motions) if shown.history is entry.history), None
+                )
+                if index is None or not getattr(entry.history, f"{way}_names"):
                     continue  # dropped by the motion's own byte limit
-                base, edits, name = history(loaded.base, loaded.edits)
+                loaded = motions[index]
+                base, edits, name = getattr(entry.history, way)(loaded.base, loaded.edits)
                 show(loaded, base, edits)
-                loaded.modified = not loaded.history.at_saved  # back where it was saved
+                loaded.modified = not entry.history.at_saved  # back where it was saved
                 place = "" if loaded is state.motion() else f" ({loaded.name})"
-                state.motion_index = motions.index(loaded)
+                state.motion_index = index
                 state.playback.seek(state.playback.frame, loaded.motion.num_frames)
-                other.append(MotionEntry(loaded, name))
+                other.append(MotionEntry(entry.history, name))
             loaded = state.motion()
             if loaded is None or state.edit.selected_key not in loaded.edits.keys.frames:
                 state.edit.selected_key = None
@@ -333,7 +346,7 @@ class EditHistory:
     def _drop_redo(self) -> None:
         for entry in self._redo:
             if isinstance(entry, MotionEntry):
-                entry.loaded.history.clear_redo()
+                entry.history.clear_redo()
         self._redo.clear()
 
     def _trim(self) -> None:
@@ -343,7 +356,7 @@ class EditHistory:
             entry = self._undo.pop(0)
             held -= entry.nbytes
             if isinstance(entry, MotionEntry):
-                entry.loaded.history.forget_oldest(1)
+                entry.history.forget_oldest(1)
 
 
 def open_scene(state: ViewerState, scene: Scene, message: str, name: str) -> None:
