@@ -193,5 +193,21 @@ def test_a_target_drag_is_undone_and_redone_with_the_keys(display, tmp_path, pro
     back = after_frames(trace, lambda r: len(r["targets"]) == 1, "undone down to the move")
     assert back["edit"]["undo"] == ["Move target lhand"] and back["edit"]["keys"] == []
     assert back["unsaved"] == []
+
+    # The menu bar's Edit menu: its Undo names the step and does it, then Redo.
+    for item, expected in (("menu_undo", []), ("menu_redo", ["Move target lhand"])):
+        click(display, window, steady_widget(trace, "menu_edit"))
+        latest_when(trace, lambda r, item=item: item in r["widgets"], "the Edit menu open")
+        click(display, window, steady_widget(trace, item))
+        done = after_frames(
+            trace, lambda r, expected=expected: r["edit"]["undo"] == expected, f"{item} done"
+        )
+        assert (
+            "menu_undo"
+            not in latest_when(trace, lambda r: "menu_undo" not in r["widgets"], "the menu closed")[
+                "widgets"
+            ]
+        )
+        assert done["targets"][0]["target"] == (start if not expected else moved)["target"]
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()

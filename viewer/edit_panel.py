@@ -13,6 +13,7 @@ from .state import ViewerState
 
 MUTED_COLOR = imgui.ImVec4(0.7, 0.75, 0.8, 1.0)
 HISTORY_ROWS = 5
+MENU_STEPS = 20  # steps listed in the Edit menu on each side of now
 """Rows of the history list shown before it scrolls."""
 
 
@@ -45,6 +46,47 @@ def edit_section(state: ViewerState, requests: Requests) -> None:
         imgui.push_text_wrap_pos(0.0)
         imgui.text_colored(color, message.text)
         imgui.pop_text_wrap_pos()
+
+
+def edit_menu(state: ViewerState, requests: Requests) -> None:
+    """The menu bar's Edit menu: undo and redo naming their step, then every step.
+
+    Choosing a step undoes or redoes up to it, as in the history list
+    (items ``menu_undo``, ``menu_redo`` and ``menu_history_N`` in the trace's widgets).
+    """
+    opened = imgui.begin_menu("Edit")
+    requests.widget("menu_edit")
+    if not opened:
+        return
+    undo_names, redo_names = state.history.undo_names, state.history.redo_names
+    label = f"Undo {undo_names[-1]}" if undo_names else "Undo"
+    if requests.widget(
+        "menu_undo", imgui.menu_item_simple(label, "Ctrl+Z", False, bool(undo_names))
+    ):
+        requests.undo = True
+    label = f"Redo {redo_names[-1]}" if redo_names else "Redo"
+    shortcut = "Ctrl+Shift+Z"
+    if requests.widget(
+        "menu_redo", imgui.menu_item_simple(label, shortcut, False, bool(redo_names))
+    ):
+        requests.redo = True
+    chosen = None
+    if undo_names or redo_names:
+        imgui.separator()
+    latest = len(undo_names) - 1
+    first = max(len(undo_names) - MENU_STEPS, 0)  # the steps nearest to now, either way
+    for row in range(first, len(undo_names)):
+        clicked = imgui.menu_item_simple(f"{undo_names[row]}##{row}", None, row == latest)
+        if requests.widget(f"menu_history_{row}", clicked):
+            chosen = row + 1
+    undone = list(reversed(redo_names))[:MENU_STEPS]
+    for row, name in enumerate(undone, start=len(undo_names)):
+        clicked = imgui.menu_item_simple(f"(undone) {name}##{row}")
+        if requests.widget(f"menu_history_{row}", clicked):
+            chosen = row + 1
+    imgui.end_menu()
+    if chosen is not None:
+        state.history.travel_to(state, chosen)
 
 
 def history_list(state: ViewerState, requests: Requests) -> None:

@@ -7,12 +7,13 @@ the :class:`viewer.requests.Requests` it returns.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from imgui_bundle import imgui
 
 from .curves_panel import curves_section
-from .edit_panel import edit_section
+from .edit_panel import edit_menu, edit_section
 from .export_panel import export_section
 from .figure import UP_AXES
 from .layout import Rect, covered, dock
@@ -65,20 +66,31 @@ def show_message(state: ViewerState, place: str) -> None:
     imgui.pop_style_color()
 
 
-def begin_docked(title: str, side: str, is_open: bool, requests: Requests) -> bool:
+def begin_docked(
+    title: str,
+    side: str,
+    is_open: bool,
+    requests: Requests,
+    menus: Callable[[], None] | None = None,
+) -> bool:
     """Begin a panel docked at the window's ``side`` edge; returns its new open state.
 
     The panel's title is a header row: a single click opens or closes it. An
     open panel takes the whole window height and scrolls; a closed one shows
-    only the title. Call ``imgui.end()`` after drawing the contents (only
-    when the returned state is open). How much width the panel hides from the
-    3D view goes into ``requests``.
+    only the title (under its menu bar, when ``menus`` draws one: it is
+    called between ``begin_menu_bar`` and ``end_menu_bar``). Call
+    ``imgui.end()`` after drawing the contents (only when the returned state
+    is open). How much width the panel hides from the 3D view goes into ``requests``.
     """
     scale = imgui.get_style().font_scale_dpi
     io = imgui.get_io()
     window = (io.display_size.x, io.display_size.y)
     style = imgui.get_style()
     title_height = imgui.get_frame_height() + 2 * style.window_padding.y
+    flags = DOCKED_FLAGS
+    if menus is not None:
+        title_height += imgui.get_frame_height()
+        flags |= imgui.WindowFlags_.menu_bar
     rect = dock(side, window, is_open, title_height, scale)
     imgui.set_next_window_pos(imgui.ImVec2(rect.x, rect.y), imgui.Cond_.always)
     imgui.set_next_window_size(imgui.ImVec2(rect.width, rect.height), imgui.Cond_.always)
@@ -86,7 +98,10 @@ def begin_docked(title: str, side: str, is_open: bool, requests: Requests) -> bo
     # background; the 3D view is not drawn under an open panel (Renderer.render's ``visible``).
     imgui.set_next_window_bg_alpha(0.0)
     requests.panel_rects.append(rect)
-    imgui.begin(title, None, DOCKED_FLAGS)
+    imgui.begin(title, None, flags)
+    if menus is not None and imgui.begin_menu_bar():
+        menus()
+        imgui.end_menu_bar()
     imgui.push_style_color(imgui.Col_.header, TITLE_COLOR)
     imgui.set_next_item_open(is_open, imgui.Cond_.always)
     now_open = imgui.collapsing_header(f"{title}##title")
@@ -129,7 +144,13 @@ def draw_panels(state: ViewerState) -> Requests:
     """Draw the side panel for this frame; returns what it asks the window to do."""
     requests = Requests()
     panels = state.panels
-    panels.left_open = begin_docked("Kinematics viewer", "left", panels.left_open, requests)
+    panels.left_open = begin_docked(
+        "Kinematics viewer",
+        "left",
+        panels.left_open,
+        requests,
+        lambda: (file_menu(state, requests), edit_menu(state, requests)),
+    )
     if panels.left_open:
         files_panel(state, requests)
         playback_panel(state, requests)
@@ -140,6 +161,25 @@ def draw_panels(state: ViewerState) -> Requests:
         stats_line(state)
         imgui.end()
     return requests
+
+
+def file_menu(state: ViewerState, requests: Requests) -> None:
+    """The menu bar's File menu: open, save, screenshot, quit (each also a button or key)."""
+    opened = imgui.begin_menu("File")
+    requests.widget("menu_file")
+    if not opened:
+        return
+    if requests.widget("menu_open", imgui.menu_item_simple("Open ASF / AMC / BVH...")):
+        requests.open_dialog = True
+    saving = state.motion() is not None
+    if requests.widget("menu_save", imgui.menu_item_simple("Save motion", None, False, saving)):
+        requests.save_motion = True
+    if requests.widget("menu_screenshot", imgui.menu_item_simple("Screenshot", "F12")):
+        requests.screenshot = True
+    imgui.separator()
+    if requests.widget("menu_quit", imgui.menu_item_simple("Quit", "Esc")):
+        requests.quit = True
+    imgui.end_menu()
 
 
 def files_panel(state: ViewerState, requests: Requests) -> None:
