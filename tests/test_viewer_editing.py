@@ -18,6 +18,7 @@ from viewer.scene import load_files
 from viewer.state import ViewerState
 from viewer.timeline_panel import frame_at, frame_x, tick_step
 from viewer.trace import frame_record
+from viewer.undo import open_scene
 
 
 def open_state(folder, motion="walk.amc") -> ViewerState:
@@ -147,6 +148,20 @@ def test_lock_feet_runs_on_a_thread_as_one_undoable_step(assets):
     assert_document(state, before)
     editing.redo(state)
     assert_document(state, locked)
+
+
+def test_a_lock_whose_scene_was_replaced_meanwhile_changes_nothing(assets):
+    """Opening another skeleton while the feet lock leaves the hidden motion as it was."""
+    state = open_state(assets)
+    hidden = state.motion()
+    before = hidden.motion.angles.copy()
+    assert editing.start_lock(state) is not None
+    open_scene(state, load_files([assets / "skeleton.asf"], None), "opened", "Open skeleton.asf")
+    assert editing.finish_lock(state, wait=True)
+    assert "closed while locking" in state.messages["edit"].text
+    assert np.array_equal(hidden.motion.angles, before) and hidden.history.undo_names == []
+    editing.undo(state)  # the open undone: the motion is back, without a lock step
+    assert state.motion() is hidden and hidden.history.undo_names == []
 
 
 def test_a_cancelled_lock_changes_nothing(assets):

@@ -324,11 +324,16 @@ def finish_lock(state: ViewerState, wait: bool = False) -> bool:
         return False
     job.thread.join()
     state.edit.lock = None
-    loaded = job.loaded
+    # The motion shown now with the job's history (switching the up axis shows copies);
+    # none when its scene was replaced meanwhile (an open, or undoing one).
+    motions = state.scene.motions if state.scene is not None else []
+    loaded = next((m for m in motions if m.history is job.loaded.history), None)
     if job.error is not None:
         state.report(f"could not lock the feet: {job.error}", error=True, place="edit")
     elif job.cancelled or job.result is None:
         state.report("locking the feet was cancelled; the motion is unchanged", place="edit")
+    elif loaded is None:
+        state.report("the motion was closed while locking the feet: locked nothing", place="edit")
     elif loaded.motion is not job.source:
         state.report("the motion changed while locking the feet: locked nothing", place="edit")
     else:
