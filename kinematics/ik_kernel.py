@@ -16,7 +16,7 @@ import numpy as np
 
 from .fk_kernel import pose_bones
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
-from .solvers import CCD, ccd_sweep, jacobian_update
+from .solvers import CCD, ccd_sweep, jacobian_update, workspace
 from .target import FREE, orientation_error
 
 LIMITS_OFF = 0
@@ -224,6 +224,7 @@ def solve_kernel(
     change = np.empty(dofs)
     delta = np.empty(dofs)
     free = np.empty(dofs, dtype=np.bool_)
+    work = workspace(rows, dofs)
     spacing = roberts_spacing(dofs)
 
     # Everything _pose_error needs besides the angles, bundled once.
@@ -354,10 +355,22 @@ def solve_kernel(
                         residual,
                         change,
                         delta,
+                        work,
                     )
                 else:
                     free[:] = True
-                    jacobian_update(solver, jacobian, free, displacement, damping, change)
+                    jacobian_update(
+                        solver,
+                        jacobian,
+                        free,
+                        displacement,
+                        damping,
+                        work.matrices,
+                        work.vectors,
+                        work.per_dof,
+                        work.columns,
+                        change,
+                    )
                     for k in range(dofs):
                         value = theta[k] + change[k]
                         if limit_mode == LIMITS_CLAMP:
@@ -501,16 +514,29 @@ def _pose_error(
 
 @numba.njit(cache=True)
 def _clamp_and_resolve(
-    solver, jacobian, displacement, damping, theta, lower, upper, free, residual, change, delta
+    solver,
+    jacobian,
+    displacement,
+    damping,
+    theta,
+    lower,
+    upper,
+    free,
+    residual,
+    change,
+    delta,
+    work,
 ):
     """Angle changes ``delta`` that respect the limits, by the clamping loop.
 
     Solve for the free dofs; every free dof whose new angle would cross a
     limit is put on it and taken out; what the taken-out dofs achieve is
     subtracted from the displacement and the rest is solved again, until no
-    free dof crosses (at most D + 1 solves).
+    free dof crosses (at most D + 1 solves). ``work`` is the rules'
+    :class:`kinematics.solvers.Workspace`.
     """
     rows, dofs = jacobian.shape
+    matrices, vectors, per_dof, columns = work
     free[:] = True
     delta[:] = 0.0
     for _ in range(dofs + 1):
@@ -520,7 +546,9 @@ def _clamp_and_resolve(
                 if not free[k]:
                     value -= jacobian[i, k] * delta[k]
             residual[i] = value
-        jacobian_update(solver, jacobian, free, residual, damping, change)
+        jacobian_update(
+            solver, jacobian, free, residual, damping, matrices, vectors, per_dof, columns, change
+        )
         crossed = False
         for k in range(dofs):
             if not free[k]:

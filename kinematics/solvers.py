@@ -47,6 +47,8 @@ All kernels are compiled with numba (cached on disk) and never divide by zero.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
@@ -70,91 +72,329 @@ CHOLESKY_CONDITION = 1e10
 
 _JACOBI_TOLERANCE = 1e-30
 _JACOBI_SWEEPS = 30
+_QL_ITERATIONS = 60
+_EPSILON = float(np.finfo(np.float64).eps)
+
+
+_GRAM, _BASIS, _LOWER = 0, 1, 2
+_VALUES, _SPARE, _RIGHT, _SOLUTION, _LEFT, _COLUMN = 0, 1, 2, 3, 4, 5
+_NORMS, _TERM, _TOTAL = 0, 1, 2
+
+
+class Workspace(NamedTuple):
+    """Arrays the Jacobian rules work in, allocated once per solve (:func:`workspace`).
+
+    For M rows and D dofs: ``matrices`` (3, M, M) holds the Gram matrix, its
+    eigenvectors and a Cholesky factor; ``vectors`` (6, M) the eigenvalues,
+    right-hand sides and solutions; ``per_dof`` (3, D) values of the free
+    dofs; ``columns`` (D,) the free columns' indices. Decompositions of
+    S < M columns use the leading S x S blocks. The kernels index these
+    arrays in place (no views), which keeps reference counting out of the loop.
+    """
+
+    matrices: np.ndarray
+    vectors: np.ndarray
+    per_dof: np.ndarray
+    columns: np.ndarray
 
 
 @numba.njit(cache=True)
-def gram_eigen(jacobian, free, gram, basis) -> None:
-    """Eigen-decomposition ``J J^T = Q diag(gram) Q^T`` over the free columns.
+def workspace(rows, dofs):
+    """A :class:`Workspace` for a Jacobian of shape (rows, dofs)."""
+    return Workspace(
+        np.zeros((3, rows, rows)),
+        np.zeros((6, rows)),
+        np.zeros((3, dofs)),
+        np.zeros(dofs, dtype=np.int64),
+    )
+
+
+@numba.njit(cache=True, inline="always")
+def gram_matrix(jacobian, free, matrices, columns) -> int:
+    """The smaller Gram matrix of the free columns ``J_F`` of J, in ``matrices[_GRAM]``.
 
     Parameters
     ----------
     jacobian : ndarray, shape (M, D)
     free : ndarray of bool, shape (D,)
-        Columns to keep; the others are taken as zero.
-    gram : ndarray, shape (M, M)
-        Output; on return its diagonal holds the eigenvalues (the squared
-        singular values of J, unsorted) and the rest is close to zero.
-    basis : ndarray, shape (M, M)
-        Output orthogonal Q, eigenvectors in columns.
+    matrices : ndarray, shape (3, M, M)
+        Output in the leading S x S block of ``matrices[_GRAM]``:
+        ``J_F J_F^T`` when ``F >= M`` (S = M), else ``J_F^T J_F`` (S = F,
+        rows and columns in ``columns`` order).
+    columns : ndarray of int, shape (D,)
+        Output when F < M: its first F entries are the free columns, in order.
+
+    Returns
+    -------
+    size : int
+        S; the decomposition is by columns when S < M.
     """
     m, n = jacobian.shape
-    for i in range(m):
-        for k in range(i, m):
+    count = 0
+    for j in range(n):
+        if free[j]:
+            count += 1
+    if count >= m:
+        for i in range(m):
+            for k in range(i + 1):
+                total = 0.0
+                for j in range(n):
+                    if free[j]:
+                        total += jacobian[i, j] * jacobian[k, j]
+                matrices[_GRAM, i, k] = total
+                matrices[_GRAM, k, i] = total
+        return m
+    count = 0
+    for j in range(n):
+        if free[j]:
+            columns[count] = j
+            count += 1
+    for a in range(count):
+        for b in range(a + 1):
             total = 0.0
-            for j in range(n):
-                if free[j]:
-                    total += jacobian[i, j] * jacobian[k, j]
-            gram[i, k] = total
-            gram[k, i] = total
-        for k in range(m):
-            basis[i, k] = 1.0 if i == k else 0.0
+            for i in range(m):
+                total += jacobian[i, columns[a]] * jacobian[i, columns[b]]
+            matrices[_GRAM, a, b] = total
+            matrices[_GRAM, b, a] = total
+    return count
+
+
+@numba.njit(cache=True, inline="always")
+def symmetric_eigen(matrices, vectors, size) -> None:
+    """Eigen-decomposition ``G = Q diag(eigenvalues) Q^T`` by cyclic Jacobi rotations.
+
+    Golub and Van Loan, section 8.5, on the leading ``size`` x ``size``
+    block G of ``matrices[_GRAM]`` (overwritten); Q goes to
+    ``matrices[_BASIS]`` (eigenvectors in columns), the eigenvalues
+    (unsorted) to ``vectors[_VALUES]``. The sweeps stop when the sum of
+    squares off the diagonal is below ``1e-30`` times that on it.
+    """
+    for i in range(size):
+        for k in range(size):
+            matrices[_BASIS, i, k] = 1.0 if i == k else 0.0
     for _ in range(_JACOBI_SWEEPS):
         off = 0.0
         scale = 0.0
-        for i in range(m):
-            scale += gram[i, i] * gram[i, i]
-            for k in range(i + 1, m):
-                off += gram[i, k] * gram[i, k]
+        for i in range(size):
+            scale += matrices[_GRAM, i, i] * matrices[_GRAM, i, i]
+            for k in range(i + 1, size):
+                off += matrices[_GRAM, i, k] * matrices[_GRAM, i, k]
         if off <= _JACOBI_TOLERANCE * scale:
             break
-        for i in range(m - 1):
-            for k in range(i + 1, m):
-                gamma = gram[i, k]
+        for i in range(size - 1):
+            for k in range(i + 1, size):
+                gamma = matrices[_GRAM, i, k]
                 if gamma == 0.0:
                     continue
-                zeta = (gram[k, k] - gram[i, i]) / (2.0 * gamma)
+                zeta = (matrices[_GRAM, k, k] - matrices[_GRAM, i, i]) / (2.0 * gamma)
                 t = 1.0 / (abs(zeta) + np.sqrt(1.0 + zeta * zeta))
                 if zeta < 0.0:
                     t = -t
                 c = 1.0 / np.sqrt(1.0 + t * t)
                 s = c * t
-                for j in range(m):
-                    a, b = gram[i, j], gram[k, j]
-                    gram[i, j] = c * a - s * b
-                    gram[k, j] = s * a + c * b
-                for j in range(m):
-                    a, b = gram[j, i], gram[j, k]
-                    gram[j, i] = c * a - s * b
-                    gram[j, k] = s * a + c * b
-                    a, b = basis[j, i], basis[j, k]
-                    basis[j, i] = c * a - s * b
-                    basis[j, k] = s * a + c * b
+                for j in range(size):
+                    a, b = matrices[_GRAM, i, j], matrices[_GRAM, k, j]
+                    matrices[_GRAM, i, j] = c * a - s * b
+                    matrices[_GRAM, k, j] = s * a + c * b
+                for j in range(size):
+                    a, b = matrices[_GRAM, j, i], matrices[_GRAM, j, k]
+                    matrices[_GRAM, j, i] = c * a - s * b
+                    matrices[_GRAM, j, k] = s * a + c * b
+                    a, b = matrices[_BASIS, j, i], matrices[_BASIS, j, k]
+                    matrices[_BASIS, j, i] = c * a - s * b
+                    matrices[_BASIS, j, k] = s * a + c * b
+    for i in range(size):
+        vectors[_VALUES, i] = matrices[_GRAM, i, i]
 
 
 @numba.njit(cache=True)
-def decompose(jacobian, free):
-    """:func:`gram_eigen` of the free columns and the largest eigenvalue.
+def tridiagonal_eigen(matrices, vectors, size) -> None:
+    """Eigen-decomposition ``G = Q diag(values) Q^T`` of a symmetric matrix, by the QL method.
+
+    Householder reduction to tridiagonal form, then the QL algorithm with
+    implicit shifts (EISPACK's ``tred2`` and ``tql2``, as in the public
+    domain JAMA library; Golub and Van Loan, section 8.3): for more than
+    three rows about half the work of cyclic Jacobi. G is the leading
+    ``size`` x ``size`` block of ``matrices[_GRAM]`` (not modified); Q goes to
+    ``matrices[_BASIS]`` (eigenvectors in columns), the eigenvalues
+    (unsorted) to ``vectors[_VALUES]``; ``vectors[_SPARE]`` is work space.
+    """
+    n = size
+    if n == 0:
+        return
+    for i in range(n):
+        for j in range(n):
+            matrices[_BASIS, i, j] = matrices[_GRAM, i, j]
+    for j in range(n):
+        vectors[_VALUES, j] = matrices[_BASIS, n - 1, j]
+    for i in range(n - 1, 0, -1):
+        scale = 0.0
+        h = 0.0
+        for k in range(i):
+            scale += abs(vectors[_VALUES, k])
+        if scale == 0.0:
+            vectors[_SPARE, i] = vectors[_VALUES, i - 1]
+            for j in range(i):
+                vectors[_VALUES, j] = matrices[_BASIS, i - 1, j]
+                matrices[_BASIS, i, j] = 0.0
+                matrices[_BASIS, j, i] = 0.0
+        else:
+            for k in range(i):
+                vectors[_VALUES, k] /= scale
+                h += vectors[_VALUES, k] * vectors[_VALUES, k]
+            f = vectors[_VALUES, i - 1]
+            g = np.sqrt(h)
+            if f > 0:
+                g = -g
+            vectors[_SPARE, i] = scale * g
+            h = h - f * g
+            vectors[_VALUES, i - 1] = f - g
+            for j in range(i):
+                vectors[_SPARE, j] = 0.0
+            for j in range(i):
+                f = vectors[_VALUES, j]
+                matrices[_BASIS, j, i] = f
+                g = vectors[_SPARE, j] + matrices[_BASIS, j, j] * f
+                for k in range(j + 1, i):
+                    g += matrices[_BASIS, k, j] * vectors[_VALUES, k]
+                    vectors[_SPARE, k] += matrices[_BASIS, k, j] * f
+                vectors[_SPARE, j] = g
+            f = 0.0
+            for j in range(i):
+                vectors[_SPARE, j] /= h
+                f += vectors[_SPARE, j] * vectors[_VALUES, j]
+            hh = f / (h + h)
+            for j in range(i):
+                vectors[_SPARE, j] -= hh * vectors[_VALUES, j]
+            for j in range(i):
+                f = vectors[_VALUES, j]
+                g = vectors[_SPARE, j]
+                for k in range(j, i):
+                    matrices[_BASIS, k, j] -= f * vectors[_SPARE, k] + g * vectors[_VALUES, k]
+                vectors[_VALUES, j] = matrices[_BASIS, i - 1, j]
+                matrices[_BASIS, i, j] = 0.0
+        vectors[_VALUES, i] = h
+    for i in range(n - 1):
+        matrices[_BASIS, n - 1, i] = matrices[_BASIS, i, i]
+        matrices[_BASIS, i, i] = 1.0
+        h = vectors[_VALUES, i + 1]
+        if h != 0.0:
+            for k in range(i + 1):
+                vectors[_VALUES, k] = matrices[_BASIS, k, i + 1] / h
+            for j in range(i + 1):
+                g = 0.0
+                for k in range(i + 1):
+                    g += matrices[_BASIS, k, i + 1] * matrices[_BASIS, k, j]
+                for k in range(i + 1):
+                    matrices[_BASIS, k, j] -= g * vectors[_VALUES, k]
+        for k in range(i + 1):
+            matrices[_BASIS, k, i + 1] = 0.0
+    for j in range(n):
+        vectors[_VALUES, j] = matrices[_BASIS, n - 1, j]
+        matrices[_BASIS, n - 1, j] = 0.0
+    matrices[_BASIS, n - 1, n - 1] = 1.0
+    vectors[_SPARE, 0] = 0.0
+    # tql2: the QL iterations on the tridiagonal d (diagonal), e (off-diagonal)
+    for i in range(1, n):
+        vectors[_SPARE, i - 1] = vectors[_SPARE, i]
+    vectors[_SPARE, n - 1] = 0.0
+    f = 0.0
+    norm = 0.0
+    for low in range(n):
+        norm = max(norm, abs(vectors[_VALUES, low]) + abs(vectors[_SPARE, low]))
+        high = low
+        while high < n - 1:
+            if abs(vectors[_SPARE, high]) <= _EPSILON * norm:
+                break
+            high += 1
+        if high > low:
+            for _ in range(_QL_ITERATIONS):
+                g = vectors[_VALUES, low]
+                p = (vectors[_VALUES, low + 1] - g) / (2.0 * vectors[_SPARE, low])
+                r = np.sqrt(p * p + 1.0)
+                if p < 0:
+                    r = -r
+                vectors[_VALUES, low] = vectors[_SPARE, low] / (p + r)
+                vectors[_VALUES, low + 1] = vectors[_SPARE, low] * (p + r)
+                dl1 = vectors[_VALUES, low + 1]
+                h = g - vectors[_VALUES, low]
+                for i in range(low + 2, n):
+                    vectors[_VALUES, i] -= h
+                f += h
+                p = vectors[_VALUES, high]
+                c = 1.0
+                c2 = c
+                c3 = c
+                el1 = vectors[_SPARE, low + 1]
+                s = 0.0
+                s2 = 0.0
+                for i in range(high - 1, low - 1, -1):
+                    c3 = c2
+                    c2 = c
+                    s2 = s
+                    g = c * vectors[_SPARE, i]
+                    h = c * p
+                    r = np.sqrt(p * p + vectors[_SPARE, i] * vectors[_SPARE, i])
+                    vectors[_SPARE, i + 1] = s * r
+                    s = vectors[_SPARE, i] / r
+                    c = p / r
+                    p = c * vectors[_VALUES, i] - s * g
+                    vectors[_VALUES, i + 1] = h + s * (c * g + s * vectors[_VALUES, i])
+                    for k in range(n):
+                        h = matrices[_BASIS, k, i + 1]
+                        matrices[_BASIS, k, i + 1] = s * matrices[_BASIS, k, i] + c * h
+                        matrices[_BASIS, k, i] = c * matrices[_BASIS, k, i] - s * h
+                p = -s * s2 * c3 * el1 * vectors[_SPARE, low] / dl1
+                vectors[_SPARE, low] = s * p
+                vectors[_VALUES, low] = c * p
+                if not abs(vectors[_SPARE, low]) > _EPSILON * norm:
+                    break
+        vectors[_VALUES, low] = vectors[_VALUES, low] + f
+        vectors[_SPARE, low] = 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def decompose(jacobian, free, matrices, vectors, columns):
+    """Singular values and vectors of the free columns ``J_F``, from their smaller Gram matrix.
+
+    The Gram matrix (:func:`gram_matrix`) is diagonalised by cyclic Jacobi
+    (:func:`symmetric_eigen`) up to three rows and by the QL method
+    (:func:`tridiagonal_eigen`) beyond; ``vectors[_VALUES]`` then holds the
+    squared singular values (unsorted) and ``matrices[_BASIS]`` the vectors:
+    U of ``J_F J_F^T = U S^2 U^T``, or V of ``J_F^T J_F = V S^2 V^T`` (rows
+    in ``columns`` order) when there are fewer free columns than rows.
 
     Returns
     -------
-    gram, basis : ndarray, shape (M, M)
-        As :func:`gram_eigen` leaves them.
+    size : int
+        The number of singular values S, min(M, F); by columns when S < M.
     largest : float
         The largest squared singular value.
     """
-    m = jacobian.shape[0]
-    gram = np.empty((m, m))
-    basis = np.empty((m, m))
-    gram_eigen(jacobian, free, gram, basis)
+    size = gram_matrix(jacobian, free, matrices, columns)
+    return size, _diagonalise(matrices, vectors, size)
+
+
+@numba.njit(cache=True, inline="always")
+def _diagonalise(matrices, vectors, size) -> float:
+    """The eigen-decomposition of :func:`decompose`; returns the largest eigenvalue."""
+    if size > 3:
+        tridiagonal_eigen(matrices, vectors, size)
+    else:
+        symmetric_eigen(matrices, vectors, size)
     largest = 0.0
-    for i in range(m):
-        largest = max(largest, gram[i, i])
-    return gram, basis, largest
+    for i in range(size):
+        largest = max(largest, vectors[_VALUES, i])
+    return largest
 
 
-@numba.njit(cache=True)
-def least_squares_update(jacobian, free, displacement, damping, out) -> None:
+@numba.njit(cache=True, inline="always")
+def least_squares_update(jacobian, free, displacement, damping, matrices, vectors, columns, out):
     """Pseudo-inverse (``damping == 0``) or damped least squares angle changes.
+
+    With F free columns ``J_F`` the update is ``J_F^T (J_F J_F^T + lambda^2 I)^-1 d``;
+    when F < M it is computed as the equal ``(J_F^T J_F + lambda^2 I)^-1 J_F^T d``
+    from the smaller F x F matrix.
 
     Parameters
     ----------
@@ -164,101 +404,116 @@ def least_squares_update(jacobian, free, displacement, damping, out) -> None:
         Desired effector displacement d, length units.
     damping : float
         lambda in length units; 0 selects the truncated pseudo-inverse.
+    work : Workspace
     out : ndarray, shape (D,)
         Output angle changes in radians (0 for dofs not free).
     """
-    m, n = jacobian.shape
-    if m > 3 and cholesky_update(jacobian, free, displacement, damping, out):
-        return
-    gram, basis, largest = decompose(jacobian, free)
-    weights = np.zeros(m)
-    for i in range(m):
-        squared = gram[i, i]
-        if damping == 0.0:
-            if not squared > PINV_RCOND * PINV_RCOND * largest:
-                continue
-        else:
-            squared = max(squared, 0.0) + damping * damping
-        projection = 0.0
-        for j in range(m):
-            projection += basis[j, i] * displacement[j]
-        for j in range(m):
-            weights[j] += basis[j, i] * projection / squared
-    transpose_times(jacobian, free, weights, out)
-
-
-@numba.njit(cache=True)
-def cholesky_update(jacobian, free, displacement, damping, out) -> bool:
-    """``out = J^T (J J^T + damping^2 I)^-1 d`` by Cholesky, when that is well conditioned.
-
-    Shapes as :func:`least_squares_update`. Returns False, leaving ``out``
-    undefined, when the factorisation fails or its condition bound
-    ``trace(G) |L^-1|_F^2`` (at least the condition number of G) exceeds
-    :data:`CHOLESKY_CONDITION`.
-    """
-    m, n = jacobian.shape
-    lower = np.zeros((m, m))
-    trace = 0.0
-    for i in range(m):
-        for k in range(i + 1):
-            total = 0.0
-            for j in range(n):
-                if free[j]:
-                    total += jacobian[i, j] * jacobian[k, j]
-            lower[i, k] = total
-        lower[i, i] += damping * damping
-        trace += lower[i, i]
-    for i in range(m):
-        for k in range(i + 1):
-            value = lower[i, k]
-            for j in range(k):
-                value -= lower[i, j] * lower[k, j]
-            if i == k:
-                if not value > 0.0:
-                    return False
-                lower[i, i] = np.sqrt(value)
+    m = jacobian.shape[0]
+    solved = False
+    largest = 0.0
+    if m > 3:
+        size = gram_matrix(jacobian, free, matrices, columns)
+        _right_side(jacobian, columns, size, displacement, vectors)
+        solved = cholesky_solve(matrices, vectors, size, damping)
+        if not solved:
+            largest = _diagonalise(matrices, vectors, size)
+    else:
+        size, largest = decompose(jacobian, free, matrices, vectors, columns)
+        _right_side(jacobian, columns, size, displacement, vectors)
+    if not solved:
+        for j in range(size):
+            vectors[_SOLUTION, j] = 0.0
+        for i in range(size):
+            squared = vectors[_VALUES, i]
+            if damping == 0.0:
+                if not squared > PINV_RCOND * PINV_RCOND * largest:
+                    continue
             else:
-                lower[i, k] = value / lower[k, k]
-    # |L^-1|_F^2, column by column of the inverse
-    inverse_norm = 0.0
-    column = np.empty(m)
-    for c in range(m):
-        for i in range(m):
-            value = 1.0 if i == c else 0.0
-            for j in range(c, i):
-                value -= lower[i, j] * column[j]
-            column[i] = value / lower[i, i] if i >= c else 0.0
-            inverse_norm += column[i] * column[i]
-    if not trace * inverse_norm <= CHOLESKY_CONDITION:
-        return False
-    solution = np.empty(m)
-    for i in range(m):
-        value = displacement[i]
-        for j in range(i):
-            value -= lower[i, j] * solution[j]
-        solution[i] = value / lower[i, i]
-    for i in range(m - 1, -1, -1):
-        value = solution[i]
-        for j in range(i + 1, m):
-            value -= lower[j, i] * solution[j]
-        solution[i] = value / lower[i, i]
-    transpose_times(jacobian, free, solution, out)
-    return True
-
-
-@numba.njit(cache=True)
-def transpose_times(jacobian, free, vector, out) -> None:
-    """``out = J^T vector`` over the free columns, 0 for the others; ``out`` shape (D,)."""
-    m, n = jacobian.shape
+                squared = max(squared, 0.0) + damping * damping
+            projection = 0.0
+            for j in range(size):
+                projection += matrices[_BASIS, j, i] * vectors[_RIGHT, j]
+            for j in range(size):
+                vectors[_SOLUTION, j] += matrices[_BASIS, j, i] * projection / squared
+    if size < m:
+        out[:] = 0.0
+        for a in range(size):
+            out[columns[a]] = vectors[_SOLUTION, a]
+        return
+    n = jacobian.shape[1]
     for j in range(n):
         value = 0.0
         if free[j]:
             for i in range(m):
-                value += jacobian[i, j] * vector[i]
+                value += jacobian[i, j] * vectors[_SOLUTION, i]
         out[j] = value
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def _right_side(jacobian, columns, size, displacement, vectors) -> None:
+    """``vectors[_RIGHT]``: d, or ``J_F^T d`` over the first ``size`` ``columns`` when size < M."""
+    m = jacobian.shape[0]
+    if size < m:
+        for a in range(size):
+            value = 0.0
+            for i in range(m):
+                value += jacobian[i, columns[a]] * displacement[i]
+            vectors[_RIGHT, a] = value
+    else:
+        for i in range(m):
+            vectors[_RIGHT, i] = displacement[i]
+
+
+@numba.njit(cache=True, inline="always")
+def cholesky_solve(matrices, vectors, size, damping) -> bool:
+    """``x = (G + damping^2 I)^-1 r`` by Cholesky, when that is well conditioned.
+
+    G is the leading ``size`` block of ``matrices[_GRAM]`` (symmetric positive
+    semi-definite, not modified), r ``vectors[_RIGHT]``; x goes to
+    ``vectors[_SOLUTION]``, the factor L to ``matrices[_LOWER]``. Returns
+    False, leaving x undefined, when the factorisation fails or its condition
+    bound ``trace · |L^-1|_F^2`` (at least the condition number of
+    ``G + damping^2 I``) exceeds :data:`CHOLESKY_CONDITION`.
+    """
+    lower = _LOWER
+    trace = 0.0
+    for i in range(size):
+        trace += matrices[_GRAM, i, i] + damping * damping
+        for k in range(i + 1):
+            value = matrices[_GRAM, i, k] + (damping * damping if i == k else 0.0)
+            for j in range(k):
+                value -= matrices[lower, i, j] * matrices[lower, k, j]
+            if i == k:
+                if not value > 0.0:
+                    return False
+                matrices[lower, i, i] = np.sqrt(value)
+            else:
+                matrices[lower, i, k] = value / matrices[lower, k, k]
+    # |L^-1|_F^2, column by column of the inverse
+    inverse_norm = 0.0
+    for c in range(size):
+        for i in range(c, size):
+            value = 1.0 if i == c else 0.0
+            for j in range(c, i):
+                value -= matrices[lower, i, j] * vectors[_COLUMN, j]
+            vectors[_COLUMN, i] = value / matrices[lower, i, i]
+            inverse_norm += vectors[_COLUMN, i] * vectors[_COLUMN, i]
+    if not trace * inverse_norm <= CHOLESKY_CONDITION:
+        return False
+    for i in range(size):
+        value = vectors[_RIGHT, i]
+        for j in range(i):
+            value -= matrices[lower, i, j] * vectors[_SOLUTION, j]
+        vectors[_SOLUTION, i] = value / matrices[lower, i, i]
+    for i in range(size - 1, -1, -1):
+        value = vectors[_SOLUTION, i]
+        for j in range(i + 1, size):
+            value -= matrices[lower, j, i] * vectors[_SOLUTION, j]
+        vectors[_SOLUTION, i] = value / matrices[lower, i, i]
+    return True
+
+
+@numba.njit(cache=True, inline="always")
 def transpose_update(jacobian, free, displacement, out) -> None:
     """Jacobian-transpose angle changes ``alpha J^T d`` (Buss 2004, section 3).
 
@@ -266,27 +521,33 @@ def transpose_update(jacobian, free, displacement, out) -> None:
     closest multiple of the J J^T d direction to d; 0 when J J^T d is zero.
     """
     m, n = jacobian.shape
-    transpose_times(jacobian, free, displacement, out)
-    moved = np.zeros(m)
-    for i in range(m):
-        for j in range(n):
-            moved[i] += jacobian[i, j] * out[j]
+    for j in range(n):
+        value = 0.0
+        if free[j]:
+            for i in range(m):
+                value += jacobian[i, j] * displacement[i]
+        out[j] = value
     numerator = 0.0
     denominator = 0.0
     for i in range(m):
-        numerator += displacement[i] * moved[i]
-        denominator += moved[i] * moved[i]
+        value = 0.0
+        for j in range(n):
+            value += jacobian[i, j] * out[j]
+        numerator += displacement[i] * value
+        denominator += value * value
     alpha = numerator / denominator if denominator > 0.0 else 0.0
     for j in range(n):
         out[j] *= alpha
 
 
-@numba.njit(cache=True)
-def sdls_update(jacobian, free, displacement, out) -> None:
+@numba.njit(cache=True, inline="always")
+def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, columns, out):
     """Selectively damped least squares angle changes (Buss and Kim 2005).
 
     Shapes as :func:`least_squares_update`. For each kept singular triple
-    (sigma_i, u_i, v_i), with targets t owning rows ``3t:3t+3``::
+    (sigma_i, u_i, v_i) of the free columns (:func:`decompose`; the other
+    vector of each pair is ``v_i = J^T u_i / sigma_i`` or
+    ``u_i = J v_i / sigma_i``), with targets t owning rows ``3t:3t+3``::
 
         N_i   = sum_t |u_i[t]|
         M_i   = sum_j |v_i[j]| sum_t |J[t, j]| / sigma_i
@@ -295,67 +556,92 @@ def sdls_update(jacobian, free, displacement, out) -> None:
     and ``dtheta = ClampMaxAbs(sum_i phi_i, gamma_max)``, where ClampMaxAbs
     scales a vector down so that no entry exceeds the bound.
     """
-    m, n = jacobian.shape
-    gram, basis, largest = decompose(jacobian, free)
-    column_norms = np.zeros(n)
-    for j in range(n):
+    m = jacobian.shape[0]
+    size, largest = decompose(jacobian, free, matrices, vectors, columns)
+    by_columns = size < m
+    count = 0
+    for j in range(free.shape[0]):
         if free[j]:
-            for t in range(m // 3):
-                column_norms[j] += np.sqrt(
-                    jacobian[3 * t, j] ** 2
-                    + jacobian[3 * t + 1, j] ** 2
-                    + jacobian[3 * t + 2, j] ** 2
-                )
-    term = np.empty(n)
-    out[:] = 0.0
-    for i in range(m):
-        squared = gram[i, i]
+            columns[count] = j
+            count += 1
+    for a in range(count):
+        j = columns[a]
+        value = 0.0
+        for t in range(m // 3):
+            value += np.sqrt(
+                jacobian[3 * t, j] ** 2 + jacobian[3 * t + 1, j] ** 2 + jacobian[3 * t + 2, j] ** 2
+            )
+        per_dof[_NORMS, a] = value
+        per_dof[_TOTAL, a] = 0.0
+    for i in range(size):
+        squared = vectors[_VALUES, i]
         if not squared > PINV_RCOND * PINV_RCOND * largest:
             continue
         sigma = np.sqrt(squared)
-        projection = 0.0
-        spread = 0.0
+        # u_i in vectors[_LEFT]
         for r in range(m):
-            projection += basis[r, i] * displacement[r]
+            if by_columns:
+                value = 0.0
+                for a in range(count):
+                    value += jacobian[r, columns[a]] * matrices[_BASIS, a, i]
+                vectors[_LEFT, r] = value / sigma
+            else:
+                vectors[_LEFT, r] = matrices[_BASIS, r, i]
+        projection = 0.0
+        for r in range(m):
+            projection += vectors[_LEFT, r] * displacement[r]
+        spread = 0.0
         for t in range(m // 3):
             spread += np.sqrt(
-                basis[3 * t, i] ** 2 + basis[3 * t + 1, i] ** 2 + basis[3 * t + 2, i] ** 2
+                vectors[_LEFT, 3 * t] ** 2
+                + vectors[_LEFT, 3 * t + 1] ** 2
+                + vectors[_LEFT, 3 * t + 2] ** 2
             )
         motion = 0.0
         biggest = 0.0
-        for j in range(n):
-            # v_i[j] = (u_i . J[:, j]) / sigma_i
-            value = 0.0
-            if free[j]:
+        for a in range(count):
+            if by_columns:
+                value = matrices[_BASIS, a, i]
+            else:  # v_i[j] = (u_i . J[:, j]) / sigma_i
+                value = 0.0
                 for r in range(m):
-                    value += basis[r, i] * jacobian[r, j]
-            value /= sigma
-            motion += abs(value) * column_norms[j] / sigma
-            term[j] = projection * value / sigma
-            biggest = max(biggest, abs(term[j]))
+                    value += vectors[_LEFT, r] * jacobian[r, columns[a]]
+                value /= sigma
+            motion += abs(value) * per_dof[_NORMS, a]
+            per_dof[_TERM, a] = projection * value / sigma
+            biggest = max(biggest, abs(per_dof[_TERM, a]))
+        motion /= sigma
         bound = SDLS_MAX_ANGLE * min(1.0, spread / motion) if motion > 0.0 else SDLS_MAX_ANGLE
         shrink = bound / biggest if biggest > bound else 1.0
-        for j in range(n):
-            out[j] += shrink * term[j]
+        for a in range(count):
+            per_dof[_TOTAL, a] += shrink * per_dof[_TERM, a]
     biggest = 0.0
-    for j in range(n):
-        biggest = max(biggest, abs(out[j]))
-    if biggest > SDLS_MAX_ANGLE:
-        for j in range(n):
-            out[j] *= SDLS_MAX_ANGLE / biggest
+    for a in range(count):
+        biggest = max(biggest, abs(per_dof[_TOTAL, a]))
+    scale = SDLS_MAX_ANGLE / biggest if biggest > SDLS_MAX_ANGLE else 1.0
+    out[:] = 0.0
+    for a in range(count):
+        out[columns[a]] = per_dof[_TOTAL, a] * scale
 
 
 @numba.njit(cache=True)
-def jacobian_update(solver, jacobian, free, displacement, damping, out) -> None:
-    """Angle changes by the rule ``solver`` (``PINV``, ``DLS``, ``TRANSPOSE`` or ``SDLS``)."""
+def jacobian_update(
+    solver, jacobian, free, displacement, damping, matrices, vectors, per_dof, columns, out
+) -> None:
+    """Angle changes by the rule ``solver`` (``PINV``, ``DLS``, ``TRANSPOSE`` or ``SDLS``).
+
+    ``matrices``, ``vectors``, ``per_dof`` and ``columns`` are the arrays of a
+    :func:`workspace` of the Jacobian's shape (passed one by one: a tuple of
+    arrays costs reference counting on every call).
+    """
     if solver == TRANSPOSE:
         transpose_update(jacobian, free, displacement, out)
     elif solver == SDLS:
-        sdls_update(jacobian, free, displacement, out)
+        sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, columns, out)
     elif solver == DLS:
-        least_squares_update(jacobian, free, displacement, damping, out)
+        least_squares_update(jacobian, free, displacement, damping, matrices, vectors, columns, out)
     else:
-        least_squares_update(jacobian, free, displacement, 0.0, out)
+        least_squares_update(jacobian, free, displacement, 0.0, matrices, vectors, columns, out)
 
 
 @numba.njit(cache=True)
