@@ -19,8 +19,6 @@ from kinematics.target import (
 
 TOLERANCE = IKOptions().angle_tolerance
 EPSILON = IKOptions().epsilon
-STEPS = {"ccd": 0.5}
-"""CCD's default step of 0.1 crawls when orientation couples the dofs (9 of 40 below)."""
 
 
 def oriented_target(skeleton, posture, chain, keep="rotation") -> Target:
@@ -40,8 +38,10 @@ def effector_rotation(skeleton, posture, chain) -> np.ndarray:
 
 @pytest.mark.parametrize("solver", SOLVERS)
 def test_targets_made_by_fk_are_reached_in_position_and_orientation(sample, solver):
-    """10 postures per sample chain (40): pinv, dls, sdls reach all 40, transpose and ccd
-    (step 0.5) 39."""
+    """10 postures per sample chain (40), default options: all reach all 40 but transpose, 39.
+
+    CCD at its default step too: its blend takes the orientation terms' share of each
+    dof's best angle whole (:func:`kinematics.solvers.ccd_sweep`)."""
     skeleton, posture = sample
     rng = np.random.default_rng(16)
     reached = 0
@@ -49,9 +49,7 @@ def test_targets_made_by_fk_are_reached_in_position_and_orientation(sample, solv
         chain = Chain(skeleton, base, effector)
         for _ in range(10):
             goal = oriented_target(skeleton, random_posture(skeleton, posture, chain, rng), chain)
-            result = solve_ik(
-                skeleton, posture, [(chain, goal)], solver=solver, step=STEPS.get(solver, 0.1)
-            )
+            result = solve_ik(skeleton, posture, [(chain, goal)], solver=solver)
             if result.converged:
                 assert result.position_errors[0] < EPSILON
                 assert result.orientation_errors[0] < TOLERANCE
@@ -60,7 +58,7 @@ def test_targets_made_by_fk_are_reached_in_position_and_orientation(sample, solv
                 angle = orientation_angles([1], goal.rotation[None], turned[None], np.zeros((1, 3)))
                 np.testing.assert_allclose(result.orientation_errors, angle)
             reached += result.converged
-    assert reached >= (40 if solver in ("pinv", "dls", "sdls") else 39)
+    assert reached >= (39 if solver == "transpose" else 40)
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -103,7 +101,6 @@ def test_a_heavier_rotation_weight_trades_position_for_orientation(sample, solve
             restarts=0,
             max_iterations=300,
             limits="off",
-            step=STEPS.get(solver, 0.1),
         )
         assert not result.converged
         errors.append((result.position_errors[0], result.orientation_errors[0]))
@@ -211,9 +208,7 @@ def test_partial_orientation_targets_are_reached(sample, keep, solver):
         for _ in range(4):
             moved = random_posture(skeleton, posture, chain, rng)
             goal = oriented_target(skeleton, moved, chain, keep)
-            result = solve_ik(
-                skeleton, posture, [(chain, goal)], solver=solver, step=STEPS.get(solver, 0.1)
-            )
+            result = solve_ik(skeleton, posture, [(chain, goal)], solver=solver)
             if result.converged:
                 assert result.orientation_errors[0] < TOLERANCE
             reached += result.converged

@@ -1,0 +1,171 @@
+"""The Jacobian step rules against plain numpy references, and CCD's turn fraction.
+
+The rules decompose the smaller Gram matrix of the free columns (by columns when fewer
+dofs are free than there are rows), by Jacobi up to three rows and by the QL method
+beyond, or solve by Cholesky: every path must give the textbook update to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinematics import Target, forward_kinematics, solve_ik
+from kinematics.chain import Chain
+from kinematics.solvers import (
+    DLS,
+    PINV,
+    PINV_RCOND,
+    SDLS,
+    SDLS_MAX_ANGLE,
+    TRANSPOSE,
+    decompose,
+    jacobian_update,
+    workspace,
+)
+
+DAMPING = 0.25
+
+
+def update(rule, jacobian, free, displacement, damping=0.0) -> np.ndarray:
+    out = np.full(jacobian.shape[1], np.nan)
+    work = workspace(*jacobian.shape)
+    jacobian_update(rule, jacobian, free, displacement, damping, *work, out)
+    return out
+
+
+def reference_pinv(jacobian, free, displacement) -> np.ndarray:
+    out = np.zeros(jacobian.shape[1])
+    if free.any():
+        part = jacobian[:, free]
+        u, s, vt = np.linalg.svd(part, full_matrices=False)
+        kept = s > PINV_RCOND * s.max() if s.size else s > 0
+        out[free] = vt[kept].T @ ((u[:, kept].T @ displacement) / s[kept])
+    return out
+
+
+def reference_dls(jacobian, free, displacement) -> np.ndarray:
+    part = jacobian[:, free]
+    out = np.zeros(jacobian.shape[1])
+    gram = part @ part.T + DAMPING**2 * np.eye(len(displacement))
+    out[free] = part.T @ np.linalg.solve(gram, displacement)
+    return out
+
+
+def clamp_max_abs(vector, bound) -> np.ndarray:
+    biggest = np.abs(vector).max(initial=0.0)
+    return vector * (bound / biggest) if biggest > bound else vector
+
+
+def reference_sdls(jacobian, free, displacement) -> np.ndarray:
+    """Buss and Kim 2005, from numpy's SVD, targets of three rows each."""
+    part = jacobian[:, free]
+    out = np.zeros(jacobian.shape[1])
+    if not free.any():
+        return out
+    u, s, vt = np.linalg.svd(part, full_matrices=False)
+    norms = np.linalg.norm(part.reshape(-1, 3, part.shape[1]), axis=1).sum(axis=0)
+    total = np.zeros(part.shape[1])
+    for i in np.flatnonzero(s > PINV_RCOND * s.max()):
+        spread = np.linalg.norm(u[:, i].reshape(-1, 3), axis=1).sum()
+        motion = (np.abs(vt[i]) * norms).sum() / s[i]
+        bound = SDLS_MAX_ANGLE * min(1.0, spread / motion)
+        total += clamp_max_abs((u[:, i] @ displacement) * vt[i] / s[i], bound)
+    out[free] = clamp_max_abs(total, SDLS_MAX_ANGLE)
+    return out
+
+
+def cases(seed=7, count=60):
+    """Random Jacobians of 1 to 3 targets (3 to 9 rows), 1 to 20 dofs, some rank
+    deficient, with all, most, or few dofs free (fewer than rows included)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        rows = 3 * int(rng.integers(1, 4))
+        dofs = int(rng.integers(1, 21))
+        jacobian = rng.normal(size=(rows, dofs)) * rng.choice([0.5, 10.0, 40.0])
+        if rng.random() < 0.3 and dofs > 1:
+            jacobian[:, 0] = 2.0 * jacobian[:, 1]
+        free = rng.random(dofs) < rng.choice([0.2, 0.6, 1.0])
+        yield jacobian, free, rng.normal(size=rows)
+
+
+@pytest.mark.parametrize(
+    "rule, reference", [(PINV, reference_pinv), (SDLS, reference_sdls), (DLS, reference_dls)]
+)
+def test_rules_match_their_numpy_references(rule, reference):
+    for jacobian, free, displacement in cases():
+        damping = DAMPING if rule == DLS else 0.0
+        expected = reference(jacobian, free, displacement)
+        got = update(rule, jacobian, free, displacement, damping)
+        assert np.all(got[~free] == 0.0)
+        scale = max(np.abs(expected).max(initial=0.0), 1e-12)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-8 * scale)
+
+
+def test_transpose_rule_is_the_best_multiple_of_the_transpose():
+    for jacobian, free, displacement in cases(seed=8):
+        gradient = np.where(free, jacobian.T @ displacement, 0.0)
+        moved = jacobian @ gradient
+        alpha = (displacement @ moved) / (moved @ moved) if moved @ moved > 0 else 0.0
+        np.testing.assert_allclose(
+            update(TRANSPOSE, jacobian, free, displacement), alpha * gradient, atol=1e-10
+        )
+
+
+@pytest.mark.parametrize("rows, free_count", [(3, 19), (6, 19), (9, 12), (6, 4), (9, 2)])
+def test_decomposition_of_the_smaller_gram_matrix(rows, free_count):
+    """Squared singular values and orthonormal vectors, on the row side (M x M) or, with
+    fewer free columns than rows, on the column side (F x F, in the free columns' order)."""
+    rng = np.random.default_rng(rows * 100 + free_count)
+    jacobian = rng.normal(size=(rows, 19)) * 5.0
+    free = np.zeros(19, dtype=bool)
+    free[rng.choice(19, free_count, replace=False)] = True
+    work = workspace(rows, 19)
+    matrices, vectors, _, columns = work
+    size, largest = decompose(jacobian, free, matrices, vectors, columns)
+    part = jacobian[:, free]
+    assert size == min(rows, free_count)
+    gram = part @ part.T if size == rows else part.T @ part
+    values, basis = vectors[0, :size], matrices[1, :size, :size]
+    if size < rows:
+        np.testing.assert_array_equal(columns[:size], np.flatnonzero(free))
+    np.testing.assert_allclose(basis.T @ basis, np.eye(size), atol=1e-12)
+    np.testing.assert_allclose(basis @ np.diag(values) @ basis.T, gram, atol=1e-10 * largest)
+    np.testing.assert_allclose(
+        np.sort(values), np.linalg.eigvalsh(gram), rtol=0, atol=1e-12 * largest
+    )
+    assert largest == values.max()
+
+
+def test_ccd_turns_by_step_for_positions_and_more_for_orientations(sample):
+    """One dof (rtibia's rx), one sweep: a position target turns it by exactly ``step``
+    times its best angle (the turn at step 1); with the bone's rotation as well, by a
+    larger fraction, below 1."""
+    skeleton, posture = sample
+    chain = Chain(skeleton, "rtibia", "rtibia")
+    moved = posture.copy()
+    moved.angles[chain.dof_bone, chain.dof_axis] += 40.0
+    pose = forward_kinematics(skeleton, moved)
+    bone = chain.effector_index
+    start = posture.angles[chain.dof_bone, chain.dof_axis][0]
+
+    def turn(goal, step):
+        result = solve_ik(
+            skeleton,
+            posture,
+            [(chain, goal)],
+            solver="ccd",
+            step=step,
+            max_iterations=1,
+            on_failure="keep",
+            limits="off",
+        )
+        return result.posture.angles[chain.dof_bone, chain.dof_axis][0] - start
+
+    point = Target(pose.end[bone] + [0.0, 0.0, 3.0])
+    best = turn(point, 1.0)
+    assert abs(best) > 1.0
+    assert turn(point, 0.1) == pytest.approx(0.1 * best, rel=1e-12)
+    oriented = Target(pose.end[bone] + [0.0, 0.0, 3.0], pose.rotation[bone])
+    best = turn(oriented, 1.0)
+    assert 0.1 * abs(best) < abs(turn(oriented, 0.1)) < abs(best)
