@@ -81,6 +81,11 @@ def main() -> int:
         ("per iteration, us [pinv, clamp-and-resolve, restarts]", far, {}),
         ("per iteration, us [dls]", far, {"solver": "dls"}),
         ("per iteration, us [sdls]", far, {"solver": "sdls"}),
+        (
+            "per iteration, us [sdls, plain clamp, one descent]",
+            far,
+            {"solver": "sdls", "limits": "clamp", "restarts": 0},
+        ),
         ("per iteration, us [transpose]", far, {"solver": "transpose"}),
         ("per iteration, us [ccd]", far, {"solver": "ccd"}),
         ("reachable solve, ms [pinv, defaults]", point, {}),

@@ -165,7 +165,7 @@ def gram_matrix(jacobian, free, matrices, columns) -> int:
     return count
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def symmetric_eigen(matrices, vectors, size) -> None:
     """Eigen-decomposition ``G = Q diag(eigenvalues) Q^T`` by cyclic Jacobi rotations.
 
@@ -415,17 +415,10 @@ def least_squares_update(jacobian, free, displacement, damping, matrices, vector
         Output angle changes in radians (0 for dofs not free).
     """
     m = jacobian.shape[0]
-    solved = False
-    largest = 0.0
-    if m > 3:
-        size = gram_matrix(jacobian, free, matrices, columns)
-        _right_side(jacobian, columns, size, displacement, vectors)
-        solved = cholesky_solve(matrices, vectors, size, damping)
-        if not solved:
-            largest = _diagonalise(matrices, vectors, size)
-    else:
-        size, largest = decompose(jacobian, free, matrices, vectors, columns)
-        _right_side(jacobian, columns, size, displacement, vectors)
+    size = gram_matrix(jacobian, free, matrices, columns)
+    _right_side(jacobian, columns, size, displacement, vectors)
+    solved = m > 3 and cholesky_solve(matrices, vectors, size, damping)
+    largest = 0.0 if solved else _diagonalise(matrices, vectors, size)
     if not solved:
         for j in range(size):
             vectors[_SOLUTION, j] = 0.0
@@ -546,7 +539,7 @@ def transpose_update(jacobian, free, displacement, out) -> None:
         out[j] *= alpha
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, columns, out):
     """Selectively damped least squares angle changes (Buss and Kim 2005).
 
