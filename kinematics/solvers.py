@@ -410,7 +410,8 @@ def least_squares_update(jacobian, free, displacement, damping, matrices, vector
         Desired effector displacement d, length units.
     damping : float
         lambda in length units; 0 selects the truncated pseudo-inverse.
-    work : Workspace
+    matrices, vectors, columns
+        Arrays of a :class:`Workspace` of the Jacobian's shape.
     out : ndarray, shape (D,)
         Output angle changes in radians (0 for dofs not free).
     """
