@@ -20,6 +20,13 @@ ZOOM_PER_WHEEL_STEP = 0.88
 FRAMING_MARGIN = 1.15
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors (``np.cross`` costs ~10 µs on vectors this small)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
     """View matrix looking from ``eye`` at ``target``.
 
@@ -34,9 +41,9 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
     """
     forward = target - eye
     forward = forward / np.linalg.norm(forward)
-    right = np.cross(forward, up)
+    right = cross(forward, up)
     right = right / np.linalg.norm(right)
-    true_up = np.cross(right, forward)
+    true_up = cross(right, forward)
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = right, true_up, -forward
     view[:3, 3] = -view[:3, :3] @ eye
