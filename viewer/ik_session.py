@@ -40,8 +40,13 @@ from kinematics.reference import (
     to_character,
 )
 
-FRAME_BUDGET = 0.004
-"""Seconds of IK solving a frame may take; a longer solve goes on in the next frames."""
+FRAME_BUDGET = 0.003
+"""Seconds of IK solving a frame may take; a longer solve goes on in the next frames.
+
+The rest of a dragging frame takes about 12-15 ms on a software renderer
+(``benchmarks/bench_viewer.py``); 3 ms of solving keeps the frames that solve
+well under the 33 ms a smooth drag allows.
+"""
 FIRST_PART = 16
 """Iterations of the first part of a solve in a frame (the time per iteration is not known yet)."""
 ORIENTATIONS = ("free", "hold", "set")
