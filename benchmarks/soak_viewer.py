@@ -33,6 +33,13 @@ per frame. One cycle, repeated until the time is up:
 
 Every frame is traced (``--trace``) into the temporary folder.
 
+The undo history keeps the scenes that opening files replaced and the
+motions' edits, up to its byte and step limits (``viewer.scene.HISTORY_BYTES``,
+``HISTORY_STEPS``): an hour of use fills it, and it then drops its oldest
+steps. A timed run warms up until it holds :data:`HISTORY_FULL` of either
+limit, so that what grows after the warm-up is a leak, not the history
+filling up.
+
 It prints the resident memory (VmRSS) after the warm-up cycles and at the
 end, the frames, cycles and minutes run, and every failure (an exception in a
 step, or a check that did not hold) with its count. Exit status 1 when RSS
@@ -65,6 +72,10 @@ from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES  #
 DEFAULT_MINUTES = 3.0
 WARMUP_CYCLES = 3
 """One round of :func:`scene_sets`."""
+HISTORY_FULL = 0.8
+"""Fraction of its byte limit the undo history holds when a timed run's warm-up ends."""
+MAX_WARMUP_CYCLES = 200
+"""Most cycles a timed run's warm-up takes waiting for the history to fill."""
 MAX_GROWTH = 0.10
 """The largest allowed growth of RSS from the end of the warm-up to the end, a fraction."""
 FRAME_SECONDS = 0.1
@@ -171,6 +182,8 @@ class SoakReport:
     rss_frames : list of tuple
         ``(frames drawn, RSS in MiB)`` after the warm-up and after each round
         of the scene sets past it.
+    history_start, history_end : float
+        MiB the undo history held after the warm-up and at the end.
     failures : Counter
         ``"step: error"`` to the number of times it happened.
     """
@@ -181,6 +194,8 @@ class SoakReport:
     rss_start: float = 0.0
     rss_end: float = 0.0
     rss_frames: list[tuple[int, float]] = dataclasses.field(default_factory=list)
+    history_start: float = 0.0
+    history_end: float = 0.0
     failures: Counter = dataclasses.field(default_factory=Counter)
 
     @property
@@ -487,6 +502,14 @@ class Soak:
         self.window.close()
 
 
+def filling(history) -> bool:
+    """Whether the undo history holds less than :data:`HISTORY_FULL` of its byte and step limits."""
+    return (
+        history.nbytes < HISTORY_FULL * history.limit
+        and len(history.undo_names) < HISTORY_FULL * history.steps
+    )
+
+
 def soak(
     minutes: float | None = None,
     cycles: int | None = None,
@@ -508,7 +531,9 @@ def soak(
     cycles : int, optional
         Run exactly this many cycles, warm-up included, instead.
     warmup_cycles : int
-        Cycles before RSS is first measured (numba kernels, GL and ImGui caches fill up).
+        Cycles before RSS is first measured (numba kernels, GL and ImGui caches
+        fill up); a timed run goes on, a round of scene sets at a time, until
+        the undo history holds :data:`HISTORY_FULL` of its limit.
     size : tuple of int
         Window size in screen points.
     data : Path
@@ -524,12 +549,21 @@ def soak(
     with tempfile.TemporaryDirectory(prefix="soak-") as folder:
         run = Soak(Path(folder), size, data, samples)
         try:
-            for number in range(warmup_cycles):
+            rounds = len(run.sets)
+            history = run.state.history
+            number = 0
+            while number < warmup_cycles or (
+                cycles is None
+                and number < MAX_WARMUP_CYCLES
+                and (filling(history) or number % rounds != 0)
+            ):
                 run.cycle(number)
+                number += 1
+            warmup_cycles = number
+            run.report.history_start = history.nbytes / 2**20
             run.report.rss_start = settled_rss()
             run.report.rss_frames.append((run.report.frames, run.report.rss_start))
             deadline = time.monotonic() + 60.0 * (minutes or DEFAULT_MINUTES)
-            rounds = len(run.sets)
 
             def more(number: int) -> bool:
                 """Whether to run cycle ``number``: time left, or a round of scenes unfinished."""
@@ -544,6 +578,7 @@ def soak(
                 if (number - warmup_cycles) % rounds == 0:
                     run.report.rss_frames.append((run.report.frames, settled_rss()))
             run.report.rss_end = settled_rss()
+            run.report.history_end = history.nbytes / 2**20
         finally:
             run.close()
     run.report.minutes = (time.monotonic() - began) / 60.0
@@ -555,7 +590,8 @@ def print_report(report: SoakReport) -> None:
     print(
         f"soak: {report.frames} frames, {report.cycles} cycles, {report.minutes:.1f} minutes; "
         f"RSS after warm-up {report.rss_start:.1f} MiB, at the end {report.rss_end:.1f} MiB "
-        f"({100 * report.growth:+.1f}%, limit +{100 * MAX_GROWTH:.0f}%)"
+        f"({100 * report.growth:+.1f}%, limit +{100 * MAX_GROWTH:.0f}%); undo history "
+        f"{report.history_start:.1f} MiB after warm-up, {report.history_end:.1f} MiB at the end"
     )
     slope = report.kib_per_thousand_frames()
     if slope is not None:

@@ -71,7 +71,7 @@ class Step:
         """Bytes of the arrays this step holds."""
         held = sum(p.nbytes for p in self.patches) if self.patches is not None else 0
         if self.motion is not None:
-            held += sum(getattr(self.motion, name).nbytes for name in ARRAYS)
+            held += self.motion.nbytes
         return held + self.edits.nbytes
 
 

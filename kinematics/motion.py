@@ -18,6 +18,11 @@ class DofValues:
     a leading frame axis F is added.
     """
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the three dof arrays."""
+        return self.angles.nbytes + self.translation.nbytes + self.stretch.nbytes
+
     def radians(self) -> np.ndarray:
         """``angles`` in radians, shape (..., B, 3)."""
         return np.radians(self.angles) if self.degrees else self.angles

@@ -329,15 +329,32 @@ def _targets(values: dict) -> list:
 
 def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
     state = open_state(assets)
-    state.history.limit = 20_000
+    state.history.limit = 200_000
     state.add_target(f"{CHAIN}@world")
     for _ in range(60):
         drag(state, 0, (0.1, 0.0, 0.0), frames=1)
     names = state.history.undo_names
     assert 1 < len(names) < 60 and names[-1] == "Move target lhand"
+    assert 0.5 * 200_000 < state.history.nbytes <= 200_000, "full, and within its limit"
     while editing.undo(state):
         pass
     assert state.ik.targets, "the oldest steps, the chain's add among them, are gone"
+
+
+def test_steps_beyond_the_step_limit_drop_the_oldest(assets):
+    state = open_state(assets)
+    state.history.steps = 10
+    state.add_target(f"{CHAIN}@world")
+    for _ in range(12):
+        drag(state, 0, (0.1, 0.0, 0.0), frames=1)
+    editing.key_pose(state)  # a step of the motion's own history counts too
+    names = state.history.undo_names
+    assert len(names) == 10 and names[0] == "Move target lhand" and names[-1] != names[0]
+    assert len(state.motion().history.undo_names) == 1
+    undone = 0
+    while editing.undo(state):
+        undone += 1
+    assert undone == 10 and state.ik.targets, "the chain's add was dropped, not undone"
 
 
 def test_undo_back_to_the_opened_or_saved_motion_leaves_nothing_unsaved(assets, tmp_path):

@@ -131,16 +131,24 @@ def chain_bases(skeleton) -> tuple[int, ...]:
     return tuple(b for b in skeleton.visible_bones if descendants(skeleton, b))
 
 
-@lru_cache(maxsize=1024)
 def descendants(skeleton, bone: int) -> tuple[int, ...]:
     """The bones below ``bone``, depth first (each before the bones below it), helpers left out."""
-    found, stack = [], list(reversed(skeleton.children(bone)))
-    while stack:
-        below = stack.pop()
-        if not skeleton.helper[below]:
-            found.append(below)
-        stack.extend(reversed(skeleton.children(below)))
-    return tuple(found)
+    return _descendant_lists(skeleton)[bone]
+
+
+@lru_cache(maxsize=4)  # a few skeletons, not every one opened in a session
+def _descendant_lists(skeleton) -> tuple[tuple[int, ...], ...]:
+    """:func:`descendants` of every bone, by bone index."""
+    lists = []
+    for bone in range(skeleton.num_bones):
+        found, stack = [], list(reversed(skeleton.children(bone)))
+        while stack:
+            below = stack.pop()
+            if not skeleton.helper[below]:
+                found.append(below)
+            stack.extend(reversed(skeleton.children(below)))
+        lists.append(tuple(found))
+    return tuple(lists)
 
 
 def limb_end(skeleton, bone: int) -> int:

@@ -40,6 +40,10 @@ from . import figure
 HISTORY_BYTES = 50 * 2**20
 """Most bytes a motion's undo history keeps (the oldest steps are dropped beyond it)."""
 
+HISTORY_STEPS = 1000
+"""Most steps the viewer's undo history keeps: a small step (a drag) holds some 10 KiB
+of Python objects beside the arrays its bytes count."""
+
 SKELETON_SUFFIX = ".asf"
 MOTION_SUFFIX = ".amc"
 BVH_SUFFIX = ".bvh"
@@ -97,6 +101,12 @@ class LoadedMotion:
     def __post_init__(self) -> None:
         if self.base is None:
             self.base = self.motion
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes it holds: the motion's arrays, the base's when it has keys, and the history."""
+        held = self.motion.nbytes + self.history.nbytes
+        return held if self.base is self.motion else held + self.base.nbytes
 
 
 @dataclass(eq=False)

@@ -30,7 +30,7 @@ from kinematics.history import History
 
 from .editing import show
 from .ik_session import IKTarget
-from .scene import HISTORY_BYTES, LoadedMotion, Scene
+from .scene import HISTORY_BYTES, HISTORY_STEPS, LoadedMotion, Scene
 
 if TYPE_CHECKING:
     from .state import ViewerState
@@ -57,6 +57,20 @@ def target_bytes(target: IKTarget) -> int:
     """Bytes of a target's own arrays."""
     arrays = (target.position, target.anchor, target.placed, target.rotation, *(target.frame or ()))
     return sum(array.nbytes for array in arrays if array is not None)
+
+
+def result_bytes(result: IKResult | None) -> int:
+    """Bytes of an IK result's arrays (its posture, error history and effectors)."""
+    if result is None:
+        return 0
+    arrays = (
+        result.errors,
+        result.effectors,
+        result.rotations,
+        result.position_errors,
+        result.orientation_errors,
+    )
+    return result.posture.nbytes + sum(array.nbytes for array in arrays)
 
 
 def same_targets(one: tuple[IKTarget, ...], other: list[IKTarget]) -> bool:
@@ -94,8 +108,8 @@ class Session:
     opened : bool
         Whether the scene and the selected motion are part of it (opening files).
     nbytes : int
-        Bytes it holds: the targets' and the posture's arrays, and for an open
-        the motions of ``scene`` no longer shown.
+        Bytes it holds: the arrays of the targets, the posture and the last
+        result, and for an open the motions of ``scene`` no longer shown.
     """
 
     targets: tuple[IKTarget, ...]
@@ -116,7 +130,8 @@ def capture(state: ViewerState, opened: bool = False) -> Session:
     targets = tuple(copy_target(target) for target in ik.targets)
     held = sum(target_bytes(target) for target in targets)
     if ik.solution is not None:
-        held += ik.solution.angles.nbytes + ik.solution.translation.nbytes
+        held += ik.solution.nbytes
+    held += result_bytes(ik.last)
     return Session(
         targets,
         state.ik_controls.selected_target,
@@ -136,11 +151,7 @@ def motion_bytes(scene: Scene | None, beside: Scene | None) -> int:
     if scene is None:
         return 0
     shown = set() if beside is None else {id(loaded.history) for loaded in beside.motions}
-    return sum(
-        loaded.motion.angles.nbytes * 2 + loaded.history.nbytes
-        for loaded in scene.motions
-        if id(loaded.history) not in shown
-    )
+    return sum(loaded.nbytes for loaded in scene.motions if id(loaded.history) not in shown)
 
 
 def restore(state: ViewerState, session: Session) -> None:
@@ -221,6 +232,8 @@ class EditHistory:
     limit : int, optional
         Most bytes the session steps may hold (the motions' own histories
         have their own limit); beyond it the oldest steps are dropped.
+    steps : int, optional
+        Most steps it keeps, the oldest dropped beyond.
 
     Attributes
     ----------
@@ -228,11 +241,17 @@ class EditHistory:
         The drag going on, recorded as one step when it ends.
     """
 
-    def __init__(self, limit: int | None = HISTORY_BYTES):
+    def __init__(self, limit: int | None = HISTORY_BYTES, steps: int | None = HISTORY_STEPS):
         self.limit = limit
+        self.steps = steps
         self._undo: list[MotionEntry | SessionEntry] = []
         self._redo: list[MotionEntry | SessionEntry] = []
         self.gesture: Gesture | None = None
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes the session steps hold: what ``limit`` bounds."""
+        return sum(entry.nbytes for entry in self._undo + self._redo)
 
     @property
     def undo_names(self) -> list[str]:
@@ -264,6 +283,7 @@ class EditHistory:
         stale = {id(entry) for entry in mine[: len(mine) - len(history.undo_names)]}
         if stale:  # the motion's history dropped its oldest steps (its byte limit)
             self._undo = [entry for entry in self._undo if id(entry) not in stale]
+        self._trim()
 
     def record(self, state: ViewerState, name: str, before: Session) -> None:
         """Record an edit of the session named ``name`` that started from ``before``."""
@@ -350,9 +370,12 @@ class EditHistory:
         self._redo.clear()
 
     def _trim(self) -> None:
-        """Drop the oldest steps while the session steps hold more than the limit."""
-        held = sum(entry.nbytes for entry in self._undo + self._redo)
-        while self.limit is not None and held > self.limit and len(self._undo) > 1:
+        """Drop the oldest steps while there are over ``steps`` or they hold over ``limit``."""
+        held = self.nbytes
+        while len(self._undo) > 1 and (
+            (self.steps is not None and len(self._undo) > self.steps)
+            or (self.limit is not None and held > self.limit)
+        ):
             entry = self._undo.pop(0)
             held -= entry.nbytes
             if isinstance(entry, MotionEntry):
