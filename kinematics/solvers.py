@@ -53,6 +53,7 @@ All kernels are compiled with numba (cached on disk) and never divide by zero.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numba
@@ -80,6 +81,9 @@ _JACOBI_TOLERANCE = 1e-30
 _JACOBI_SWEEPS = 30
 _QL_ITERATIONS = 60
 _EPSILON = float(np.finfo(np.float64).eps)
+_NEGLIGIBLE_SQUARE = 1e-290
+"""Below the subdiagonal, a column of squared norm under this (entries under 1e-145 of the
+largest) is left as it is by the Householder reduction: its reflection would overflow."""
 
 
 _GRAM, _BASIS, _LOWER = 0, 1, 2
@@ -213,97 +217,113 @@ def symmetric_eigen(matrices, vectors, size) -> None:
         vectors[_VALUES, i] = matrices[_GRAM, i, i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def tridiagonal_eigen(matrices, vectors, size) -> None:
     """Eigen-decomposition ``G = Q diag(values) Q^T`` of a symmetric matrix, by the QL method.
 
-    Householder reduction to tridiagonal form, then the QL algorithm with
-    implicit shifts (EISPACK's ``tred2`` and ``tql2``, as in the public
-    domain JAMA library; Golub and Van Loan, section 8.3): for more than
-    three rows about half the work of cyclic Jacobi. G is the leading
-    ``size`` x ``size`` block of ``matrices[_GRAM]`` (not modified); Q goes to
+    Householder reduction to tridiagonal form ``G = Q T Q^T`` (Golub and
+    Van Loan, algorithm 8.3.1, Q accumulated backwards) from the last row
+    up, as EISPACK's ``tred2`` (the QL method deflates from the first row;
+    reduced from the other end, the IK's Gram matrices took up to a quarter
+    more QL iterations), then the QL algorithm with implicit shifts on T,
+    its rotations applied to Q (``tql2``, as in the public domain JAMA
+    library; section 8.3): for more than three rows about half the work of
+    cyclic Jacobi. G is the leading ``size`` x ``size`` block of ``matrices[_GRAM]`` (not
+    modified; the reduction works in ``matrices[_LOWER]`` on G scaled by a
+    power of two, so any scale works alike); Q goes to
     ``matrices[_BASIS]`` (eigenvectors in columns), the eigenvalues
-    (unsorted) to ``vectors[_VALUES]``; ``vectors[_SPARE]`` is work space.
+    (unsorted) to ``vectors[_VALUES]``; ``vectors[_SPARE]``,
+    ``vectors[_SOLUTION]`` and ``vectors[_COLUMN]`` are work space.
     """
     n = size
     if n == 0:
         return
+    # rows and columns in reverse order, scaled by a power of two (exactly) to a
+    # largest entry in [0.5, 1)
+    largest = 0.0
     for i in range(n):
         for j in range(n):
-            matrices[_BASIS, i, j] = matrices[_GRAM, i, j]
-    for j in range(n):
-        vectors[_VALUES, j] = matrices[_BASIS, n - 1, j]
-    for i in range(n - 1, 0, -1):
-        scale = 0.0
-        h = 0.0
-        for k in range(i):
-            scale += abs(vectors[_VALUES, k])
-        if scale == 0.0:
-            vectors[_SPARE, i] = vectors[_VALUES, i - 1]
-            for j in range(i):
-                vectors[_VALUES, j] = matrices[_BASIS, i - 1, j]
-                matrices[_BASIS, i, j] = 0.0
-                matrices[_BASIS, j, i] = 0.0
-        else:
-            for k in range(i):
-                vectors[_VALUES, k] /= scale
-                h += vectors[_VALUES, k] * vectors[_VALUES, k]
-            f = vectors[_VALUES, i - 1]
-            g = np.sqrt(h)
-            if f > 0:
-                g = -g
-            vectors[_SPARE, i] = scale * g
-            h = h - f * g
-            vectors[_VALUES, i - 1] = f - g
-            for j in range(i):
-                vectors[_SPARE, j] = 0.0
-            for j in range(i):
-                f = vectors[_VALUES, j]
-                matrices[_BASIS, j, i] = f
-                g = vectors[_SPARE, j] + matrices[_BASIS, j, j] * f
-                for k in range(j + 1, i):
-                    g += matrices[_BASIS, k, j] * vectors[_VALUES, k]
-                    vectors[_SPARE, k] += matrices[_BASIS, k, j] * f
-                vectors[_SPARE, j] = g
-            f = 0.0
-            for j in range(i):
-                vectors[_SPARE, j] /= h
-                f += vectors[_SPARE, j] * vectors[_VALUES, j]
-            hh = f / (h + h)
-            for j in range(i):
-                vectors[_SPARE, j] -= hh * vectors[_VALUES, j]
-            for j in range(i):
-                f = vectors[_VALUES, j]
-                g = vectors[_SPARE, j]
-                for k in range(j, i):
-                    matrices[_BASIS, k, j] -= f * vectors[_SPARE, k] + g * vectors[_VALUES, k]
-                vectors[_VALUES, j] = matrices[_BASIS, i - 1, j]
-                matrices[_BASIS, i, j] = 0.0
-        vectors[_VALUES, i] = h
-    for i in range(n - 1):
-        matrices[_BASIS, n - 1, i] = matrices[_BASIS, i, i]
-        matrices[_BASIS, i, i] = 1.0
-        h = vectors[_VALUES, i + 1]
-        if h != 0.0:
-            for k in range(i + 1):
-                vectors[_VALUES, k] = matrices[_BASIS, k, i + 1] / h
-            for j in range(i + 1):
-                g = 0.0
-                for k in range(i + 1):
-                    g += matrices[_BASIS, k, i + 1] * matrices[_BASIS, k, j]
-                for k in range(i + 1):
-                    matrices[_BASIS, k, j] -= g * vectors[_VALUES, k]
-        for k in range(i + 1):
-            matrices[_BASIS, k, i + 1] = 0.0
-    for j in range(n):
-        vectors[_VALUES, j] = matrices[_BASIS, n - 1, j]
-        matrices[_BASIS, n - 1, j] = 0.0
-    matrices[_BASIS, n - 1, n - 1] = 1.0
-    vectors[_SPARE, 0] = 0.0
-    # tql2: the QL iterations on the tridiagonal d (diagonal), e (off-diagonal)
-    for i in range(1, n):
-        vectors[_SPARE, i - 1] = vectors[_SPARE, i]
+            largest = max(largest, abs(matrices[_GRAM, i, j]))
+    exponent = math.frexp(largest)[1] if largest > 0.0 else 0
+    factor = math.ldexp(1.0, -exponent)
+    for i in range(n):
+        for j in range(n):
+            matrices[_LOWER, i, j] = matrices[_GRAM, n - 1 - i, n - 1 - j] * factor
+    # Householder: H_k = I - beta v v^T zeroes A[k+2:, k]; v kept in A[k+1:, k]
+    for k in range(n - 2):
+        tail = 0.0
+        for r in range(k + 2, n):
+            tail += matrices[_LOWER, r, k] * matrices[_LOWER, r, k]
+        head = matrices[_LOWER, k + 1, k]
+        if tail == 0.0 or head * head + tail < _NEGLIGIBLE_SQUARE:
+            vectors[_SPARE, k] = head
+            vectors[_COLUMN, k] = 0.0
+            continue
+        alpha = np.sqrt(head * head + tail)
+        if head < 0.0:
+            alpha = -alpha
+        # v = x + alpha e_1, beta = 2 / v.v = 1 / (alpha (alpha + head))
+        matrices[_LOWER, k + 1, k] = head + alpha
+        beta = 1.0 / (alpha * (alpha + head))
+        vectors[_SPARE, k] = -alpha
+        vectors[_COLUMN, k] = beta
+        # p = beta A v, then w = p - (beta p.v / 2) v
+        dot = 0.0
+        for r in range(k + 1, n):
+            value = 0.0
+            for c in range(k + 1, n):
+                value += matrices[_LOWER, r, c] * matrices[_LOWER, c, k]
+            value *= beta
+            vectors[_SOLUTION, r] = value
+            dot += value * matrices[_LOWER, r, k]
+        half = 0.5 * beta * dot
+        for r in range(k + 1, n):
+            vectors[_SOLUTION, r] -= half * matrices[_LOWER, r, k]
+        for r in range(k + 1, n):
+            vr, wr = matrices[_LOWER, r, k], vectors[_SOLUTION, r]
+            for c in range(k + 1, r + 1):
+                value = (
+                    matrices[_LOWER, r, c]
+                    - vr * vectors[_SOLUTION, c]
+                    - wr * matrices[_LOWER, c, k]
+                )
+                matrices[_LOWER, r, c] = value
+                matrices[_LOWER, c, r] = value
+    for i in range(n):
+        vectors[_VALUES, i] = matrices[_LOWER, i, i]
+    if n > 1:
+        vectors[_SPARE, n - 2] = matrices[_LOWER, n - 1, n - 2]
     vectors[_SPARE, n - 1] = 0.0
+    # Q = H_0 H_1 ... H_{n-3}, accumulated backwards
+    for i in range(n):
+        for j in range(n):
+            matrices[_BASIS, i, j] = 1.0 if i == j else 0.0
+    for k in range(n - 3, -1, -1):
+        beta = vectors[_COLUMN, k]
+        if beta == 0.0:
+            continue
+        for j in range(k + 1, n):
+            value = 0.0
+            for r in range(k + 1, n):
+                value += matrices[_LOWER, r, k] * matrices[_BASIS, r, j]
+            value *= beta
+            for r in range(k + 1, n):
+                matrices[_BASIS, r, j] -= value * matrices[_LOWER, r, k]
+    # the rows and columns back in order (T and Q turned end for end)
+    for i in range(n // 2):
+        k = n - 1 - i
+        vectors[_VALUES, i], vectors[_VALUES, k] = vectors[_VALUES, k], vectors[_VALUES, i]
+    for i in range((n - 1) // 2):
+        k = n - 2 - i
+        vectors[_SPARE, i], vectors[_SPARE, k] = vectors[_SPARE, k], vectors[_SPARE, i]
+    for flat in range(n * n // 2):
+        i, j = flat // n, flat % n
+        k, m = n - 1 - i, n - 1 - j
+        matrices[_BASIS, i, j], matrices[_BASIS, k, m] = (
+            matrices[_BASIS, k, m],
+            matrices[_BASIS, i, j],
+        )
+    # tql2: the QL iterations on the tridiagonal d (diagonal), e (off-diagonal)
     f = 0.0
     norm = 0.0
     for low in range(n):
@@ -342,9 +362,11 @@ def tridiagonal_eigen(matrices, vectors, size) -> None:
                     h = c * p
                     r = np.sqrt(p * p + vectors[_SPARE, i] * vectors[_SPARE, i])
                     vectors[_SPARE, i + 1] = s * r
+                    # c d_i - s g with the division by r last, off the square root's path
+                    after = (p * vectors[_VALUES, i] - vectors[_SPARE, i] * g) / r
                     s = vectors[_SPARE, i] / r
                     c = p / r
-                    p = c * vectors[_VALUES, i] - s * g
+                    p = after
                     vectors[_VALUES, i + 1] = h + s * (c * g + s * vectors[_VALUES, i])
                     for k in range(n):
                         h = matrices[_BASIS, k, i + 1]
@@ -357,6 +379,8 @@ def tridiagonal_eigen(matrices, vectors, size) -> None:
                     break
         vectors[_VALUES, low] = vectors[_VALUES, low] + f
         vectors[_SPARE, low] = 0.0
+    for i in range(n):
+        vectors[_VALUES, i] = math.ldexp(vectors[_VALUES, i], exponent)
 
 
 @numba.njit(cache=True, inline="always")

@@ -21,6 +21,7 @@ from kinematics.solvers import (
     TRANSPOSE,
     decompose,
     jacobian_update,
+    tridiagonal_eigen,
     workspace,
 )
 
@@ -135,6 +136,51 @@ def test_decomposition_of_the_smaller_gram_matrix(rows, free_count):
         np.sort(values), np.linalg.eigvalsh(gram), rtol=0, atol=1e-12 * largest
     )
     assert largest == values.max()
+
+
+def hard_spectra(size):
+    """Symmetric matrices of ``size`` rows that corner a tridiagonal reduction: exact and
+    near-repeated eigenvalues, rank-deficient Gram matrices, already diagonal or
+    tridiagonal ones (reflections skipped), couplings of 1e-9 below the subdiagonal
+    (too small to show in a squared norm), eigenvalues graded over 12 decades, and
+    matrices of 1e-200 and 1e200 (their squares under- and overflow)."""
+    rng = np.random.default_rng(size)
+    basis, _ = np.linalg.qr(rng.normal(size=(size, size)))
+    spread = rng.uniform(1.0, 2.0, size)
+    yield basis @ np.diag(np.repeat(3.0, size)) @ basis.T
+    yield basis @ np.diag(3.0 + 1e-12 * spread) @ basis.T
+    yield basis @ np.diag(np.r_[np.repeat(2.0, size - 2), 50.0, 50.0 + 1e-9]) @ basis.T
+    rank_two = rng.normal(size=(size, 2)) * 10.0
+    yield rank_two @ rank_two.T
+    yield np.diag(spread * 7.0)
+    tridiagonal = np.diag(spread) + np.diag(spread[1:] * 0.5, 1) + np.diag(spread[1:] * 0.5, -1)
+    yield tridiagonal
+    coupled = np.diag(spread * 100.0) + np.diag(np.full(size - 1, 1.0), 1)
+    coupled += 1e-9 * np.triu(rng.normal(size=(size, size)), 2)
+    yield coupled + np.triu(coupled, 1).T
+    yield basis @ np.diag(np.logspace(-8, 4, size)) @ basis.T
+    yield 1e-200 * (rank_two @ rank_two.T + np.eye(size))
+    yield 1e200 * (rank_two @ rank_two.T + np.eye(size))
+
+
+@pytest.mark.parametrize("size", [4, 5, 6, 9])
+def test_ql_decomposition_of_hard_spectra(size):
+    """The Householder and QL decomposition (beyond three rows) against numpy's eigh:
+    orthonormal vectors and the matrix rebuilt to rounding, on spectra where shortcuts
+    (skipped reflections, deflated splits) break first."""
+    for gram in hard_spectra(size):
+        matrices, vectors, _, _ = workspace(size, 1)
+        matrices[0] = gram
+        tridiagonal_eigen(matrices, vectors, size)
+        np.testing.assert_array_equal(matrices[0], gram)
+        values, basis = vectors[0], matrices[1]
+        scale = np.abs(gram).max()
+        np.testing.assert_allclose(basis.T @ basis, np.eye(size), rtol=0, atol=1e-13)
+        rebuilt = basis @ np.diag(values) @ basis.T
+        np.testing.assert_allclose(rebuilt, gram, rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(
+            np.sort(values), np.linalg.eigvalsh(gram), rtol=0, atol=1e-13 * scale
+        )
 
 
 def test_ccd_turns_by_step_for_positions_and_more_for_orientations(sample):
