@@ -88,7 +88,7 @@ largest) is left as it is by the Householder reduction: its reflection would ove
 
 _GRAM, _BASIS, _LOWER = 0, 1, 2
 _VALUES, _SPARE, _RIGHT, _SOLUTION, _LEFT, _COLUMN = 0, 1, 2, 3, 4, 5
-_NORMS, _TERM, _TOTAL = 0, 1, 2
+_NORMS, _TERM, _TOTAL, _PACKED = 0, 1, 2, 3
 
 
 class Workspace(NamedTuple):
@@ -96,8 +96,10 @@ class Workspace(NamedTuple):
 
     For M rows and D dofs: ``matrices`` (3, M, M) holds the Gram matrix, its
     eigenvectors and a Cholesky factor; ``vectors`` (6, M) the eigenvalues,
-    right-hand sides and solutions; ``per_dof`` (3, D) values of the free
-    dofs; ``columns`` (D,) the free columns' indices. Decompositions of
+    right-hand sides and solutions; ``per_dof`` (3 + M, D) values of the
+    free dofs, three per dof and then the free columns of J side by side
+    (selectively damped least squares reads them there); ``columns`` (D,)
+    the free columns' indices. Decompositions of
     S < M columns use the leading S x S blocks. The kernels index these
     arrays in place (no views), which keeps reference counting out of the loop.
     """
@@ -114,7 +116,7 @@ def workspace(rows, dofs):
     return Workspace(
         np.zeros((3, rows, rows)),
         np.zeros((6, rows)),
-        np.zeros((3, dofs)),
+        np.zeros((3 + rows, dofs)),
         np.zeros(dofs, dtype=np.int64),
     )
 
@@ -169,7 +171,7 @@ def gram_matrix(jacobian, free, matrices, columns) -> int:
     return count
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def symmetric_eigen(matrices, vectors, size) -> None:
     """Eigen-decomposition ``G = Q diag(eigenvalues) Q^T`` by cyclic Jacobi rotations.
 
@@ -564,7 +566,7 @@ def transpose_update(jacobian, free, displacement, out) -> None:
         out[j] *= alpha
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, error_model="numpy")
 def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, columns, out):
     """Selectively damped least squares angle changes (Buss and Kim 2005).
 
@@ -578,22 +580,39 @@ def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, column
         phi_i = ClampMaxAbs((u_i . d) v_i / sigma_i, min(1, N_i / M_i) gamma_max)
 
     and ``dtheta = ClampMaxAbs(sum_i phi_i, gamma_max)``, where ClampMaxAbs
-    scales a vector down so that no entry exceeds the bound.
+    scales a vector down so that no entry exceeds the bound. The free
+    columns are first copied side by side into ``per_dof[_PACKED:]``, which
+    the Gram matrix, the column norms and the v_i then read.
     """
     m = jacobian.shape[0]
-    size, largest = decompose(jacobian, free, matrices, vectors, columns)
-    by_columns = size < m
     count = 0
     for j in range(free.shape[0]):
         if free[j]:
             columns[count] = j
             count += 1
+    for r in range(m):
+        for a in range(count):
+            per_dof[_PACKED + r, a] = jacobian[r, columns[a]]
+    if count >= m:
+        for i in range(m):
+            for k in range(i + 1):
+                total = 0.0
+                for a in range(count):
+                    total += per_dof[_PACKED + i, a] * per_dof[_PACKED + k, a]
+                matrices[_GRAM, i, k] = total
+                matrices[_GRAM, k, i] = total
+        size = m
+        largest = _diagonalise(matrices, vectors, m)
+    else:
+        size, largest = decompose(jacobian, free, matrices, vectors, columns)
+    by_columns = size < m
     for a in range(count):
-        j = columns[a]
         value = 0.0
         for t in range(m // 3):
             value += np.sqrt(
-                jacobian[3 * t, j] ** 2 + jacobian[3 * t + 1, j] ** 2 + jacobian[3 * t + 2, j] ** 2
+                per_dof[_PACKED + 3 * t, a] ** 2
+                + per_dof[_PACKED + 3 * t + 1, a] ** 2
+                + per_dof[_PACKED + 3 * t + 2, a] ** 2
             )
         per_dof[_NORMS, a] = value
         per_dof[_TOTAL, a] = 0.0
@@ -607,7 +626,7 @@ def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, column
             if by_columns:
                 value = 0.0
                 for a in range(count):
-                    value += jacobian[r, columns[a]] * matrices[_BASIS, a, i]
+                    value += per_dof[_PACKED + r, a] * matrices[_BASIS, a, i]
                 vectors[_LEFT, r] = value / sigma
             else:
                 vectors[_LEFT, r] = matrices[_BASIS, r, i]
@@ -621,16 +640,20 @@ def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, column
                 + vectors[_LEFT, 3 * t + 1] ** 2
                 + vectors[_LEFT, 3 * t + 2] ** 2
             )
+        # v_i in per_dof[_TERM]: (u_i . J[:, j]) / sigma_i, a row at a time
+        for a in range(count):
+            per_dof[_TERM, a] = matrices[_BASIS, a, i] if by_columns else 0.0
+        if not by_columns:
+            for r in range(m):
+                weight = vectors[_LEFT, r]
+                for a in range(count):
+                    per_dof[_TERM, a] += weight * per_dof[_PACKED + r, a]
+            for a in range(count):
+                per_dof[_TERM, a] /= sigma
         motion = 0.0
         biggest = 0.0
         for a in range(count):
-            if by_columns:
-                value = matrices[_BASIS, a, i]
-            else:  # v_i[j] = (u_i . J[:, j]) / sigma_i
-                value = 0.0
-                for r in range(m):
-                    value += vectors[_LEFT, r] * jacobian[r, columns[a]]
-                value /= sigma
+            value = per_dof[_TERM, a]
             motion += abs(value) * per_dof[_NORMS, a]
             per_dof[_TERM, a] = projection * value / sigma
             biggest = max(biggest, abs(per_dof[_TERM, a]))
