@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
+from conftest import SYNTHETIC_ASF
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from ik_helpers import (
@@ -16,7 +19,7 @@ from ik_helpers import (
     straight_posture,
 )
 
-from kinematics import Posture, forward_kinematics, solve_ik
+from kinematics import Posture, forward_kinematics, read_asf, solve_ik
 from kinematics.chain import Chain
 
 # --- solvers --------------------------------------------------------------------------------
@@ -234,6 +237,31 @@ def test_singular_cases_never_give_nan(synthetic, solver, limits):
             )
             assert np.isfinite(result.posture.angles).all()
             assert np.isfinite(result.errors).all() and np.isfinite(result.effectors).all()
+
+
+@pytest.mark.parametrize("scale", [1e-100, 1e90])
+def test_skeletons_of_extreme_units_solve_without_error(tmp_path, scale):
+    """Bone lengths of 1e-100 or 1e90: the Gram matrix of two stacked targets (six rows,
+    the QL decomposition) is near 1e-200 or 1e180, where an unscaled Householder
+    reduction divided by zero or overflowed. Every solver returns finite angles; the
+    pseudo-inverse methods converge to an epsilon of the same scale."""
+    text = re.sub(
+        r"(\n    length )([0-9.]+)", lambda m: f"{m[1]}{float(m[2]) * scale!r}", SYNTHETIC_ASF
+    )
+    path = tmp_path / "scaled.asf"
+    path.write_text(text)
+    skeleton = read_asf(path)
+    posture = Posture.rest(skeleton)
+    posture.angles[skeleton.dof_mask] = 10.0
+    arm, leg = Chain(skeleton, "spine", "hand"), Chain(skeleton, "leg", "shin")
+    moved = random_posture(skeleton, posture, arm, np.random.default_rng(5), 20.0)
+    moved = random_posture(skeleton, moved, leg, np.random.default_rng(6), 20.0)
+    targets = [(arm, effector_end(skeleton, moved, arm)), (leg, effector_end(skeleton, moved, leg))]
+    for solver in SOLVERS:
+        result = solve_ik(skeleton, posture, targets, solver=solver, epsilon=1e-3 * scale)
+        assert np.isfinite(result.posture.angles).all() and np.isfinite(result.errors).all()
+        if solver in ("pinv", "sdls"):
+            assert result.converged, (solver, result.error)
 
 
 def test_no_dof_chain_on_target_converges(synthetic):
