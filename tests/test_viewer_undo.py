@@ -327,12 +327,19 @@ def _targets(values: dict) -> list:
     return values["targets"]
 
 
-def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
+def dragged_often(assets, drags: int, **limits) -> ViewerState:
+    """A chain added, then its target dragged ``drags`` times, under the history ``limits``."""
     state = open_state(assets)
-    state.history.limit = 200_000
+    for name, value in limits.items():
+        setattr(state.history, name, value)
     state.add_target(f"{CHAIN}@world")
-    for _ in range(60):
+    for _ in range(drags):
         drag(state, 0, (0.1, 0.0, 0.0), frames=1)
+    return state
+
+
+def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
+    state = dragged_often(assets, 60, limit=200_000)
     names = state.history.undo_names
     assert 1 < len(names) < 60 and names[-1] == "Move target lhand"
     assert 0.5 * 200_000 < state.history.nbytes <= 200_000, "full, and within its limit"
@@ -342,11 +349,7 @@ def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
 
 
 def test_steps_beyond_the_step_limit_drop_the_oldest(assets):
-    state = open_state(assets)
-    state.history.steps = 10
-    state.add_target(f"{CHAIN}@world")
-    for _ in range(12):
-        drag(state, 0, (0.1, 0.0, 0.0), frames=1)
+    state = dragged_often(assets, 12, steps=10)
     editing.key_pose(state)  # a step of the motion's own history counts too
     names = state.history.undo_names
     assert len(names) == 10 and names[0] == "Move target lhand" and names[-1] != names[0]
