@@ -196,7 +196,7 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
     else:
         count = len(scene.skeleton.visible_bones)
         kind = "joints" if scene.source == "bvh" else "bones"
-        imgui.text(f"Skeleton: {scene.name} ({count} {kind})")
+        imgui.text_wrapped(f"Skeleton: {scene.name} ({count} {kind})")
     rows = min(len(scene.motions), VISIBLE_MOTIONS) if scene else 0
     height = (
         rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2
@@ -235,7 +235,8 @@ def playback_panel(state: ViewerState, requests: Requests) -> None:
     requests.widget("frame")
     if changed:
         state.seek_number(number)
-    imgui.text(f"frames {first}-{last}   t = {state.time():.2f} s   ({state.frame_rate():g} fps)")
+    rate = state.frame_rate()
+    imgui.text_wrapped(f"frames {first}-{last}, t = {state.time():.2f} s, {rate:g} fps")
     changed, speed = imgui.slider_float(
         "Speed", playback.speed, MIN_SPEED, MAX_SPEED, "%.2fx", imgui.SliderFlags_.logarithmic
     )
