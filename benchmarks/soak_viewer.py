@@ -73,7 +73,7 @@ DEFAULT_MINUTES = 3.0
 WARMUP_CYCLES = 3
 """One round of :func:`scene_sets`."""
 HISTORY_FULL = 0.8
-"""Fraction of its byte limit the undo history holds when a timed run's warm-up ends."""
+"""Fraction of its byte or step limit the undo history holds when a timed run's warm-up ends."""
 MAX_WARMUP_CYCLES = 200
 """Most cycles a timed run's warm-up takes waiting for the history to fill."""
 MAX_GROWTH = 0.10
@@ -533,7 +533,7 @@ def soak(
     warmup_cycles : int
         Cycles before RSS is first measured (numba kernels, GL and ImGui caches
         fill up); a timed run goes on, a round of scene sets at a time, until
-        the undo history holds :data:`HISTORY_FULL` of its limit.
+        the undo history holds :data:`HISTORY_FULL` of either limit.
     size : tuple of int
         Window size in screen points.
     data : Path

@@ -41,7 +41,7 @@ HISTORY_BYTES = 50 * 2**20
 """Most bytes a motion's undo history keeps (the oldest steps are dropped beyond it)."""
 
 HISTORY_STEPS = 1000
-"""Most steps the viewer's undo history keeps: a small step (a drag) holds some 10 KiB
+"""Most steps the viewer's undo history keeps: a small step (a drag) holds about 5 KiB
 of Python objects beside the arrays its bytes count."""
 
 SKELETON_SUFFIX = ".asf"
