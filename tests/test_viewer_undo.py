@@ -24,6 +24,14 @@ def open_state(folder, motion="walk.amc") -> ViewerState:
     return state
 
 
+def with_chain(folder) -> ViewerState:
+    """The walk opened, the lhand chain added as a world target and solved once."""
+    state = open_state(folder)
+    state.add_target(f"{CHAIN}@world")
+    update_ik(state)
+    return state
+
+
 def open_beside(state: ViewerState, *paths) -> None:
     """What the window does with dropped or picked files."""
     names = ", ".join(path.name for path in paths)
@@ -141,9 +149,7 @@ def test_undo_of_remove_chain_restores_its_target_exactly(assets):
 
 
 def test_a_drag_is_one_step_that_restores_the_target_and_the_posture(assets):
-    state = open_state(assets)
-    state.add_target(f"{CHAIN}@world")
-    update_ik(state)
+    state = with_chain(assets)
     before = session(state)
     drag(state, 0, (3.0, 4.0, 0.0), frames=5)
     update_ik(state)
@@ -159,9 +165,7 @@ def test_a_drag_is_one_step_that_restores_the_target_and_the_posture(assets):
 
 
 def test_a_gizmo_turn_is_one_step_and_a_click_that_moves_nothing_none(assets):
-    state = open_state(assets)
-    state.add_target(f"{CHAIN}@world")
-    update_ik(state)
+    state = with_chain(assets)
     state.history.begin(state, "drag", "Move target lhand")  # a press and release in place
     state.history.finish(state, "drag")
     assert state.history.undo_names == [f"Add chain {CHAIN}"]
@@ -175,9 +179,7 @@ def test_a_gizmo_turn_is_one_step_and_a_click_that_moves_nothing_none(assets):
 
 
 def test_undo_during_a_drag_ends_it_first_and_undoes_it(assets):
-    state = open_state(assets)
-    state.add_target(f"{CHAIN}@world")
-    update_ik(state)
+    state = with_chain(assets)
     before = session(state)
     state.history.begin(state, "drag", "Move target lhand")
     state.ik.targets[0].position = state.ik.targets[0].position + 2.0
@@ -294,9 +296,8 @@ def _without_selection(values: dict) -> dict:
 
 
 def test_panel_edits_of_a_target_are_steps_and_no_change_is_none(assets):
-    state = open_state(assets)
-    target = state.add_target(f"{CHAIN}@world")
-    update_ik(state)
+    state = with_chain(assets)
+    target = state.ik.targets[0]
     skeleton = state.scene.skeleton
     steps = [
         ("Keep lhand with the character", lambda: target.set_reference("character")),
