@@ -3,10 +3,13 @@
 Chain ``lowerback`` -> ``rfingers`` of ``../shared/mocap/skeleton.asf`` (19 dofs)
 from ``ik_pose.amc``. Per iteration: an unreachable point (30 units away, all
 1000 iterations run) with and without the effector's rotation of a random
-posture; per solve: a reachable target made by FK of a posture whose chain
-dofs turn by up to 20 degrees, with and without that posture's rotation.
-Prints medians of runs taken in turn and the ratio oriented / position-only; the
-issue asks for at most 1.5 per iteration. Never asserts on time.
+posture; and a reachable target made by FK of a posture whose chain dofs turn
+by up to 20 degrees, with and without that posture's rotation, per iteration
+(the time of the whole solve less that of a one-iteration solve, over the
+iterations after the first: the ~0.1 ms of checks and set-up of a call left
+out) and per solve. Prints medians of runs taken in turn and the ratio
+oriented / position-only; the issue asks for at most 1.5 per iteration.
+Never asserts on time.
 
 Run: ``.venv/bin/python benchmarks/bench_ik_orientation.py [--repeats N]``
 (``KINEMATICS_SAMPLE_DATA`` overrides the sample folder).
@@ -30,6 +33,7 @@ from timing import SAMPLE_DATA  # noqa: E402
 
 from kinematics import Target, forward_kinematics, read_amc, read_asf, solve_ik  # noqa: E402
 from kinematics.chain import Chain  # noqa: E402
+from kinematics.solvers import SOLVERS  # noqa: E402
 
 UNREACHABLE_OFFSET = np.array([30.0, 0.0, 0.0])
 SPREAD_DEGREES = 20.0
@@ -111,6 +115,25 @@ def main() -> int:
             plain, oriented = (1e3 * t for t in seconds)
         iterations = f" ({results[0].iterations}/{results[1].iterations} it)"
         print(f"{label + iterations:<66} {plain:>10.3f} {oriented:>10.3f} {oriented / plain:>7.2f}")
+    for solver in SOLVERS:
+        goals = (Target(point), Target(point, rotation))
+        counts = [
+            solve_ik(skeleton, posture, [(chain, goal)], solver=solver).iterations for goal in goals
+        ]
+        whole_and_first = []
+        for goal, count in zip(goals, counts, strict=True):
+            for n in (count, 1):
+                whole_and_first.append(
+                    lambda goal=goal, n=n, solver=solver: solve_ik(
+                        skeleton, posture, [(chain, goal)], solver=solver, max_iterations=n
+                    )
+                )
+        seconds = alternate_medians(whole_and_first, repeats)
+        plain, oriented = (
+            1e6 * (seconds[2 * i] - seconds[2 * i + 1]) / max(counts[i] - 1, 1) for i in range(2)
+        )
+        label = f"per iteration, reachable, us [{solver}] ({counts[0]}/{counts[1]} it)"
+        print(f"{label:<66} {plain:>10.3f} {oriented:>10.3f} {oriented / plain:>7.2f}")
     return 0
 
 

@@ -16,7 +16,18 @@ import numpy as np
 
 from .fk_kernel import pose_bones
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
-from .solvers import CCD, ccd_sweep, jacobian_update, workspace
+from .solvers import (
+    CCD,
+    DLS,
+    HELD_LIMIT,
+    PINV,
+    ccd_sweep,
+    cholesky_factor,
+    gram_matrix,
+    held_update,
+    jacobian_update,
+    workspace,
+)
 from .target import FREE, orientation_error
 
 LIMITS_OFF = 0
@@ -99,6 +110,9 @@ class SolveState(NamedTuple):
     turns : ndarray, shape (T, 3)
         Its orientation errors (:func:`kinematics.target.orientation_error`),
         rotation vectors, radians; rows of targets without rotation unused.
+    held : ndarray of bool, shape (D,)
+        The dofs clamp-and-resolve took out in the last iteration
+        (:func:`_clamp_and_resolve`).
     """
 
     theta: np.ndarray
@@ -112,6 +126,7 @@ class SolveState(NamedTuple):
     rotation: np.ndarray
     points: np.ndarray
     turns: np.ndarray
+    held: np.ndarray
 
 
 def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> SolveState:
@@ -128,6 +143,7 @@ def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> Sol
         np.zeros((bones, 3, 3)),
         np.zeros((targets, 3)),
         np.zeros((targets, 3)),
+        np.zeros(dofs, dtype=np.bool_),
     )
 
 
@@ -356,6 +372,7 @@ def solve_kernel(
                         change,
                         delta,
                         work,
+                        state.held,
                     )
                 else:
                     free[:] = True
@@ -526,6 +543,7 @@ def _clamp_and_resolve(
     change,
     delta,
     work,
+    held,
 ):
     """Angle changes ``delta`` that respect the limits, by the clamping loop.
 
@@ -533,10 +551,32 @@ def _clamp_and_resolve(
     limit is put on it and taken out; what the taken-out dofs achieve is
     subtracted from the displacement and the rest is solved again, until no
     free dof crosses (at most D + 1 solves). ``work`` is the rules'
-    :class:`kinematics.solvers.Workspace`.
+    :class:`kinematics.solvers.Workspace`; ``held`` (D,) holds the dofs the
+    last call took out, and gets this call's.
+
+    A dof on its limit that the step keeps pushing out costs a solve every
+    iteration. So when up to :data:`kinematics.solvers.HELD_LIMIT` dofs were
+    held, ``pinv`` and ``dls`` (with more than three rows) factor the
+    matrix of the others once and solve every pass that leaves them all
+    free from that factor (:func:`kinematics.solvers.held_update`): the
+    same passes and result, to rounding, and the very same last pass.
     """
     rows, dofs = jacobian.shape
     matrices, vectors, per_dof, columns = work
+    count = 0
+    for k in range(dofs):
+        if held[k]:
+            count += 1
+    factored = False
+    trace, inverse_norm = 0.0, np.inf
+    if (solver == PINV or solver == DLS) and rows > 3 and 0 < count <= HELD_LIMIT:
+        if dofs - count >= rows:
+            for k in range(dofs):
+                free[k] = not held[k]
+            gram_matrix(jacobian, free, matrices, columns)
+            lam = damping if solver == DLS else 0.0
+            trace, inverse_norm = cholesky_factor(matrices, vectors, rows, lam)
+            factored = True
     free[:] = True
     delta[:] = 0.0
     for _ in range(dofs + 1):
@@ -546,9 +586,36 @@ def _clamp_and_resolve(
                 if not free[k]:
                     value -= jacobian[i, k] * delta[k]
             residual[i] = value
-        jacobian_update(
-            solver, jacobian, free, residual, damping, matrices, vectors, per_dof, columns, change
-        )
+        if factored:
+            for k in range(dofs):
+                if not free[k] and not held[k]:
+                    factored = False
+            factored = factored and held_update(
+                jacobian,
+                free,
+                held,
+                residual,
+                trace,
+                inverse_norm,
+                matrices,
+                vectors,
+                per_dof,
+                columns,
+                change,
+            )
+        if not factored:
+            jacobian_update(
+                solver,
+                jacobian,
+                free,
+                residual,
+                damping,
+                matrices,
+                vectors,
+                per_dof,
+                columns,
+                change,
+            )
         crossed = False
         for k in range(dofs):
             if not free[k]:
@@ -564,4 +631,6 @@ def _clamp_and_resolve(
             free[k] = False
             crossed = True
         if not crossed:
-            return
+            break
+    for k in range(dofs):
+        held[k] = not free[k]

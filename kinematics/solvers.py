@@ -45,7 +45,12 @@ the Cholesky factor ``L L^T`` of the Gram matrix plus ``lambda^2 I``: when a
 guaranteed bound on its condition number, ``trace · |L^-1|_F^2``, is below
 ``CHOLESKY_CONDITION``, no singular value falls under the cut and
 ``J^T (J J^T + lambda^2 I)^-1 d`` (or ``(J^T J + lambda^2 I)^-1 J^T d``) is
-the same update (to rounding); otherwise the decomposition is used. The
+the same update (to rounding); otherwise the decomposition is used.
+Clamp-and-resolve solves again each time it takes dofs out; a dof on its
+limit that every step pushes out is taken out every iteration, so ``pinv``
+and ``dls`` factor the matrix of the dofs not taken out last time once per
+iteration and solve each pass from that factor, by a low-rank (Woodbury)
+update for the taken-out dofs still free (:func:`held_update`). The
 rules work in arrays allocated once per solve (:class:`Workspace`).
 
 All kernels are compiled with numba (cached on disk) and never divide by zero.
@@ -76,6 +81,13 @@ SDLS_MAX_ANGLE = np.pi / 4
 
 CHOLESKY_CONDITION = 1e10
 """Largest condition bound of ``J J^T + lambda^2 I`` solved by its Cholesky factor."""
+
+HELD_LIMIT = 3
+"""Most dofs held on their limits that clamp-and-resolve solves around (:func:`held_update`)."""
+
+HELD_CONDITION = 1e6
+"""Largest condition bound of a matrix :func:`held_update` solves by a low-rank update, which
+keeps its rounding within about 1e-10 of a direct solve's."""
 
 _JACOBI_TOLERANCE = 1e-30
 _JACOBI_SWEEPS = 30
@@ -501,6 +513,25 @@ def cholesky_solve(matrices, vectors, size, damping) -> bool:
     bound ``trace · |L^-1|_F^2`` (at least the condition number of
     ``G + damping^2 I``) exceeds :data:`CHOLESKY_CONDITION`.
     """
+    trace, inverse_norm = cholesky_factor(matrices, vectors, size, damping)
+    if not trace * inverse_norm <= CHOLESKY_CONDITION:
+        return False
+    cholesky_substitute(matrices, vectors, size)
+    return True
+
+
+@numba.njit(cache=True, inline="always")
+def cholesky_factor(matrices, vectors, size, damping):
+    """The Cholesky factor L of ``G + damping^2 I`` (as :func:`cholesky_solve`).
+
+    Returns
+    -------
+    trace : float
+        The trace of ``G + damping^2 I``.
+    inverse_norm : float
+        ``|L^-1|_F^2``, the trace of ``(G + damping^2 I)^-1``; infinite when
+        the factorisation fails (the matrix is not positive definite).
+    """
     lower = _LOWER
     trace = 0.0
     for i in range(size):
@@ -511,7 +542,7 @@ def cholesky_solve(matrices, vectors, size, damping) -> bool:
                 value -= matrices[lower, i, j] * matrices[lower, k, j]
             if i == k:
                 if not value > 0.0:
-                    return False
+                    return trace, np.inf
                 matrices[lower, i, i] = np.sqrt(value)
             else:
                 matrices[lower, i, k] = value / matrices[lower, k, k]
@@ -524,8 +555,16 @@ def cholesky_solve(matrices, vectors, size, damping) -> bool:
                 value -= matrices[lower, i, j] * vectors[_COLUMN, j]
             vectors[_COLUMN, i] = value / matrices[lower, i, i]
             inverse_norm += vectors[_COLUMN, i] * vectors[_COLUMN, i]
-    if not trace * inverse_norm <= CHOLESKY_CONDITION:
-        return False
+    return trace, inverse_norm
+
+
+@numba.njit(cache=True, inline="always")
+def cholesky_substitute(matrices, vectors, size) -> None:
+    """``x = (L L^T)^-1 r`` with the factor of :func:`cholesky_factor`.
+
+    r is ``vectors[_RIGHT]``, x goes to ``vectors[_SOLUTION]``.
+    """
+    lower = _LOWER
     for i in range(size):
         value = vectors[_RIGHT, i]
         for j in range(i):
@@ -536,6 +575,109 @@ def cholesky_solve(matrices, vectors, size, damping) -> bool:
         for j in range(i + 1, size):
             value -= matrices[lower, j, i] * vectors[_SOLUTION, j]
         vectors[_SOLUTION, i] = value / matrices[lower, i, i]
+
+
+@numba.njit(cache=True, inline="always")
+def held_update(
+    jacobian, free, held, residual, trace, inverse_norm, matrices, vectors, per_dof, columns, out
+) -> bool:
+    """Least squares angle changes of the free dofs from the factor of the dofs not held.
+
+    Clamp-and-resolve (:func:`kinematics.ik_kernel._clamp_and_resolve`) solves
+    ``(J_F J_F^T + lambda^2 I) x = r`` for shrinking free sets F. When the
+    dofs it took out in the last iteration (``held``) are taken out again,
+    every F holds all dofs not held (R), and one Cholesky factor of
+    ``A = J_R J_R^T + lambda^2 I`` (:func:`cholesky_factor`, with its
+    ``trace`` and ``inverse_norm``, in ``matrices[_LOWER]``) serves every
+    pass: with the S free held columns ``C`` of F not in R (Woodbury)::
+
+        (A + C C^T)^-1 r = z - Y (I + C^T Y)^-1 C^T z,  z = A^-1 r,  Y = A^-1 C
+
+    and ``dtheta_j = J_j . x`` for free j, 0 for the others: the update of
+    :func:`least_squares_update` to rounding, and the very same when S = 0.
+
+    Parameters
+    ----------
+    jacobian : ndarray, shape (M, D)
+    free, held : ndarray of bool, shape (D,)
+        Every dof not held must be free.
+    residual : ndarray, shape (M,)
+    trace, inverse_norm : float
+        Of A, from :func:`cholesky_factor`.
+    matrices, vectors, per_dof, columns
+        Arrays of a :class:`Workspace` of the Jacobian's shape.
+    out : ndarray, shape (D,)
+        Output angle changes in radians (0 for dofs not free).
+
+    Returns
+    -------
+    solved : bool
+        False, with nothing written to ``out``, when the condition bound
+        ``trace(A + C C^T) · |L^-1|_F^2`` of ``A + C C^T`` exceeds
+        :data:`CHOLESKY_CONDITION` (S = 0) or :data:`HELD_CONDITION`:
+        then :func:`least_squares_update` must solve it.
+    """
+    m, n = jacobian.shape
+    size = 0
+    added = 0.0
+    for j in range(n):
+        if free[j] and held[j]:
+            columns[size] = j
+            size += 1
+            for i in range(m):
+                added += jacobian[i, j] * jacobian[i, j]
+    bound = CHOLESKY_CONDITION if size == 0 else HELD_CONDITION
+    if not (trace + added) * inverse_norm <= bound:
+        return False
+    for i in range(m):
+        vectors[_RIGHT, i] = residual[i]
+    cholesky_substitute(matrices, vectors, m)
+    for i in range(m):
+        vectors[_LEFT, i] = vectors[_SOLUTION, i]
+    if size > 0:
+        # Y = A^-1 C, side by side in per_dof[_PACKED:]
+        for a in range(size):
+            for i in range(m):
+                vectors[_RIGHT, i] = jacobian[i, columns[a]]
+            cholesky_substitute(matrices, vectors, m)
+            for i in range(m):
+                per_dof[_PACKED + i, a] = vectors[_SOLUTION, i]
+        # K = I + C^T Y (S x S, eigenvalues >= 1) factored in place in matrices[_BASIS],
+        # then w = K^-1 C^T z in vectors[_SPARE]
+        for a in range(size):
+            for b in range(a + 1):
+                value = 1.0 if a == b else 0.0
+                for i in range(m):
+                    value += jacobian[i, columns[a]] * per_dof[_PACKED + i, b]
+                for k in range(b):
+                    value -= matrices[_BASIS, a, k] * matrices[_BASIS, b, k]
+                if a == b:
+                    matrices[_BASIS, a, a] = np.sqrt(value)
+                else:
+                    matrices[_BASIS, a, b] = value / matrices[_BASIS, b, b]
+        for a in range(size):
+            value = 0.0
+            for i in range(m):
+                value += jacobian[i, columns[a]] * vectors[_LEFT, i]
+            for k in range(a):
+                value -= matrices[_BASIS, a, k] * vectors[_SPARE, k]
+            vectors[_SPARE, a] = value / matrices[_BASIS, a, a]
+        for a in range(size - 1, -1, -1):
+            value = vectors[_SPARE, a]
+            for k in range(a + 1, size):
+                value -= matrices[_BASIS, k, a] * vectors[_SPARE, k]
+            vectors[_SPARE, a] = value / matrices[_BASIS, a, a]
+        for i in range(m):
+            value = vectors[_LEFT, i]
+            for a in range(size):
+                value -= per_dof[_PACKED + i, a] * vectors[_SPARE, a]
+            vectors[_LEFT, i] = value
+    for j in range(n):
+        value = 0.0
+        if free[j]:
+            for i in range(m):
+                value += jacobian[i, j] * vectors[_LEFT, i]
+        out[j] = value
     return True
 
 

@@ -12,14 +12,21 @@ import pytest
 
 from kinematics import Target, forward_kinematics, solve_ik
 from kinematics.chain import Chain
+from kinematics.ik_kernel import _clamp_and_resolve
 from kinematics.solvers import (
+    CHOLESKY_CONDITION,
     DLS,
+    HELD_CONDITION,
+    HELD_LIMIT,
     PINV,
     PINV_RCOND,
     SDLS,
     SDLS_MAX_ANGLE,
     TRANSPOSE,
+    cholesky_factor,
     decompose,
+    gram_matrix,
+    held_update,
     jacobian_update,
     tridiagonal_eigen,
     workspace,
@@ -101,6 +108,122 @@ def test_rules_match_their_numpy_references(rule, reference):
         assert np.all(got[~free] == 0.0)
         scale = max(np.abs(expected).max(initial=0.0), 1e-12)
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-8 * scale)
+
+
+def held_solve(rule, jacobian, free, held, displacement, damping=0.0):
+    """:func:`held_update` from the factor of the dofs not held: (solved, out)."""
+    work = workspace(*jacobian.shape)
+    gram_matrix(jacobian, ~held, work.matrices, work.columns)
+    trace, inverse_norm = cholesky_factor(
+        work.matrices, work.vectors, jacobian.shape[0], damping if rule == DLS else 0.0
+    )
+    out = np.full(jacobian.shape[1], np.nan)
+    solved = held_update(jacobian, free, held, displacement, trace, inverse_norm, *work, out)
+    return solved, out
+
+
+def held_cases(seed=9, count=80):
+    """Random Jacobians of 2 or 3 targets with 1 to HELD_LIMIT dofs held and every dof
+    not held free, some held dofs free too."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        rows = 3 * int(rng.integers(2, 4))
+        dofs = int(rng.integers(rows + HELD_LIMIT, 24))
+        jacobian = rng.normal(size=(rows, dofs)) * rng.choice([0.5, 10.0, 40.0])
+        held = np.zeros(dofs, dtype=bool)
+        held[rng.choice(dofs, int(rng.integers(1, HELD_LIMIT + 1)), replace=False)] = True
+        free = ~held | (rng.random(dofs) < 0.5)
+        yield jacobian, free, held, rng.normal(size=rows)
+
+
+@pytest.mark.parametrize("rule", [PINV, DLS])
+def test_held_update_is_the_least_squares_update(rule):
+    """Solved from the factor of the dofs not held, by a low-rank update for the held ones
+    that are free: the direct update to rounding, and the very same with none free."""
+    damping = DAMPING if rule == DLS else 0.0
+    updated = 0
+    for jacobian, free, held, displacement in held_cases():
+        solved, got = held_solve(rule, jacobian, free, held, displacement, damping)
+        assert solved
+        expected = update(rule, jacobian, free, displacement, damping)
+        if not (free & held).any():
+            np.testing.assert_array_equal(got, expected)
+            continue
+        updated += 1
+        assert np.all(got[~free] == 0.0)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-11 * np.abs(expected).max())
+    assert updated > 20
+
+
+def test_held_update_leaves_ill_conditioned_matrices_to_the_direct_update():
+    rng = np.random.default_rng(3)
+    jacobian = rng.normal(size=(6, 12))
+    held = np.zeros(12, dtype=bool)
+    held[[2, 7]] = True
+    # the dofs not held move the sixth row a thousandth of the others
+    jacobian[5, ~held] *= 1e-3
+    free = np.ones(12, dtype=bool)
+    solved, out = held_solve(PINV, jacobian, free, held, rng.normal(size=6))
+    assert not solved and np.isnan(out).all()
+    # with no held dof free the bound is the direct update's own
+    work = workspace(6, 12)
+    gram_matrix(jacobian, ~held, work.matrices, work.columns)
+    trace, inverse_norm = cholesky_factor(work.matrices, work.vectors, 6, 0.0)
+    assert HELD_CONDITION < trace * inverse_norm <= CHOLESKY_CONDITION
+    solved, out = held_solve(PINV, jacobian, ~held, held, rng.normal(size=6))
+    assert solved and np.all(out[held] == 0.0)
+
+
+def clamp_and_resolve(rule, jacobian, displacement, theta, lower, upper, held):
+    """The clamping loop's (delta, dofs taken out) from a prediction ``held`` (not changed)."""
+    rows, dofs = jacobian.shape
+    delta, taken = np.zeros(dofs), held.copy()
+    _clamp_and_resolve(
+        rule,
+        jacobian,
+        displacement,
+        DAMPING if rule == DLS else 0.0,
+        theta,
+        lower,
+        upper,
+        np.ones(dofs, dtype=bool),
+        np.zeros(rows),
+        np.zeros(dofs),
+        delta,
+        workspace(rows, dofs),
+        taken,
+    )
+    return delta, taken
+
+
+@pytest.mark.parametrize("rule", [PINV, DLS])
+def test_clamp_and_resolve_from_held_dofs_takes_the_same_dofs_out(rule):
+    """Whatever the prediction of the dofs it will take out, right or wrong, the clamping
+    loop takes the same dofs out and gives the same angle changes, to rounding."""
+    rng = np.random.default_rng(11)
+    predicted = 0
+    for _ in range(80):
+        rows = 3 * int(rng.integers(2, 4))
+        dofs = int(rng.integers(rows + 2, 22))
+        jacobian = rng.normal(size=(rows, dofs))
+        theta = rng.uniform(-1.0, 1.0, dofs)
+        lower, upper = theta - rng.uniform(0.0, 0.3, dofs), theta + rng.uniform(0.0, 0.3, dofs)
+        on_limit = rng.random(dofs) < 0.2
+        lower[on_limit] = theta[on_limit]
+        displacement = 0.05 * rng.normal(size=rows)
+        delta, taken = clamp_and_resolve(
+            rule, jacobian, displacement, theta, lower, upper, np.zeros(dofs, dtype=bool)
+        )
+        guesses = [taken, rng.random(dofs) < 0.15]
+        for guess in guesses:
+            again, taken_again = clamp_and_resolve(
+                rule, jacobian, displacement, theta, lower, upper, guess
+            )
+            np.testing.assert_array_equal(taken_again, taken)
+            np.testing.assert_allclose(again, delta, rtol=0, atol=1e-10)
+            assert np.all(theta + again >= lower) and np.all(theta + again <= upper)
+        predicted += 0 < taken.sum() <= HELD_LIMIT
+    assert predicted > 20
 
 
 def test_transpose_rule_is_the_best_multiple_of_the_transpose():
