@@ -478,12 +478,21 @@ def least_squares_update(jacobian, free, displacement, damping, matrices, vector
         for a in range(size):
             out[columns[a]] = vectors[_SOLUTION, a]
         return
-    n = jacobian.shape[1]
+    transpose_times(jacobian, free, vectors, _SOLUTION, out)
+
+
+@numba.njit(cache=True, inline="always")
+def transpose_times(jacobian, free, vectors, row, out) -> None:
+    """``out = J_F^T x``: ``J[:, j] . x`` for the free dofs j, 0 for the others.
+
+    x is ``vectors[row]`` (shape (M,)), ``out`` has shape (D,).
+    """
+    m, n = jacobian.shape
     for j in range(n):
         value = 0.0
         if free[j]:
             for i in range(m):
-                value += jacobian[i, j] * vectors[_SOLUTION, i]
+                value += jacobian[i, j] * vectors[row, i]
         out[j] = value
 
 
@@ -516,7 +525,7 @@ def cholesky_solve(matrices, vectors, size, damping) -> bool:
     trace, inverse_norm = cholesky_factor(matrices, vectors, size, damping)
     if not trace * inverse_norm <= CHOLESKY_CONDITION:
         return False
-    cholesky_substitute(matrices, vectors, size)
+    cholesky_substitute(matrices, _LOWER, vectors, _RIGHT, _SOLUTION, size)
     return True
 
 
@@ -559,22 +568,23 @@ def cholesky_factor(matrices, vectors, size, damping):
 
 
 @numba.njit(cache=True, inline="always")
-def cholesky_substitute(matrices, vectors, size) -> None:
-    """``x = (L L^T)^-1 r`` with the factor of :func:`cholesky_factor`.
+def cholesky_substitute(matrices, factor, vectors, right, solution, size) -> None:
+    """``x = (L L^T)^-1 r`` by forward and back substitution.
 
-    r is ``vectors[_RIGHT]``, x goes to ``vectors[_SOLUTION]``.
+    L is the lower triangle of the leading ``size`` block of
+    ``matrices[factor]`` (from :func:`cholesky_factor`: ``_LOWER``), r is
+    ``vectors[right]``, x goes to ``vectors[solution]`` (which may be r).
     """
-    lower = _LOWER
     for i in range(size):
-        value = vectors[_RIGHT, i]
+        value = vectors[right, i]
         for j in range(i):
-            value -= matrices[lower, i, j] * vectors[_SOLUTION, j]
-        vectors[_SOLUTION, i] = value / matrices[lower, i, i]
+            value -= matrices[factor, i, j] * vectors[solution, j]
+        vectors[solution, i] = value / matrices[factor, i, i]
     for i in range(size - 1, -1, -1):
-        value = vectors[_SOLUTION, i]
+        value = vectors[solution, i]
         for j in range(i + 1, size):
-            value -= matrices[lower, j, i] * vectors[_SOLUTION, j]
-        vectors[_SOLUTION, i] = value / matrices[lower, i, i]
+            value -= matrices[factor, j, i] * vectors[solution, j]
+        vectors[solution, i] = value / matrices[factor, i, i]
 
 
 @numba.njit(cache=True, inline="always")
@@ -631,7 +641,7 @@ def held_update(
         return False
     for i in range(m):
         vectors[_RIGHT, i] = residual[i]
-    cholesky_substitute(matrices, vectors, m)
+    cholesky_substitute(matrices, _LOWER, vectors, _RIGHT, _SOLUTION, m)
     for i in range(m):
         vectors[_LEFT, i] = vectors[_SOLUTION, i]
     if size > 0:
@@ -639,7 +649,7 @@ def held_update(
         for a in range(size):
             for i in range(m):
                 vectors[_RIGHT, i] = jacobian[i, columns[a]]
-            cholesky_substitute(matrices, vectors, m)
+            cholesky_substitute(matrices, _LOWER, vectors, _RIGHT, _SOLUTION, m)
             for i in range(m):
                 per_dof[_PACKED + i, a] = vectors[_SOLUTION, i]
         # K = I + C^T Y (S x S, eigenvalues >= 1) factored in place in matrices[_BASIS],
@@ -659,25 +669,14 @@ def held_update(
             value = 0.0
             for i in range(m):
                 value += jacobian[i, columns[a]] * vectors[_LEFT, i]
-            for k in range(a):
-                value -= matrices[_BASIS, a, k] * vectors[_SPARE, k]
-            vectors[_SPARE, a] = value / matrices[_BASIS, a, a]
-        for a in range(size - 1, -1, -1):
-            value = vectors[_SPARE, a]
-            for k in range(a + 1, size):
-                value -= matrices[_BASIS, k, a] * vectors[_SPARE, k]
-            vectors[_SPARE, a] = value / matrices[_BASIS, a, a]
+            vectors[_SPARE, a] = value
+        cholesky_substitute(matrices, _BASIS, vectors, _SPARE, _SPARE, size)
         for i in range(m):
             value = vectors[_LEFT, i]
             for a in range(size):
                 value -= per_dof[_PACKED + i, a] * vectors[_SPARE, a]
             vectors[_LEFT, i] = value
-    for j in range(n):
-        value = 0.0
-        if free[j]:
-            for i in range(m):
-                value += jacobian[i, j] * vectors[_LEFT, i]
-        out[j] = value
+    transpose_times(jacobian, free, vectors, _LEFT, out)
     return True
 
 
