@@ -47,7 +47,10 @@ Joint limits, ``limits=`` (the modes of :data:`kinematics.ik_options.LIMIT_MODES
   on the limit and removed from the Jacobian, the part of the displacement it
   achieved is subtracted, and the step is solved again with the remaining
   dofs, until no free dof crosses (Baerlocher and Boulic 2004 call this the
-  clamping loop).
+  clamping loop). A dof on its limit that every step pushes out costs a
+  solve each iteration; ``pinv`` and ``dls`` solve all of an iteration's
+  passes from one factor when the last iteration took out the same few dofs
+  (:func:`kinematics.solvers.held_update`).
 - ``"clamp"``: the course method's plain clamp of every angle after the update.
 - ``"off"`` (or ``False``): limits ignored.
 
