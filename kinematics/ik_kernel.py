@@ -559,7 +559,8 @@ def _clamp_and_resolve(
     held, ``pinv`` and ``dls`` (with more than three rows) factor the
     matrix of the others once and solve every pass that leaves them all
     free from that factor (:func:`kinematics.solvers.held_update`): the
-    same passes and result, to rounding, and the very same last pass.
+    same passes and result to rounding, and the very same result when the
+    last pass frees exactly the dofs not held.
     """
     rows, dofs = jacobian.shape
     matrices, vectors, per_dof, columns = work
@@ -569,14 +570,15 @@ def _clamp_and_resolve(
             count += 1
     factored = False
     trace, inverse_norm = 0.0, np.inf
-    if (solver == PINV or solver == DLS) and rows > 3 and 0 < count <= HELD_LIMIT:
-        if dofs - count >= rows:
-            for k in range(dofs):
-                free[k] = not held[k]
-            gram_matrix(jacobian, free, matrices, columns)
-            lam = damping if solver == DLS else 0.0
-            trace, inverse_norm = cholesky_factor(matrices, vectors, rows, lam)
-            factored = True
+    least_squares = solver == PINV or solver == DLS
+    if least_squares and rows > 3 and 0 < count <= HELD_LIMIT and dofs - count >= rows:
+        for k in range(dofs):
+            free[k] = not held[k]
+        gram_matrix(jacobian, free, matrices, columns)
+        trace, inverse_norm = cholesky_factor(
+            matrices, vectors, rows, damping if solver == DLS else 0.0
+        )
+        factored = True
     free[:] = True
     delta[:] = 0.0
     for _ in range(dofs + 1):
