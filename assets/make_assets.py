@@ -23,8 +23,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 
 from kinematics import Motion, forward_kinematics, read_asf, write_amc  # noqa: E402
-from kinematics.atomic import atomic_write_text  # noqa: E402
-from kinematics.rotations import axis_rotation, matrix_to_euler  # noqa: E402
+from kinematics.core.rotations import axis_rotation, matrix_to_euler  # noqa: E402
+from kinematics.formats.atomic import atomic_write_text  # noqa: E402
 
 HEIGHT_CM = 172.0
 UNIT_CM = 2.54 / 0.45

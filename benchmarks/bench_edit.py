@@ -31,12 +31,12 @@ from kinematics import (  # noqa: E402
     solve_ik,
     warm_start,
 )
-from kinematics.contacts import detect_contacts  # noqa: E402
-from kinematics.edits import Edits  # noqa: E402
-from kinematics.feet import lock_feet, plan_locks  # noqa: E402
-from kinematics.history import History  # noqa: E402
-from kinematics.reference import character_frame, from_character, to_character  # noqa: E402
-from kinematics.warp import DisplacementKeys, Key, apply_keys, ease, key_weights  # noqa: E402
+from kinematics.edit.contacts import detect_contacts  # noqa: E402
+from kinematics.edit.edits import Edits  # noqa: E402
+from kinematics.edit.feet import lock_feet, plan_locks  # noqa: E402
+from kinematics.edit.history import History  # noqa: E402
+from kinematics.edit.warp import DisplacementKeys, Key, apply_keys, ease, key_weights  # noqa: E402
+from kinematics.ik.reference import character_frame, from_character, to_character  # noqa: E402
 
 FRAME_OPTIONS = IKOptions(solver="dls", step=1.0)
 """Options for a solve that moves a little from frame to frame: damped least squares, full step."""
@@ -107,7 +107,12 @@ def bench_keys(skeleton, motion, repeats: int) -> None:
     slow = median_seconds(lambda: plain_apply_keys(motion, keys), max(repeats // 4, 1))
     quick = median_seconds(lambda: apply_keys(motion, keys), 10 * repeats)
     row("per-frame Python loop", 1e3 * slow, "ms")
-    row("kinematics.warp.apply_keys", 1e3 * quick, "ms", f"{slow / quick:.0f}x faster; goal < 5 ms")
+    row(
+        "kinematics.edit.warp.apply_keys",
+        1e3 * quick,
+        "ms",
+        f"{slow / quick:.0f}x faster; goal < 5 ms",
+    )
 
 
 def per_frame_solve(skeleton, motion, targets, options):
@@ -240,7 +245,7 @@ def bench_history(skeleton, motion) -> None:
     whole = 100 * sum(getattr(motion, name).nbytes for name in ("angles", "translation", "stretch"))
     print(f"\nedit history: 100 edits on {motion.num_frames} frames (keys, arm bakes, feet locks)")
     row("whole motion copies", whole / 1e6, "MB")
-    row("kinematics.history.History", history.nbytes / 1e6, "MB", "goal < 50 MB")
+    row("kinematics.edit.history.History", history.nbytes / 1e6, "MB", "goal < 50 MB")
 
 
 def main() -> None:

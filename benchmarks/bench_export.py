@@ -5,7 +5,7 @@ the bundled walk (no MSAA, as on llvmpipe by default):
 
 - render only: the headless screenshot path per frame (posture, FK, draw,
   read the pixels back), the baseline;
-- MP4: the same frames through :class:`viewer.export.Export` into H.264
+- MP4: the same frames through :class:`viewer.export.job.Export` into H.264
   (ffmpeg in its own process), until the file is in place;
 - GIF: FRAMES frames at 50 fps (a wider range of the motion) into an
   animated GIF (quantized to one palette), 640x360 only.
@@ -27,11 +27,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from kinematics.cli import FrameRange  # noqa: E402
+from kinematics.cli.main import FrameRange  # noqa: E402
 from viewer.app import initial_state  # noqa: E402
-from viewer.export import Export, settings_for  # noqa: E402
-from viewer.frame import frame_camera  # noqa: E402
-from viewer.headless import OffscreenView  # noqa: E402
+from viewer.export.job import Export, settings_for  # noqa: E402
+from viewer.render.frame import frame_camera  # noqa: E402
+from viewer.render.headless import OffscreenView  # noqa: E402
 
 FILES = [ROOT / "assets" / "skeleton.asf", ROOT / "assets" / "walk.amc"]
 SIZES = [(1280, 720), (640, 360)]

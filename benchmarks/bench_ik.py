@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT))
 from timing import SAMPLE_DATA, median_seconds  # noqa: E402
 
 from kinematics import forward_kinematics, read_amc, read_asf  # noqa: E402
-from kinematics.chain import Chain  # noqa: E402
-from kinematics.ik import solve_ik  # noqa: E402
+from kinematics.ik.chain import Chain  # noqa: E402
+from kinematics.ik.solve import solve_ik  # noqa: E402
 
 CPP_PER_ITERATION_US = 5.2
 CPP_REACHABLE_MS = 0.53
@@ -44,8 +44,8 @@ sys.path.insert(0, {root!r})
 import numpy as np
 started = time.perf_counter()
 from kinematics import read_amc, read_asf
-from kinematics.chain import Chain
-from kinematics.ik import solve_ik
+from kinematics.ik.chain import Chain
+from kinematics.ik.solve import solve_ik
 imported = time.perf_counter()
 skeleton = read_asf({asf!r})
 posture = read_amc({amc!r}, skeleton).posture(0)

@@ -32,8 +32,8 @@ sys.path.insert(0, str(ROOT))
 from timing import SAMPLE_DATA  # noqa: E402
 
 from kinematics import Target, forward_kinematics, read_amc, read_asf, solve_ik  # noqa: E402
-from kinematics.chain import Chain  # noqa: E402
-from kinematics.solvers import SOLVERS  # noqa: E402
+from kinematics.ik.chain import Chain  # noqa: E402
+from kinematics.ik.solvers import SOLVERS  # noqa: E402
 
 UNREACHABLE_OFFSET = np.array([30.0, 0.0, 0.0])
 SPREAD_DEGREES = 20.0

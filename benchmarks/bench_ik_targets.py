@@ -3,7 +3,7 @@
 From ``ik_pose.amc`` of ``../shared/mocap/``, for the chains lowerback->rfingers,
 lclavicle->lhand, rfemur->rfoot and lhumerus->lwrist, targets are the
 effector's end after turning every chain dof by up to ±30 degrees within its
-limits (:func:`kinematics.study.study_targets`, 25 per chain and random seed). Every
+limits (:func:`kinematics.study.sweep.study_targets`, 25 per chain and random seed). Every
 target is reachable, so every miss is a descent that stuck. Prints, per
 method, the misses, the median iterations and the median time of a solve;
 the course method's defaults otherwise (step 0.1, epsilon 1e-3, 1000 iterations).
@@ -27,9 +27,9 @@ sys.path.insert(0, str(ROOT))
 from timing import SAMPLE_DATA  # noqa: E402
 
 from kinematics import read_amc, read_asf  # noqa: E402
-from kinematics.chain import Chain  # noqa: E402
-from kinematics.ik import solve_ik  # noqa: E402
-from kinematics.study import study_targets  # noqa: E402
+from kinematics.ik.chain import Chain  # noqa: E402
+from kinematics.ik.solve import solve_ik  # noqa: E402
+from kinematics.study.sweep import study_targets  # noqa: E402
 
 CHAINS = ("lowerback:rfingers", "lclavicle:lhand", "rfemur:rfoot", "lhumerus:lwrist")
 PER_CHAIN = 25

@@ -121,7 +121,7 @@ def next_frame(state, mode: str, frame: int) -> None:
 
 def frame_times(view, state, mode: str = "playing") -> tuple[float, float]:
     """Median CPU and GPU milliseconds per frame over RUNS runs of FRAMES frames."""
-    from viewer.frame import current_points, upload_points
+    from viewer.render.frame import current_points, upload_points
 
     renderer, target = view.renderer, view.target
     cpu_runs, gpu_runs = [], []
@@ -148,7 +148,7 @@ def pass_times(view, state, mode: str = "playing") -> dict[str, float]:
     A pass that runs on only some of the frames (caching the backdrop) is
     left out: its median would stand for a few frames only.
     """
-    from viewer.frame import current_points, upload_points
+    from viewer.render.frame import current_points, upload_points
 
     renderer, ctx = view.renderer, view.ctx
     times: dict[str, list[float]] = {}
@@ -169,8 +169,8 @@ def imgui_ms(view, state) -> float:
     """Median milliseconds to draw the viewer's panels with ImGui over the scene."""
     from imgui_bundle import imgui, implot
 
-    from viewer.ik_panel import draw_ik_panel
-    from viewer.panels import draw_panels, fill_panels
+    from viewer.ui.ik_panel import draw_ik_panel
+    from viewer.ui.panels import draw_panels, fill_panels
 
     imgui.create_context()
     implot.create_context()
@@ -227,10 +227,10 @@ def main() -> None:
     ]
     sys.path.insert(0, str(REPO))
     began = time.perf_counter()
-    from viewer.frame import frame_camera
-    from viewer.headless import OffscreenView, create_offscreen_context
-    from viewer.scene import load_files
-    from viewer.state import ViewerState
+    from viewer.model.scene import load_files
+    from viewer.model.state import ViewerState
+    from viewer.render.frame import frame_camera
+    from viewer.render.headless import OffscreenView, create_offscreen_context
 
     imported = time.perf_counter()
     ctx = create_offscreen_context()

@@ -190,10 +190,10 @@ def offscreen_ms() -> float:
     """This checkout's scene alone at SIZE offscreen (as ``bench_render.py`` measures it), ms."""
     from bench_render import frame_times
 
-    from viewer.frame import frame_camera
-    from viewer.headless import OffscreenView, create_offscreen_context
-    from viewer.scene import load_files
-    from viewer.state import ViewerState
+    from viewer.model.scene import load_files
+    from viewer.model.state import ViewerState
+    from viewer.render.frame import frame_camera
+    from viewer.render.headless import OffscreenView, create_offscreen_context
 
     view = OffscreenView(SIZE, create_offscreen_context(), 0)
     state = ViewerState()

@@ -34,7 +34,7 @@ per frame. One cycle, repeated until the time is up:
 Every frame is traced (``--trace``) into the temporary folder.
 
 The undo history keeps the scenes that opening files replaced and the
-motions' edits, up to its byte and step limits (``viewer.scene.HISTORY_BYTES``,
+motions' edits, up to its byte and step limits (``viewer.model.scene.HISTORY_BYTES``,
 ``HISTORY_STEPS``): an hour of use fills it, and it then drops its oldest
 steps. A timed run warms up until it holds :data:`HISTORY_FULL` of either
 limit, so that what grows after the warm-up is a leak, not the history
@@ -64,10 +64,10 @@ from pathlib import Path
 import numpy as np
 from timing import ROOT, SAMPLE_DATA
 
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "tests" / "support"))
 from xwindow import find_window, xdotool, xvfb  # noqa: E402  (the tests' Xvfb helpers)
 
-from kinematics.ik_options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES  # noqa: E402
+from kinematics.ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES  # noqa: E402
 
 DEFAULT_MINUTES = 3.0
 WARMUP_CYCLES = 3
@@ -227,8 +227,8 @@ class Soak:
     """
 
     def __init__(self, folder: Path, size: tuple[int, int], data: Path, samples: int | None):
-        from viewer.scene import load_files
-        from viewer.state import ViewerState
+        from viewer.model.scene import load_files
+        from viewer.model.state import ViewerState
         from viewer.window import ViewerWindow
 
         self.folder = folder
@@ -301,7 +301,7 @@ class Soak:
 
     def open(self, paths: list[Path]) -> None:
         """Open a skeleton and its motions: the previous scene and its targets go."""
-        from viewer.frame import frame_camera
+        from viewer.render.frame import frame_camera
         from viewer.window import open_files
 
         before = self.state.scene
@@ -400,7 +400,7 @@ class Soak:
 
     def bake(self) -> None:
         """Bake the targets into a range of frames and save the motion as AMC."""
-        from viewer.motion_edit import bake_selected, save_selected
+        from viewer.edit.motion_edit import bake_selected, save_selected
 
         state = self.state
         state.select(0)

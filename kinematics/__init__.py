@@ -3,28 +3,28 @@
 Pure numpy computation; nothing here imports OpenGL or the viewer.
 """
 
-from .amc import read_amc, write_amc
-from .asf import read_asf
-from .asf_write import write_asf
-from .bvh import read_bvh
-from .bvh_write import write_bvh
-from .chain import Chain
-from .contacts import Contacts, detect_contacts
-from .edits import Edits
-from .errors import FormatError
-from .feet import Lock, LockResult, foot_skate, lock_feet, plan_locks
-from .fk import Pose, forward_kinematics
-from .history import History
-from .ik import IKResult, IKSolve, solve_ik
-from .ik_options import IKOptions
-from .joint_limits import read_joint_limits
-from .joints import joint_positions
-from .motion import Motion, Posture
-from .sidecar import read_sidecar, sidecar_path, write_sidecar
-from .skeleton import Skeleton
-from .solve_frames import FramesResult, solve_frames, warm_start
-from .target import Target, hold_orientation
-from .warp import DisplacementKeys, Key, apply_keys, key_from_posture
+from .core.fk import Pose, forward_kinematics
+from .core.joints import joint_positions
+from .core.motion import Motion, Posture
+from .core.skeleton import Skeleton
+from .edit.contacts import Contacts, detect_contacts
+from .edit.edits import Edits
+from .edit.feet import Lock, LockResult, foot_skate, lock_feet, plan_locks
+from .edit.history import History
+from .edit.sidecar import read_sidecar, sidecar_path, write_sidecar
+from .edit.warp import DisplacementKeys, Key, apply_keys, key_from_posture
+from .formats.amc import read_amc, write_amc
+from .formats.asf import read_asf
+from .formats.asf_write import write_asf
+from .formats.bvh import read_bvh
+from .formats.bvh_write import write_bvh
+from .formats.errors import FormatError
+from .formats.joint_limits import read_joint_limits
+from .ik.chain import Chain
+from .ik.frames import FramesResult, solve_frames, warm_start
+from .ik.options import IKOptions
+from .ik.solve import IKResult, IKSolve, solve_ik
+from .ik.target import Target, hold_orientation
 
 __all__ = [
     "Chain",

@@ -40,6 +40,13 @@ def display():
         yield name
 
 
+def pytest_collection_modifyitems(items):
+    """Marks every test that opens a real window (it asks for ``display``) with ``window``."""
+    for item in items:
+        if "display" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.window)
+
+
 @pytest.fixture(scope="session")
 def assets() -> Path:
     """The project's own default skeleton and motions."""

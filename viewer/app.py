@@ -8,9 +8,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kinematics.atomic import check_writable
-from kinematics.cli import frame_range
-from kinematics.cli_options import (
+from kinematics.cli.main import frame_range
+from kinematics.cli.options import (
     ArgumentParser,
     add_solver_options,
     add_target_option,
@@ -19,12 +18,13 @@ from kinematics.cli_options import (
     solver_options,
     target_arguments,
 )
+from kinematics.formats.atomic import check_writable
 
-from .figure import UP_AXES
-from .overlay import Overlays
+from .export.overlay import Overlays
+from .model.figure import UP_AXES
+from .model.scene import load_files
+from .model.state import ViewerState
 from .paths import default_files
-from .scene import load_files
-from .state import ViewerState
 
 DEFAULT_SIZE = (1280, 720)
 MAX_SIZE = 16384
@@ -170,7 +170,7 @@ def add_video_options(parser: argparse.ArgumentParser) -> None:
 def join_points(argv: list[str], option: str) -> list[str]:
     """``argv`` with ``option X Y Z`` or ``option X,Y,Z`` as one ``option=X,Y,Z``.
 
-    As :func:`kinematics.cli_options.target_arguments` does for ``--target``,
+    As :func:`kinematics.cli.options.target_arguments` does for ``--target``,
     so that negative coordinates are not taken for options.
     """
     words, result = list(argv), []
@@ -300,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
             if output is not None:
                 check_writable(output)
         if args.video is not None:
-            from .export import check_output
+            from .export.job import check_output
 
             check_output(args.video, args.size)
         if args.headless and args.msaa:
@@ -319,7 +319,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.video is not None:
         return export_headless(state, args)
     if args.headless:
-        from .headless import screenshot
+        from .render.headless import screenshot
 
         state.playback.playing = False
         screenshot(state, args.size, args.screenshot, args.msaa)
@@ -345,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def export_headless(state: ViewerState, args: argparse.Namespace) -> int:
     """``--headless --video``: check the export against the motion, then render and encode it."""
-    from .export import run_export, settings_for
+    from .export.job import run_export, settings_for
 
     state.playback.playing = False
     try:
@@ -372,7 +372,7 @@ def export_headless(state: ViewerState, args: argparse.Namespace) -> int:
 
 def offscreen_max_samples() -> int:
     """The most MSAA samples per pixel the offscreen (EGL) renderer supports."""
-    from .headless import create_offscreen_context
+    from .render.headless import create_offscreen_context
 
     ctx = create_offscreen_context()
     try:

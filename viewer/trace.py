@@ -16,9 +16,9 @@ import numpy as np
 
 from kinematics import Posture
 
-from .ik_session import IKTarget, chain_angles
-from .picking import target_points
-from .state import ViewerState
+from .model.ik_session import IKTarget, chain_angles
+from .model.state import ViewerState
+from .render.picking import target_points
 
 DIGITS = 5
 
@@ -50,7 +50,7 @@ def frame_record(
         the window waited for input instead of drawing) and ``waited``
         (seconds waited before this frame), ``playing``, ``speed``, ``loop``,
         ``motion`` (name or None), ``message`` (the latest), ``messages`` (by
-        place, see :data:`viewer.state.PLACES`), ``camera`` (``target`` in
+        place, see :data:`viewer.model.state.PLACES`), ``camera`` (``target`` in
         metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
         ``center_shift``), ``up`` (the files' vertical axis, ``"y"`` or ``"z"``),
         ``dragging`` (bool), ``hovered``, ``selected`` and ``dragged``

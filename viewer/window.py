@@ -23,26 +23,26 @@ import glfw
 import moderngl
 import numpy as np
 
-from .browser_panel import draw_browser
-from .editing import finish_lock, redo, undo
-from .export import ExportRunner
-from .file_browser import FileBrowser
-from .frame import current_points, frame_camera, update_ik, upload_points
-from .gizmo import draw_triads, gizmo, target_gizmo
-from .headless import save_png
-from .ik_panel import draw_ik_panel, unsaved_prompt
-from .ik_session import FRAME_BUDGET
-from .input import handle_keyboard, handle_mouse, hover_target
-from .motion_edit import bake_selected, output_folder, save_selected, save_unsaved
+from .edit.editing import finish_lock, redo, undo
+from .edit.motion_edit import bake_selected, output_folder, save_selected, save_unsaved
+from .edit.undo import open_scene
+from .export.job import ExportRunner
+from .model.file_browser import FileBrowser
+from .model.ik_session import FRAME_BUDGET
+from .model.scene import BonePoints, load_files
+from .model.state import UnsavedPrompt, ViewerState
 from .pacing import IDLE_WAKE, FramePacer
-from .panels import draw_panels, fill_panels, help_window
 from .paths import shader_directory
-from .renderer import Renderer
-from .requests import Requests
-from .scene import BonePoints, load_files
-from .state import UnsavedPrompt, ViewerState
+from .render.frame import current_points, frame_camera, update_ik, upload_points
+from .render.headless import save_png
+from .render.renderer import Renderer
 from .trace import TraceWriter, frame_record
-from .undo import open_scene
+from .ui.browser_panel import draw_browser
+from .ui.gizmo import draw_triads, gizmo, target_gizmo
+from .ui.ik_panel import draw_ik_panel, unsaved_prompt
+from .ui.input import handle_keyboard, handle_mouse, hover_target
+from .ui.panels import draw_panels, fill_panels, help_window
+from .ui.requests import Requests
 
 TITLE = "Kinematics viewer"
 GLSL_VERSION = "#version 330"

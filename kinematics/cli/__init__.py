@@ -1,0 +1,1 @@
+"""The ``kinematics`` command line: one module per command."""

@@ -1,0 +1,1 @@
+"""The core: skeletons, motions, rotations and forward kinematics."""

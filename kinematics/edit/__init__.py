@@ -1,0 +1,1 @@
+"""Operations on whole motions: displacement keys, contacts, foot locking, history, sidecars."""

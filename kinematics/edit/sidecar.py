@@ -1,0 +1,224 @@
+"""The sidecar file: JSON beside a saved motion keeping its keys and locks exactly.
+
+``walk.amc`` has its sidecar in ``walk.amc.edits.json``::
+
+    {"format": "kinematics-edits", "version": 1, "first_frame": 1, "degrees": true,
+     "keys": [
+      {"frame": 120, "falloff": 30, "root": [0.0, 0.0, 0.0], "angles": {"lfemur": [-20.0, 0, 0]}}
+     ],
+     "locks": [
+      {"bone": "lfoot", "first": 12, "last": 80, "pin": [1.5, 0.9, -3.25]}
+     ]}
+
+Frame numbers are the motion file's own (``first_frame`` is the number of
+its first frame); angles are in the motion's unit (``degrees``), by axis x,
+y, z, for the bones whose displacement is not zero; lengths in file units.
+Numbers are written as Python's shortest round-tripping form, so reading
+gives back the very same floats. Each key and lock is one line, and a bad
+one is reported as ``FILE:LINE: message`` at its line.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..core.motion import Motion
+from ..core.skeleton import Skeleton
+from ..formats.atomic import atomic_write_text
+from ..formats.errors import FormatError
+from .edits import Edits
+from .feet import Lock
+from .warp import DisplacementKeys, Key
+
+FORMAT = "kinematics-edits"
+VERSION = 1
+SUFFIX = ".edits.json"
+
+
+def sidecar_path(motion_path: str | Path) -> Path:
+    """Where the sidecar of a motion file lives: ``walk.amc`` -> ``walk.amc.edits.json``."""
+    path = Path(motion_path)
+    return path.with_name(path.name + SUFFIX)
+
+
+def _numbers(values) -> str:
+    return "[" + ", ".join(repr(float(v)) for v in np.asarray(values).reshape(-1)) + "]"
+
+
+def write_sidecar(path: str | Path, edits: Edits, skeleton: Skeleton, motion: Motion) -> None:
+    """Write ``edits`` of ``motion`` (for ``skeleton``) to ``path`` atomically."""
+    lines = [
+        json.dumps({"format": FORMAT, "version": VERSION})[:-1]
+        + f', "first_frame": {motion.first_frame}, "degrees": {json.dumps(motion.degrees)},',
+        ' "keys": [',
+    ]
+    rows = []
+    for key in edits.keys:
+        nonzero = (key.angles != 0.0) | np.signbit(key.angles)
+        angles = ", ".join(
+            f"{json.dumps(skeleton.bone_names[b])}: {_numbers(key.angles[b])}"
+            for b in np.flatnonzero(nonzero.any(axis=1))
+        )
+        rows.append(
+            f'  {{"frame": {motion.first_frame + key.frame}, "falloff": {key.falloff}, '
+            f'"root": {_numbers(key.root)}, "angles": {{{angles}}}}}'
+        )
+    lines.append(",\n".join(rows))
+    lines.append(' ],\n "locks": [')
+    rows = [
+        f'  {{"bone": {json.dumps(lock.bone)}, "first": {motion.first_frame + lock.first}, '
+        f'"last": {motion.first_frame + lock.last}, "pin": {_numbers(lock.pin)}}}'
+        for lock in edits.locks
+    ]
+    lines.append(",\n".join(rows))
+    lines.append(" ]\n}\n")
+    atomic_write_text(path, "\n".join(line for line in lines if line))
+
+
+def read_sidecar(path: str | Path, skeleton: Skeleton, motion: Motion) -> Edits:
+    """The edits kept in the sidecar ``path`` of ``motion``.
+
+    Raises
+    ------
+    FormatError
+        ``FILE:LINE: message`` for text that is not JSON, another format or
+        version, a unit or first frame that differs from the motion's, an
+        unknown bone, a frame outside the motion, or a value of the wrong kind.
+    OSError
+        When the file cannot be read.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise FormatError(path, None, f"not UTF-8 text ({error.reason})") from None
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise FormatError(path, error.lineno, f"not JSON: {error.msg}") from None
+    if not isinstance(document, dict) or document.get("format") != FORMAT:
+        raise FormatError(path, 1, f'not a sidecar: expected "format": "{FORMAT}"')
+    if document.get("version") != VERSION:
+        raise FormatError(
+            path, 1, f"sidecar version {document.get('version')!r}; expected {VERSION}"
+        )
+    for name, expected in (("first_frame", motion.first_frame), ("degrees", motion.degrees)):
+        if document.get(name) != expected or type(document.get(name)) is not type(expected):
+            raise FormatError(
+                path,
+                1,
+                f"{name} is {document.get(name)!r} but the motion's is {expected!r}: "
+                "the sidecar belongs to another motion",
+            )
+    lines = _element_lines(text)
+    keys, locks = [], []
+    for kind, build, found in (("keys", _key, keys), ("locks", _lock, locks)):
+        items = document.get(kind, [])
+        if not isinstance(items, list):
+            raise FormatError(path, 1, f'"{kind}" must be a list')
+        for i, item in enumerate(items):
+            line = lines.get((kind, i))
+            try:
+                found.append(build(item, skeleton, motion))
+            except (TypeError, ValueError, KeyError) as error:
+                message = error.args[0] if error.args else str(error)
+                raise FormatError(path, line, f"{kind[:-1]} {i + 1}: {message}") from None
+    try:
+        key_set = DisplacementKeys(tuple(keys))
+    except ValueError as error:
+        raise FormatError(path, lines.get(("keys", 0)), str(error)) from None
+    return Edits(key_set, tuple(locks))
+
+
+def _frame(value, motion: Motion, name: str) -> int:
+    """A frame number of the file as a 0-based index, checked to be in the motion."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ValueError(f"{name} must be a frame number; got {value!r}")
+    last = motion.first_frame + motion.num_frames - 1
+    if not motion.first_frame <= value <= last:
+        raise ValueError(
+            f"{name} {value} is not in the motion (frames {motion.first_frame}..{last})"
+        )
+    return value - motion.first_frame
+
+
+def _vector(value, name: str) -> np.ndarray:
+    if not (
+        isinstance(value, list)
+        and len(value) == 3
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    ):
+        raise ValueError(f"{name} must be 3 numbers; got {value!r}")
+    array = np.array(value, dtype=np.float64)
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} must be finite; got {value!r}")
+    return array
+
+
+def _fields(item, names: set[str]) -> dict:
+    if not isinstance(item, dict):
+        raise ValueError(f"expected an object; got {item!r}")
+    missing, unknown = names - item.keys(), item.keys() - names
+    if missing or unknown:
+        raise ValueError(
+            f"expected the fields {', '.join(sorted(names))}"
+            + (f"; missing {', '.join(sorted(missing))}" if missing else "")
+            + (f"; unknown {', '.join(sorted(unknown))}" if unknown else "")
+        )
+    return item
+
+
+def _key(item, skeleton: Skeleton, motion: Motion) -> Key:
+    item = _fields(item, {"frame", "falloff", "root", "angles"})
+    falloff = item["falloff"]
+    if isinstance(falloff, bool) or not isinstance(falloff, int) or falloff < 0:
+        raise ValueError(f"falloff must be a number of frames >= 0; got {falloff!r}")
+    if not isinstance(item["angles"], dict):
+        raise ValueError(f"angles must map bone names to 3 numbers; got {item['angles']!r}")
+    angles = np.zeros((skeleton.num_bones, 3))
+    for bone, values in item["angles"].items():
+        if bone not in skeleton.bone_names:
+            raise ValueError(f"unknown bone {bone!r}")
+        angles[skeleton.bone_index(bone)] = _vector(values, f"angles of {bone}")
+    return Key(
+        _frame(item["frame"], motion, "frame"), angles, _vector(item["root"], "root"), falloff
+    )
+
+
+def _lock(item, skeleton: Skeleton, motion: Motion) -> Lock:
+    item = _fields(item, {"bone", "first", "last", "pin"})
+    if item["bone"] not in skeleton.bone_names:
+        raise ValueError(f"unknown bone {item['bone']!r}")
+    first, last = _frame(item["first"], motion, "first"), _frame(item["last"], motion, "last")
+    if first > last:
+        raise ValueError(f"first {item['first']} comes after last {item['last']}")
+    return Lock(item["bone"], first, last, _vector(item["pin"], "pin"))
+
+
+def _element_lines(text: str) -> dict[tuple[str, int], int]:
+    """Line (1-based) where each element of the top-level "keys" and "locks" lists starts."""
+    decoder = json.JSONDecoder()
+    lines: dict[tuple[str, int], int] = {}
+
+    def skip(at: int) -> int:
+        while at < len(text) and text[at] in " \t\r\n,:":
+            at += 1
+        return at
+
+    at = skip(text.index("{") + 1)
+    while at < len(text) and text[at] != "}":
+        name, at = decoder.raw_decode(text, at)
+        at = skip(at)
+        if name in ("keys", "locks") and text[at] == "[":
+            at, index = skip(at + 1), 0
+            while text[at] != "]":
+                lines[(name, index)] = text.count("\n", 0, at) + 1
+                _, at = decoder.raw_decode(text, at)
+                at, index = skip(at), index + 1
+            at += 1
+        else:
+            _, at = decoder.raw_decode(text, at)
+        at = skip(at)
+    return lines

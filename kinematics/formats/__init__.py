@@ -1,0 +1,1 @@
+"""File formats: ASF, AMC and BVH readers and writers, errors, atomic writes."""

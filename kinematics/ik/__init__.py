@@ -1,0 +1,1 @@
+"""Inverse kinematics: chains, targets, the Jacobian, the solvers, solves over frames."""

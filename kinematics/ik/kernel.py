@@ -1,0 +1,638 @@
+"""The compiled iteration loop of :func:`kinematics.solve_ik`, restarts and limits included.
+
+See :mod:`kinematics.ik.solve` for the method. Everything here works on flat
+arrays in radians and file length units; the dofs solved are given by
+``dof_bone``/``dof_axis`` (shape (D,)) and the targets by ``effectors``
+(bone indices, shape (T,)), ``targets`` (shape (T, 3)) and their
+orientations (:class:`TargetArrays`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from ..core.fk_kernel import pose_bones
+from .jacobian import dof_axes, orientation_rows, stack_jacobian
+from .solvers import (
+    CCD,
+    DLS,
+    HELD_LIMIT,
+    PINV,
+    ccd_sweep,
+    cholesky_factor,
+    gram_matrix,
+    held_update,
+    jacobian_update,
+    workspace,
+)
+from .target import FREE, orientation_error
+
+LIMITS_OFF = 0
+LIMITS_CLAMP = 1
+LIMITS_RESOLVE = 2
+LIMIT_CODES = {"off": LIMITS_OFF, "clamp": LIMITS_CLAMP, "on": LIMITS_RESOLVE}
+"""Kernel codes of the limit modes of :data:`kinematics.ik.options.LIMIT_MODES`."""
+KEEP_MARGIN = 1e-3
+"""A pose is closer than the best so far when it gains this fraction of ``epsilon``."""
+STALL_WINDOW = 20
+"""Iterations over which a descent's rate of convergence is measured."""
+
+
+STARTED = 0
+ITERATIONS = 1
+RESTARTED = 2
+RESUMED = 3
+DESCENT = 4
+FINISHED = 5
+"""Places in a solve's ``counters`` (int64, shape (6,)): begun, iterations done, restarts
+used, gone back to the best pose after the last restart, the iteration the current
+descent started from, finished."""
+ERROR = 0
+BEST = 1
+"""Places in a solve's ``scores`` (float64, shape (2,)): the current and the best error."""
+
+
+class TargetArrays(NamedTuple):
+    """The targets of a solve as the kernel takes them (T targets).
+
+    Attributes
+    ----------
+    points : ndarray, shape (T, 3)
+        Target points, file length units.
+    weights : ndarray, shape (T,)
+        Factor of each target's position rows.
+    keeps : ndarray of int64, shape (T,)
+        :data:`kinematics.ik.target.KEEP_CODES` code of each target, ``FREE``
+        without rotation.
+    rotations : ndarray, shape (T, 3, 3)
+        Target rotations (the identity where ``FREE``).
+    row_weights : ndarray, shape (T,)
+        Factor of each target's orientation rows, length units per radian.
+    directions : ndarray, shape (T, 3)
+        Rest directions of the effector bones.
+    angle_scale : float
+        Length units per radian of orientation error in the error that
+        decides convergence: ``epsilon`` over the angle tolerance, so that
+        an orientation error counts as below ``epsilon`` exactly when it is
+        below the tolerance.
+    """
+
+    points: np.ndarray
+    weights: np.ndarray
+    keeps: np.ndarray
+    rotations: np.ndarray
+    row_weights: np.ndarray
+    directions: np.ndarray
+    angle_scale: float
+
+
+class SolveState(NamedTuple):
+    """The arrays a solve keeps between calls of :func:`solve_kernel` (:func:`solve_state`).
+
+    Attributes
+    ----------
+    theta, best_theta, start_theta : ndarray, shape (D,)
+        The dof angles now, of the best pose and at the start, radians.
+    errors : ndarray, shape (max_iterations + 1,)
+        The error history.
+    counters : ndarray of int64, shape (6,)
+        See :data:`ITERATIONS`.
+    scores : ndarray, shape (2,)
+        See :data:`ERROR`.
+    start, end : ndarray, shape (B, 3)
+    rotation : ndarray, shape (B, 3, 3)
+        The posed bones of the current pose.
+    points : ndarray, shape (T, 3)
+        Its effector points.
+    turns : ndarray, shape (T, 3)
+        Its orientation errors (:func:`kinematics.ik.target.orientation_error`),
+        rotation vectors, radians; rows of targets without rotation unused.
+    held : ndarray of bool, shape (D,)
+        The dofs clamp-and-resolve took out in the last iteration
+        (:func:`_clamp_and_resolve`).
+    """
+
+    theta: np.ndarray
+    best_theta: np.ndarray
+    start_theta: np.ndarray
+    errors: np.ndarray
+    counters: np.ndarray
+    scores: np.ndarray
+    start: np.ndarray
+    end: np.ndarray
+    rotation: np.ndarray
+    points: np.ndarray
+    turns: np.ndarray
+    held: np.ndarray
+
+
+def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> SolveState:
+    """A new, zeroed :class:`SolveState` for B bones, D dofs, T targets."""
+    return SolveState(
+        np.zeros(dofs),
+        np.zeros(dofs),
+        np.zeros(dofs),
+        np.zeros(max_iterations + 1),
+        np.zeros(6, dtype=np.int64),
+        np.zeros(2),
+        np.zeros((bones, 3)),
+        np.zeros((bones, 3)),
+        np.zeros((bones, 3, 3)),
+        np.zeros((targets, 3)),
+        np.zeros((targets, 3)),
+        np.zeros(dofs, dtype=np.bool_),
+    )
+
+
+@numba.njit(cache=True)
+def solve_kernel(
+    angles,
+    translation,
+    stretch,
+    axis,
+    order,
+    dof_mask,
+    parent,
+    direction,
+    length,
+    active,
+    dof_bone,
+    dof_axis,
+    sweep_order,
+    reach,
+    effectors,
+    goal,
+    lower,
+    upper,
+    solver,
+    limit_mode,
+    step,
+    epsilon,
+    max_iterations,
+    damping,
+    restarts,
+    keep_best,
+    state,
+    budget,
+):
+    """The iteration loop of :func:`kinematics.solve_ik`, compiled, restarts included.
+
+    A solve may run in parts: each call does at most ``budget`` iterations
+    and keeps where it stopped in ``state`` (:func:`solve_state`), so that
+    calls of any budgets give the very same iterations and result as one
+    call (:class:`SolveState`). ``goal`` is a :class:`TargetArrays`; the
+    error of a pose is the worst over the targets of the distance and the
+    orientation angle times ``goal.angle_scale``. ``angles`` (B, 3,
+    radians) holds the start posture before the first call (its dofs are
+    then clamped to ``[lower, upper]``), the pose reached between calls,
+    and the returned pose once finished: the last one, or with
+    ``keep_best`` the best one when not converged. Without dofs (D = 0)
+    nothing can move and no iteration is made.
+
+    Returns
+    -------
+    finished : bool
+        Whether the solve is over (converged, or out of iterations); then
+        ``state`` holds the result: ``counters[ITERATIONS]`` iterations
+        (restarts included), ``counters[RESTARTED]`` restarts, the errors
+        ``errors[: iterations + 1]`` (worst error before the first
+        iteration and after each one), ``scores[BEST]`` the error of the
+        closest pose (the final one when converged), ``points`` the
+        effector points (T, 3) and ``rotation`` the bone rotations of the
+        returned pose.
+
+    A pose counts as closer than the best so far only when it gains at least
+    ``KEEP_MARGIN * epsilon``: so a solve started from its own kept result
+    returns it unchanged instead of wandering through poses of practically
+    equal error (no jitter in a viewer).
+    """
+    (theta, best_theta, start_theta, errors, counters, scores, start, end, rotation, points) = (
+        state.theta,
+        state.best_theta,
+        state.start_theta,
+        state.errors,
+        state.counters,
+        state.scores,
+        state.start,
+        state.end,
+        state.rotation,
+        state.points,
+    )
+    turns = state.turns
+    targets, weights, keeps, goal_rotations, row_weights, directions, angle_scale = goal
+    dofs = dof_bone.shape[0]
+    targets_count = effectors.shape[0]
+    oriented = 0
+    for t in range(targets_count):
+        if keeps[t] != FREE:
+            oriented += 1
+    rows = 3 * (targets_count + oriented)
+    pointing = np.zeros((targets_count, 3))
+    currents = np.zeros((targets_count, 3, 3))
+    axes = np.empty((dofs, 3))
+    pivots = np.empty((dofs, 3))
+    jacobian = np.empty((rows, dofs))
+    displacement = np.empty(rows)
+    residual = np.empty(rows)
+    change = np.empty(dofs)
+    delta = np.empty(dofs)
+    free = np.empty(dofs, dtype=np.bool_)
+    work = workspace(rows, dofs)
+    spacing = roberts_spacing(dofs)
+
+    # Everything _pose_error needs besides the angles, bundled once.
+    posing = (
+        translation,
+        stretch,
+        axis,
+        order,
+        dof_mask,
+        parent,
+        direction,
+        length,
+        active,
+        effectors,
+        targets,
+        start,
+        end,
+        rotation,
+        points,
+        keeps,
+        goal_rotations,
+        directions,
+        angle_scale,
+        turns,
+        np.empty((3, 3)),
+    )
+    if counters[FINISHED]:
+        return True
+    if not counters[STARTED]:
+        for k in range(dofs):
+            theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
+            angles[dof_bone[k], dof_axis[k]] = theta[k]
+            best_theta[k] = theta[k]
+            start_theta[k] = theta[k]
+        scores[ERROR] = _pose_error(angles, *posing)
+        scores[BEST] = scores[ERROR]
+        errors[0] = scores[ERROR]
+        counters[STARTED] = 1
+    error, best = scores[ERROR], scores[BEST]
+    iterations, restarted = counters[ITERATIONS], counters[RESTARTED]
+    resumed, descent = counters[RESUMED] != 0, counters[DESCENT]
+    done = 0
+    while error >= epsilon and iterations < max_iterations and dofs > 0 and done < budget:
+        done += 1
+        if (
+            restarts > 0
+            and not resumed
+            and _stalled(errors, iterations, descent, epsilon, max_iterations)
+        ):
+            if restarted < restarts:
+                restarted += 1
+                restart_angles(start_theta, lower, upper, spacing, restarted, theta)
+            else:  # the last descent stalled too: go on from the closest pose of all
+                resumed = True
+                theta[:] = best_theta
+            descent = iterations + 1
+        else:
+            dof_axes(
+                angles,
+                axis,
+                order,
+                dof_mask,
+                parent,
+                rotation,
+                start,
+                dof_bone,
+                dof_axis,
+                axes,
+                pivots,
+            )
+            if solver == CCD:
+                for t in range(targets_count):
+                    if keeps[t] != FREE:
+                        currents[t] = rotation[effectors[t]]
+                ccd_sweep(
+                    axes,
+                    pivots,
+                    reach,
+                    sweep_order,
+                    points,
+                    targets,
+                    weights,
+                    keeps,
+                    currents,
+                    goal_rotations,
+                    directions,
+                    row_weights,
+                    theta,
+                    lower,
+                    upper,
+                    step,
+                )
+            else:
+                stack_jacobian(axes, pivots, points, reach, jacobian)
+                for t in range(targets_count):
+                    for i in range(3):
+                        displacement[3 * t + i] = step * (targets[t, i] - points[t, i])
+                    if weights[t] != 1.0:
+                        for i in range(3 * t, 3 * t + 3):
+                            displacement[i] *= weights[t]
+                            for k in range(dofs):
+                                jacobian[i, k] *= weights[t]
+                if oriented:
+                    row = 3 * targets_count
+                    for t in range(targets_count):
+                        if keeps[t] == FREE:
+                            continue
+                        bone = effectors[t]
+                        for i in range(3):
+                            pointing[t, i] = (
+                                rotation[bone, i, 0] * directions[t, 0]
+                                + rotation[bone, i, 1] * directions[t, 1]
+                                + rotation[bone, i, 2] * directions[t, 2]
+                            )
+                            displacement[row + i] = step * row_weights[t] * turns[t, i]
+                        row += 3
+                    orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian)
+                if limit_mode == LIMITS_RESOLVE:
+                    _clamp_and_resolve(
+                        solver,
+                        jacobian,
+                        displacement,
+                        damping,
+                        theta,
+                        lower,
+                        upper,
+                        free,
+                        residual,
+                        change,
+                        delta,
+                        work,
+                        state.held,
+                    )
+                else:
+                    free[:] = True
+                    jacobian_update(
+                        solver,
+                        jacobian,
+                        free,
+                        displacement,
+                        damping,
+                        work.matrices,
+                        work.vectors,
+                        work.per_dof,
+                        work.columns,
+                        change,
+                    )
+                    for k in range(dofs):
+                        value = theta[k] + change[k]
+                        if limit_mode == LIMITS_CLAMP:
+                            value = min(max(value, lower[k]), upper[k])
+                        delta[k] = value - theta[k]
+                for k in range(dofs):
+                    if np.isfinite(delta[k]):
+                        theta[k] += delta[k]
+        for k in range(dofs):
+            angles[dof_bone[k], dof_axis[k]] = theta[k]
+        iterations += 1
+        error = _pose_error(angles, *posing)
+        errors[iterations] = error
+        if error < best - KEEP_MARGIN * epsilon:
+            best = error
+            best_theta[:] = theta
+    counters[ITERATIONS], counters[RESTARTED] = iterations, restarted
+    counters[RESUMED], counters[DESCENT] = 1 if resumed else 0, descent
+    scores[ERROR], scores[BEST] = error, best
+    if error >= epsilon and iterations < max_iterations and dofs > 0:
+        return False
+    counters[FINISHED] = 1
+    if error < epsilon:
+        scores[BEST] = error
+    elif keep_best:
+        for k in range(dofs):
+            angles[dof_bone[k], dof_axis[k]] = best_theta[k]
+        _pose_error(angles, *posing)
+    return True
+
+
+@numba.njit(cache=True)
+def _stalled(errors, iterations, descent, epsilon, max_iterations):
+    """Whether the descent begun at iteration ``descent`` will not reach ``epsilon`` in time.
+
+    Its error shrank by ``ratio`` over the last ``STALL_WINDOW`` iterations;
+    at that rate the ``max_iterations - iterations`` left would bring it to
+    ``error * ratio^(left / STALL_WINDOW)``.
+    """
+    if iterations - descent < STALL_WINDOW:
+        return False
+    error = errors[iterations]
+    ratio = error / errors[iterations - STALL_WINDOW]
+    if not ratio < 1.0:
+        return True
+    left = max_iterations - iterations
+    return np.log(error) + left / STALL_WINDOW * np.log(ratio) >= np.log(epsilon)
+
+
+@numba.njit(cache=True)
+def roberts_spacing(count):
+    """Steps, shape (count,), of Roberts' low-discrepancy sequence in ``count`` dimensions.
+
+    ``alpha_k = phi^-(k+1)`` with ``phi`` the positive root of
+    ``x^(count+1) = x + 1`` (M. Roberts 2018, "The unreasonable effectiveness
+    of quasirandom sequences"); point n is ``frac(0.5 + n alpha)``.
+    """
+    phi = 2.0
+    for _ in range(60 if count > 0 else 0):
+        phi -= (phi ** (count + 1) - phi - 1.0) / ((count + 1) * phi**count - 1.0)
+    spacing = np.empty(count)
+    for k in range(count):
+        spacing[k] = phi ** -(k + 1.0)
+    return spacing
+
+
+@numba.njit(cache=True)
+def restart_angles(start, lower, upper, spacing, attempt, theta):
+    """The angles, radians, a descent restarts from: ``theta`` (D,), in place.
+
+    Each dof goes halfway from its ``start`` angle to a point of its range
+    cut to ``start ± pi``: the centre for ``attempt`` 1, then point
+    ``attempt - 1`` of Roberts' sequence (:func:`roberts_spacing`). The
+    result lies within ``[lower, upper]``.
+    """
+    for k in range(start.shape[0]):
+        low = max(lower[k], start[k] - np.pi)
+        high = min(upper[k], start[k] + np.pi)
+        fraction = 0.5 if attempt == 1 else (0.5 + (attempt - 1) * spacing[k]) % 1.0
+        theta[k] = 0.5 * (start[k] + low + fraction * (high - low))
+
+
+@numba.njit(cache=True)
+def _pose_error(
+    angles,
+    translation,
+    stretch,
+    axis,
+    order,
+    dof_mask,
+    parent,
+    direction,
+    length,
+    active,
+    effectors,
+    targets,
+    start,
+    end,
+    rotation,
+    points,
+    keeps,
+    goal_rotations,
+    directions,
+    angle_scale,
+    turns,
+    scratch,
+):
+    """Pose the active bones, copy the effector points and orientation errors (``turns``),
+    return the worst of the distances and the orientation angles times ``angle_scale``."""
+    pose_bones(
+        angles,
+        1.0,
+        translation,
+        stretch,
+        axis,
+        order,
+        dof_mask,
+        parent,
+        direction,
+        length,
+        active,
+        start,
+        end,
+        rotation,
+    )
+    worst = 0.0
+    for t in range(effectors.shape[0]):
+        total = 0.0
+        for i in range(3):
+            points[t, i] = end[effectors[t], i]
+            total += (targets[t, i] - points[t, i]) ** 2
+        worst = max(worst, np.sqrt(total))
+        if keeps[t] != FREE:
+            bone = effectors[t]
+            angle = orientation_error(
+                keeps[t], goal_rotations[t], rotation[bone], directions[t], scratch, turns[t]
+            )
+            worst = max(worst, angle * angle_scale)
+    return worst
+
+
+@numba.njit(cache=True)
+def _clamp_and_resolve(
+    solver,
+    jacobian,
+    displacement,
+    damping,
+    theta,
+    lower,
+    upper,
+    free,
+    residual,
+    change,
+    delta,
+    work,
+    held,
+):
+    """Angle changes ``delta`` that respect the limits, by the clamping loop.
+
+    Solve for the free dofs; every free dof whose new angle would cross a
+    limit is put on it and taken out; what the taken-out dofs achieve is
+    subtracted from the displacement and the rest is solved again, until no
+    free dof crosses (at most D + 1 solves). ``work`` is the rules'
+    :class:`kinematics.ik.solvers.Workspace`; ``held`` (D,) holds the dofs the
+    last call took out, and gets this call's.
+
+    A dof on its limit that the step keeps pushing out costs a solve every
+    iteration. So when up to :data:`kinematics.ik.solvers.HELD_LIMIT` dofs were
+    held, ``pinv`` and ``dls`` (with more than three rows) factor the
+    matrix of the others once and solve every pass that leaves them all
+    free from that factor (:func:`kinematics.ik.solvers.held_update`): the
+    same passes and result to rounding, and the very same result when the
+    last pass frees exactly the dofs not held.
+    """
+    rows, dofs = jacobian.shape
+    matrices, vectors, per_dof, columns = work
+    count = 0
+    for k in range(dofs):
+        if held[k]:
+            count += 1
+    factored = False
+    trace, inverse_norm = 0.0, np.inf
+    least_squares = solver == PINV or solver == DLS
+    if least_squares and rows > 3 and 0 < count <= HELD_LIMIT and dofs - count >= rows:
+        for k in range(dofs):
+            free[k] = not held[k]
+        gram_matrix(jacobian, free, matrices, columns)
+        trace, inverse_norm = cholesky_factor(
+            matrices, vectors, rows, damping if solver == DLS else 0.0
+        )
+        factored = True
+    free[:] = True
+    delta[:] = 0.0
+    for _ in range(dofs + 1):
+        for i in range(rows):
+            value = displacement[i]
+            for k in range(dofs):
+                if not free[k]:
+                    value -= jacobian[i, k] * delta[k]
+            residual[i] = value
+        if factored:
+            for k in range(dofs):
+                if not free[k] and not held[k]:
+                    factored = False
+            factored = factored and held_update(
+                jacobian,
+                free,
+                held,
+                residual,
+                trace,
+                inverse_norm,
+                matrices,
+                vectors,
+                per_dof,
+                columns,
+                change,
+            )
+        if not factored:
+            jacobian_update(
+                solver,
+                jacobian,
+                free,
+                residual,
+                damping,
+                matrices,
+                vectors,
+                per_dof,
+                columns,
+                change,
+            )
+        crossed = False
+        for k in range(dofs):
+            if not free[k]:
+                continue
+            value = theta[k] + change[k]
+            if value < lower[k]:
+                delta[k] = lower[k] - theta[k]
+            elif value > upper[k]:
+                delta[k] = upper[k] - theta[k]
+            else:
+                delta[k] = change[k]
+                continue
+            free[k] = False
+            crossed = True
+        if not crossed:
+            break
+    for k in range(dofs):
+        held[k] = not free[k]

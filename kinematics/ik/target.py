@@ -1,0 +1,447 @@
+"""IK targets with a position and, optionally, an orientation; rotation helpers.
+
+A :class:`Target` asks the effector bone of a chain to put its end at
+``position`` and, when ``rotation`` is given, to take the global rotation
+``rotation`` (``G_b``, :attr:`kinematics.Pose.rotation`: the matrix that maps
+the rest pose's global directions to the posed ones, so the identity is the
+bone's rest orientation). The rotation may be written as a 3x3 matrix or as
+a unit quaternion ``(w, x, y, z)``, scalar first.
+
+What part of the rotation is kept (``keep``):
+
+- ``"rotation"`` (the default): the whole rotation;
+- ``"direction"``: only the bone's direction ``G_b · direction_b`` (its
+  twist about itself is free);
+- ``"twist"``: only the twist of the bone about its own direction (where it
+  points is free).
+
+The orientation error is a rotation vector (radians, world axes) that would
+turn the effector onto the target, :func:`orientation_error`; its norm is the
+angle reported in degrees by :class:`kinematics.IKResult`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ..core.fk import forward_kinematics
+from ..core.motion import Posture
+from ..core.rotations import euler_to_matrix
+from ..core.skeleton import Skeleton
+from ..core.validation import check_positive, check_targets
+from .chain import Chain
+
+KEEP_MODES = {
+    "rotation": "the whole rotation",
+    "direction": "only the bone's direction (its twist is free)",
+    "twist": "only the twist about the bone's direction (where it points is free)",
+}
+"""What part of a target's rotation is kept, by name."""
+
+FREE = 0
+KEEP_ROTATION = 1
+KEEP_DIRECTION = 2
+KEEP_TWIST = 3
+KEEP_CODES = {"rotation": KEEP_ROTATION, "direction": KEEP_DIRECTION, "twist": KEEP_TWIST}
+"""Kernel codes of :data:`KEEP_MODES`; ``FREE`` for a target without rotation."""
+
+ROTATION_TOLERANCE = 1e-6
+"""How far from orthonormal (largest entry of ``R^T R - I``) a rotation matrix may be."""
+
+
+@dataclass(frozen=True, eq=False)
+class Target:
+    """Where a chain's effector should go, and optionally how it should be turned.
+
+    Parameters
+    ----------
+    position : array_like, shape (3,)
+        World point the effector bone's end should reach, file length units.
+    rotation : array_like, shape (3, 3) or (4,), optional
+        The effector bone's global rotation ``G_b`` to reach: a rotation
+        matrix (orthonormal to 1e-6, determinant +1; it is made exactly
+        orthonormal) or a quaternion ``(w, x, y, z)`` (any non-zero length;
+        it is normalised). ``None``: the orientation is free.
+    weight : float
+        The target's weight against the other targets of a solve, > 0: it
+        multiplies the target's rows of the stacked Jacobian (position and
+        orientation) and its error.
+    rotation_weight : float, optional
+        File length units per radian of orientation error, > 0: one radian
+        weighs like a displacement of this length. By default the length of
+        the target's chain (the sum of its bones' lengths; 1 when that is 0).
+    keep : {"rotation", "direction", "twist"}
+        What part of ``rotation`` is kept (:data:`KEEP_MODES`).
+
+    Attributes
+    ----------
+    position : ndarray, shape (3,)
+    rotation : ndarray, shape (3, 3) or None
+        Always a matrix once made.
+    weight : float
+    rotation_weight : float or None
+    keep : str
+
+    Raises
+    ------
+    ValueError
+        Naming the parameter that is not of the form above.
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray | None = None
+    weight: float = 1.0
+    rotation_weight: float | None = None
+    keep: str = "rotation"
+
+    def __post_init__(self) -> None:
+        set_field = object.__setattr__
+        set_field(self, "position", _finite_point("position", self.position))
+        if self.rotation is not None:
+            set_field(self, "rotation", rotation_matrix(self.rotation))
+        set_field(self, "weight", check_positive("weight", self.weight))
+        if self.rotation_weight is not None:
+            set_field(
+                self, "rotation_weight", check_positive("rotation_weight", self.rotation_weight)
+            )
+        if not isinstance(self.keep, str) or self.keep not in KEEP_MODES:
+            raise ValueError(f"keep must be one of {', '.join(KEEP_MODES)}; got {self.keep!r}")
+
+    @property
+    def oriented(self) -> bool:
+        """Whether the target has a rotation."""
+        return self.rotation is not None
+
+
+def rotation_matrix(rotation) -> np.ndarray:
+    """A rotation matrix, shape (3, 3), from a matrix or a quaternion ``(w, x, y, z)``.
+
+    A matrix must be orthonormal within :data:`ROTATION_TOLERANCE` with
+    determinant +1; it is returned made exactly orthonormal (the nearest
+    rotation, by SVD). A quaternion must be finite and non-zero; it is
+    normalised.
+
+    Raises
+    ------
+    ValueError
+        For anything else, saying what was expected.
+    """
+    try:
+        array = np.asarray(rotation, dtype=np.float64)
+    except (TypeError, ValueError):
+        array = np.empty(0)
+    if array.shape == (4,) and np.isfinite(array).all():
+        norm = float(np.linalg.norm(array))
+        if not norm > 0.0:
+            raise ValueError("rotation: a quaternion (w, x, y, z) must not be zero")
+        return quaternion_to_matrix(array / norm)
+    if array.shape != (3, 3) or not np.isfinite(array).all():
+        raise ValueError(
+            "rotation must be a 3x3 rotation matrix or a quaternion (w, x, y, z) of finite "
+            f"numbers; got {rotation!r}"
+        )
+    off = float(np.abs(array.T @ array - np.eye(3)).max())
+    if off > ROTATION_TOLERANCE or np.linalg.det(array) < 0.0:
+        raise ValueError(
+            "rotation must be a rotation matrix (orthonormal, determinant +1); "
+            f"R^T R - I is off by {off:.3g}, det {np.linalg.det(array):.6g}"
+        )
+    u, _, vt = np.linalg.svd(array)
+    return u @ vt
+
+
+def quaternion_to_matrix(quaternion) -> np.ndarray:
+    """The rotation matrix, shape (3, 3), of a unit quaternion ``(w, x, y, z)``."""
+    w, x, y, z = (float(v) for v in quaternion)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def matrix_to_quaternion(matrix) -> np.ndarray:
+    """The unit quaternion ``(w, x, y, z)``, shape (4,), ``w >= 0``, of a rotation matrix."""
+    m = np.asarray(matrix, dtype=np.float64)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 0.0))
+        q = [0.0] * 4
+        q[0] = (m[k, j] - m[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + k] = (m[k, i] + m[i, k]) / s
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0.0 else q
+
+
+def euler_rotation(degrees) -> np.ndarray:
+    """The world rotation ``Rz · Ry · Rx``, shape (3, 3), of angles ``(rx, ry, rz)`` in degrees.
+
+    The ASF's ``rx ry rz`` order: x first applied, about the world axes.
+    """
+    angles = np.radians(np.asarray(degrees, dtype=np.float64).reshape(1, 3))
+    return euler_to_matrix(angles, (0, 1, 2))[0]
+
+
+@numba.njit(cache=True)
+def log_map(matrix, out) -> float:
+    """The rotation vector of a rotation matrix, ``out`` (3,), radians; returns its angle.
+
+    ``matrix = exp([out]x)`` with the angle in ``[0, pi]``. Near pi the axis
+    is taken from the symmetric part of the matrix (the antisymmetric part
+    vanishes there).
+    """
+    trace = matrix[0, 0] + matrix[1, 1] + matrix[2, 2]
+    x = matrix[2, 1] - matrix[1, 2]
+    y = matrix[0, 2] - matrix[2, 0]
+    z = matrix[1, 0] - matrix[0, 1]
+    sine = 0.5 * np.sqrt(x * x + y * y + z * z)
+    cosine = 0.5 * (trace - 1.0)
+    angle = np.arctan2(sine, cosine)
+    if sine > 1e-6 or cosine > 0.0:
+        # angle / sin(angle), with its limit 1 at 0
+        factor = 0.5 * angle / sine if sine > 1e-12 else 0.5
+        out[0], out[1], out[2] = factor * x, factor * y, factor * z
+        return angle
+    # angle close to pi: R ~ 2 n n^T - I; take the largest diagonal's column
+    i = 0
+    for j in range(1, 3):
+        if matrix[j, j] > matrix[i, i]:
+            i = j
+    norm = 0.0
+    for j in range(3):
+        value = matrix[j, i] + matrix[i, j] if j != i else 2.0 * matrix[i, i] + 1.0 - trace
+        out[j] = value
+        norm += value * value
+    norm = np.sqrt(norm)
+    sign = 1.0
+    if x * out[0] + y * out[1] + z * out[2] < 0.0:
+        sign = -1.0
+    for j in range(3):
+        out[j] = sign * angle * out[j] / norm
+    return angle
+
+
+@numba.njit(cache=True)
+def swing(source, destination, out) -> float:
+    """The rotation vector, ``out`` (3,), of the shortest turn of unit vector ``source``
+    onto ``destination``; returns its angle, radians (about any axis normal to both at pi)."""
+    cx = source[1] * destination[2] - source[2] * destination[1]
+    cy = source[2] * destination[0] - source[0] * destination[2]
+    cz = source[0] * destination[1] - source[1] * destination[0]
+    sine = np.sqrt(cx * cx + cy * cy + cz * cz)
+    cosine = source[0] * destination[0] + source[1] * destination[1] + source[2] * destination[2]
+    angle = np.arctan2(sine, cosine)
+    if sine > 1e-12:
+        out[0], out[1], out[2] = angle * cx / sine, angle * cy / sine, angle * cz / sine
+        return angle
+    out[:] = 0.0
+    if cosine < 0.0:  # opposite: turn about an axis normal to the source
+        i = 0
+        for j in range(1, 3):
+            if abs(source[j]) < abs(source[i]):
+                i = j
+        e = np.zeros(3)
+        e[i] = 1.0
+        nx = source[1] * e[2] - source[2] * e[1]
+        ny = source[2] * e[0] - source[0] * e[2]
+        nz = source[0] * e[1] - source[1] * e[0]
+        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
+        out[0], out[1], out[2] = angle * nx / norm, angle * ny / norm, angle * nz / norm
+    return angle
+
+
+@numba.njit(cache=True)
+def orientation_error(keep, target, current, direction, scratch, out) -> float:
+    """The orientation error of one effector: rotation vector ``out`` (3,), world, radians.
+
+    Parameters
+    ----------
+    keep : int
+        :data:`KEEP_ROTATION`, :data:`KEEP_DIRECTION` or :data:`KEEP_TWIST`.
+    target, current : ndarray, shape (3, 3)
+        The target's and the effector bone's global rotations G.
+    direction : ndarray, shape (3,)
+        The bone's unit direction at rest (global), ``skeleton.direction``.
+    scratch : ndarray, shape (3, 3)
+        Work space.
+    out : ndarray, shape (3,)
+        Output, the turn that brings the effector onto the target: for
+        ``"rotation"`` ``log(target · current^T)``; for ``"direction"`` the
+        shortest turn of the bone's direction ``u = current · direction``
+        onto ``target · direction``; for ``"twist"`` ``tau u``, tau the angle
+        about ``u`` between ``current`` and the target once the target's
+        direction is turned onto ``u`` by the shortest turn.
+
+    Returns
+    -------
+    angle : float
+        ``|out|``, radians, in ``[0, pi]``.
+    """
+    if keep == KEEP_ROTATION:
+        for i in range(3):
+            for j in range(3):
+                scratch[i, j] = (
+                    target[i, 0] * current[j, 0]
+                    + target[i, 1] * current[j, 1]
+                    + target[i, 2] * current[j, 2]
+                )
+        return log_map(scratch, out)
+    now = np.empty(3)
+    wanted = np.empty(3)
+    for i in range(3):
+        now[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
+        now[i] += current[i, 2] * direction[2]
+        wanted[i] = target[i, 0] * direction[0] + target[i, 1] * direction[1]
+        wanted[i] += target[i, 2] * direction[2]
+    if keep == KEEP_DIRECTION:
+        return swing(now, wanted, out)
+    # twist: S turns wanted onto now, and S · target = exp(tau [u]x) · current
+    swing(wanted, now, out)
+    turned = exp_map(out)
+    for i in range(3):
+        for j in range(3):
+            scratch[i, j] = (
+                turned[i, 0] * target[0, j]
+                + turned[i, 1] * target[1, j]
+                + turned[i, 2] * target[2, j]
+            )
+    relative = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            relative[i, j] = (
+                scratch[i, 0] * current[j, 0]
+                + scratch[i, 1] * current[j, 1]
+                + scratch[i, 2] * current[j, 2]
+            )
+    log_map(relative, out)
+    tau = out[0] * now[0] + out[1] * now[1] + out[2] * now[2]
+    for i in range(3):
+        out[i] = tau * now[i]
+    return abs(tau)
+
+
+@numba.njit(cache=True)
+def exp_map(vector) -> np.ndarray:
+    """The rotation matrix, shape (3, 3), of a rotation vector (Rodrigues' formula)."""
+    angle = np.sqrt(vector[0] ** 2 + vector[1] ** 2 + vector[2] ** 2)
+    result = np.eye(3)
+    if angle == 0.0:
+        return result
+    x, y, z = vector[0] / angle, vector[1] / angle, vector[2] / angle
+    c, s = np.cos(angle), np.sin(angle)
+    t = 1.0 - c
+    result[0, 0], result[0, 1], result[0, 2] = c + x * x * t, x * y * t - z * s, x * z * t + y * s
+    result[1, 0], result[1, 1], result[1, 2] = y * x * t + z * s, c + y * y * t, y * z * t - x * s
+    result[2, 0], result[2, 1], result[2, 2] = z * x * t - y * s, z * y * t + x * s, c + z * z * t
+    return result
+
+
+def orientation_angles(keeps, targets, currents, directions) -> np.ndarray:
+    """Orientation errors, degrees, shape (T,), of T effectors; nan where ``keeps`` is FREE.
+
+    ``keeps`` (T,) kernel codes, ``targets`` and ``currents`` (T, 3, 3),
+    ``directions`` (T, 3) the effector bones' rest directions.
+    """
+    angles = np.full(len(keeps), np.nan)
+    scratch, out = np.empty((3, 3)), np.empty(3)
+    for t, keep in enumerate(keeps):
+        if keep != FREE:
+            radians = orientation_error(keep, targets[t], currents[t], directions[t], scratch, out)
+            angles[t] = math.degrees(radians)
+    return angles
+
+
+def hold_orientation(
+    skeleton: Skeleton, posture: Posture, chain: Chain, keep: str = "rotation"
+) -> Target:
+    """A target that holds the chain's effector where it is and as it is turned in ``posture``.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    posture : Posture
+    chain : Chain
+    keep : {"rotation", "direction", "twist"}
+        What part of the orientation is held (a planted foot: ``"rotation"``).
+
+    Returns
+    -------
+    target : Target
+        The effector's end point and global rotation G_b in ``posture``.
+    """
+    pose = forward_kinematics(skeleton, posture)
+    bone = chain.effector_index
+    return Target(pose.end[bone], pose.rotation[bone], keep=keep)
+
+
+def _finite_point(name: str, value) -> np.ndarray:
+    try:
+        array = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        array = np.empty(0)
+    if array.shape != (3,) or not np.isfinite(array).all():
+        raise ValueError(f"{name} must be 3 finite numbers; got {value!r}")
+    return array
+
+
+def check_target_pairs(skeleton: Skeleton, targets) -> tuple[list[Chain], list[Target]]:
+    """The chains and :class:`Target` objects of ``[(chain, xyz or Target), ...]``.
+
+    A plain point becomes a target without rotation. Besides the checks of
+    :func:`kinematics.core.validation.check_targets`, a target keeping only a
+    direction or a twist needs an effector bone with a direction.
+
+    Raises
+    ------
+    ValueError
+        Naming the target.
+    """
+    try:
+        pairs = list(targets)
+    except TypeError:
+        raise ValueError("targets must be a sequence of (chain, xyz) pairs") from None
+    given = [
+        pair[1] if isinstance(pair, (tuple, list)) and len(pair) == 2 else None for pair in pairs
+    ]
+    points = [
+        (pair[0], goal.position) if isinstance(goal, Target) else pair
+        for pair, goal in zip(pairs, given, strict=True)
+    ]
+    chains, positions = check_targets(skeleton, points)
+    checked = []
+    for i, (chain, goal, position) in enumerate(zip(chains, given, positions, strict=True)):
+        goal = goal if isinstance(goal, Target) else Target(position)
+        bone = chain.effector_index
+        if goal.oriented and goal.keep != "rotation" and not np.any(skeleton.direction[bone]):
+            raise ValueError(
+                f"target {i} for chain {chain} keeps the {goal.keep} of bone "
+                f"{skeleton.bone_names[bone]}, which has no direction"
+            )
+        checked.append(goal)
+    return chains, checked
+
+
+def rotation_weight(skeleton: Skeleton, chain: Chain, target: Target) -> float:
+    """Length units per radian of ``target``'s orientation rows: ``weight · rotation_weight``.
+
+    ``rotation_weight`` defaults to the chain's length, the sum of its bones'
+    lengths (1 when that is 0).
+    """
+    per_radian = target.rotation_weight
+    if per_radian is None:
+        per_radian = float(skeleton.length[chain.bones].sum()) or 1.0
+    return target.weight * per_radian

@@ -1,0 +1,1 @@
+"""The parameter study of the IK solvers and its figure."""

@@ -1,0 +1,1 @@
+"""The viewer's edits of motions and their undo history, no GL."""

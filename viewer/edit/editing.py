@@ -1,0 +1,373 @@
+"""Editing the selected motion: keys, foot locks, bakes, and their undo and redo, no GL.
+
+Each :class:`~viewer.model.scene.LoadedMotion` is a document: its ``base`` motion
+(before its keys), its :class:`~kinematics.edit.edits.Edits` and its own
+:class:`~kinematics.edit.history.History`. What is shown, baked and saved is the
+warped motion ``apply_keys(base, edits.keys)``, kept in ``loaded.motion``.
+Every edit here is one undoable step, named for the Edit section
+("Key frame 120", "Bake frames 1-360", "Lock feet").
+
+An operation that rewrites the shown motion (a bake, locking the feet) takes
+the keys' displacement back out of its result, so the keys stay editable on
+top of it. Frame numbers in names and messages are the file's own.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from kinematics import FormatError, Motion
+from kinematics.edit.contacts import Contacts, detect_contacts
+from kinematics.edit.edits import Edits
+from kinematics.edit.feet import LockResult, lock_feet, plan_locks
+from kinematics.edit.sidecar import read_sidecar, sidecar_path
+from kinematics.edit.warp import DisplacementKeys, apply_keys, key_from_posture
+
+from ..model.scene import LoadedMotion
+
+if TYPE_CHECKING:
+    from kinematics import Skeleton
+
+    from ..model.state import ViewerState
+
+DEFAULT_FALLOFF = 30
+"""Frames a new key eases out over on each side, by default."""
+MAX_FALLOFF = 600
+"""The falloff slider's largest value, frames."""
+
+
+@dataclass
+class LockJob:
+    """Locking the feet of one motion on a worker thread, with its progress and Cancel.
+
+    Attributes
+    ----------
+    loaded : LoadedMotion
+        The motion being locked.
+    source : Motion
+        ``loaded.motion`` when the job started: the result is dropped if it changed since.
+    done, total : int
+        Frames solved so far, and of all.
+    cancelled : bool
+        Set by Cancel; the solver stops at the next frame.
+    result : LockResult or None
+        Once the thread finished without being cancelled.
+    error : str or None
+        Why the thread failed.
+    """
+
+    loaded: LoadedMotion
+    source: Motion
+    done: int = 0
+    total: int = 0
+    cancelled: bool = False
+    result: LockResult | None = None
+    error: str | None = None
+    thread: threading.Thread | None = field(default=None, repr=False)
+
+    def progress(self, done: int, total: int) -> bool:
+        """The solver's progress callback: note how far it is; ``False`` stops it."""
+        self.done, self.total = done, total
+        return not self.cancelled
+
+    @property
+    def running(self) -> bool:
+        return self.thread is not None and self.thread.is_alive()
+
+    @property
+    def fraction(self) -> float:
+        return self.done / self.total if self.total else 0.0
+
+
+@dataclass
+class EditControls:
+    """The Edit section's fields and the contacts previewed on the timeline.
+
+    Attributes
+    ----------
+    falloff : int
+        Frames a new key eases out over on each side.
+    selected_key : int or None
+        Frame (0-based) of the selected key of the selected motion.
+    height, speed : float or None
+        Contact thresholds (file units above the ground, file units per
+        second); None until contacts are first detected (then the library's defaults).
+    contacts : Contacts or None
+        The latest detected contacts, of ``contacts_of``.
+    contacts_of : Motion or None
+        The motion the contacts were detected on (they are shown only for it).
+    lock : LockJob or None
+        Locking the feet, while it runs.
+    curve_bone : int or None
+        The bone whose dofs the Curves section plots; None until chosen (then
+        the selected target's effector, or the first bone below the root with rotations).
+    """
+
+    falloff: int = DEFAULT_FALLOFF
+    selected_key: int | None = None
+    height: float | None = None
+    speed: float | None = None
+    contacts: Contacts | None = None
+    contacts_of: Motion | None = field(default=None, repr=False)
+    lock: LockJob | None = None
+    curve_bone: int | None = None
+
+    def shown_contacts(self, loaded: LoadedMotion | None) -> Contacts | None:
+        """The detected contacts, when they belong to ``loaded``'s shown motion."""
+        if loaded is None or self.contacts_of is not loaded.motion:
+            return None
+        return self.contacts
+
+
+def displacement(motion: Motion, keys: DisplacementKeys) -> Motion:
+    """The keys' displacement alone: ``apply_keys`` of a motion of zeros shaped like ``motion``."""
+    zeros = replace(
+        motion,
+        angles=np.zeros_like(motion.angles),
+        translation=np.zeros_like(motion.translation),
+        stretch=np.zeros_like(motion.stretch),
+    )
+    return apply_keys(zeros, keys)
+
+
+def unwarp(motion: Motion, keys: DisplacementKeys) -> Motion:
+    """The base that ``keys`` warp into ``motion``: ``motion`` minus their displacement.
+
+    Frames no key reaches are kept bit for bit.
+    """
+    if not len(keys):
+        return motion
+    moved = displacement(motion, keys)
+    return replace(
+        motion,
+        angles=motion.angles - moved.angles,
+        translation=motion.translation - moved.translation,
+        stretch=motion.stretch.copy(),
+    )
+
+
+def commit(state: ViewerState, loaded: LoadedMotion, name: str, base: Motion, edits: Edits) -> None:
+    """Make ``base`` and ``edits`` the document of ``loaded`` as the undoable step ``name``.
+
+    The step goes on ``loaded``'s own history and, in the order of all
+    edits, on the viewer's (:class:`viewer.edit.undo.EditHistory`).
+    """
+    loaded.history.record(name, loaded.base, base, loaded.edits)
+    state.history.record_motion(state, loaded)
+    show(loaded, base, edits)
+
+
+def show(loaded: LoadedMotion, base: Motion, edits: Edits) -> None:
+    """Put ``base`` and ``edits`` into ``loaded``, its shown motion warped by the keys."""
+    loaded.base, loaded.edits = base, edits
+    loaded.motion = apply_keys(base, edits.keys)
+    loaded.modified = True
+
+
+def commit_motion(
+    state: ViewerState, loaded: LoadedMotion, name: str, motion: Motion, edits: Edits | None = None
+) -> None:
+    """Make ``motion`` the shown motion of ``loaded`` (its keys kept on top) as step ``name``.
+
+    Only the cells ``motion`` changes in the shown motion change in the base
+    (the others stay bit for bit), so the step keeps only those.
+    """
+    commit(state, loaded, name, rebase(loaded, motion), edits or loaded.edits)
+
+
+def rebase(loaded: LoadedMotion, motion: Motion) -> Motion:
+    """The base whose keys warp into ``motion``, equal to ``loaded.base`` where ``motion``
+    equals the shown motion."""
+    base = unwarp(motion, loaded.edits.keys)
+    shown = loaded.motion
+    if base is motion or np.shape(shown.angles) != np.shape(motion.angles):
+        return base
+    arrays = {}
+    for array in ("angles", "translation", "stretch"):
+        new, old = getattr(motion, array), getattr(shown, array)
+        same = new.view(np.uint64) == old.view(np.uint64)
+        arrays[array] = np.where(same, getattr(loaded.base, array), getattr(base, array))
+    return replace(base, **arrays)
+
+
+def undo(state: ViewerState) -> bool:
+    """Undo the latest edit (of any motion, chain or target); the Edit section says which."""
+    return state.history.undo(state)
+
+
+def redo(state: ViewerState) -> bool:
+    """Redo the latest undone edit."""
+    return state.history.redo(state)
+
+
+def key_pose(state: ViewerState) -> bool:
+    """ "Key this pose": the shown posture (the IK result) as a key at the shown frame.
+
+    A key already at the frame is replaced (re-keyed).
+    """
+    loaded, posture = state.motion(), state.shown_posture()
+    if loaded is None or posture is None:
+        state.report("nothing to key: open a motion first", error=True, place="edit")
+        return False
+    frame = min(state.playback.frame, loaded.motion.num_frames - 1)
+    key = key_from_posture(loaded.base, frame, posture, state.edit.falloff)
+    verb = "Re-key" if loaded.edits.keys.at(frame) is not None else "Key"
+    edits = replace(loaded.edits, keys=loaded.edits.keys.with_key(key))
+    name = f"{verb} frame {loaded.motion.first_frame + frame}"
+    commit(state, loaded, name, loaded.base, edits)
+    state.edit.selected_key = frame
+    state.report(f"{name} (falloff {key.falloff} frames)", place="edit")
+    return True
+
+
+def move_key(state: ViewerState, frame: int, number: int) -> bool:
+    """Move the selected motion's key at ``frame`` (0-based) to the file's frame ``number``."""
+    loaded = state.motion()
+    if loaded is None or loaded.edits.keys.at(frame) is None:
+        return False
+    first = loaded.motion.first_frame
+    to = int(np.clip(number - first, 0, loaded.motion.num_frames - 1))
+    if to == frame:
+        return False
+    edits = replace(loaded.edits, keys=loaded.edits.keys.moved(frame, to))
+    commit(state, loaded, f"Move key {first + frame} to {first + to}", loaded.base, edits)
+    state.edit.selected_key = to
+    return True
+
+
+def delete_key(state: ViewerState, frame: int) -> bool:
+    """Delete the selected motion's key at ``frame`` (0-based)."""
+    loaded = state.motion()
+    if loaded is None or loaded.edits.keys.at(frame) is None:
+        return False
+    edits = replace(loaded.edits, keys=loaded.edits.keys.without(frame))
+    commit(state, loaded, f"Delete key {loaded.motion.first_frame + frame}", loaded.base, edits)
+    state.edit.selected_key = None
+    return True
+
+
+def detect(state: ViewerState) -> Contacts | None:
+    """ "Detect contacts" on the selected motion with the section's thresholds."""
+    loaded, scene = state.motion(), state.scene
+    if loaded is None:
+        state.report("nothing to detect: open a motion first", error=True, place="edit")
+        return None
+    controls = state.edit
+    try:
+        contacts = detect_contacts(
+            scene.skeleton,
+            loaded.motion,
+            height=controls.height,
+            speed=controls.speed,
+            up=scene.up,
+        )
+    except ValueError as error:
+        state.report(f"cannot detect contacts: {error}", error=True, place="edit")
+        return None
+    controls.contacts, controls.contacts_of = contacts, loaded.motion
+    controls.height, controls.speed = contacts.settings.height, contacts.settings.speed
+    count = sum(len(runs) for runs in contacts.intervals.values())
+    state.report(f"{count} contacts on {len(contacts.bones)} foot points", place="edit")
+    return contacts
+
+
+def start_lock(state: ViewerState) -> LockJob | None:
+    """ "Lock feet": lock the selected motion's feet on its contacts, on a worker thread.
+
+    The window keeps drawing; :func:`finish_lock` makes the result an
+    undoable step when the thread is done.
+    """
+    loaded, scene, controls = state.motion(), state.scene, state.edit
+    if controls.lock is not None:
+        return None
+    contacts = controls.shown_contacts(loaded) or detect(state)
+    if contacts is None:
+        return None
+    locks = plan_locks(scene.skeleton, loaded.motion, contacts)
+    if not locks:
+        state.report("no contacts to lock: loosen the thresholds", error=True, place="edit")
+        return None
+    job = LockJob(loaded, loaded.motion)
+
+    def work() -> None:
+        try:
+            result = lock_feet(
+                scene.skeleton, job.source, locks, progress=job.progress, up=scene.up
+            )
+        except ValueError as error:
+            job.error = str(error)
+            return
+        if not job.cancelled:
+            job.result = result
+
+    job.thread = threading.Thread(target=work, name="lock-feet", daemon=True)
+    controls.lock = job
+    job.thread.start()
+    state.report(f"locking the feet on {len(locks)} contacts...", place="edit")
+    return job
+
+
+def finish_lock(state: ViewerState, wait: bool = False) -> bool:
+    """Take the finished lock job's result as the step "Lock feet" (``wait``: join it first).
+
+    Returns
+    -------
+    finished : bool
+        Whether a job ended now (locked, cancelled, failed or stale).
+    """
+    job = state.edit.lock
+    if job is None or (job.running and not wait):
+        return False
+    job.thread.join()
+    state.edit.lock = None
+    # The motion shown now with the job's history (switching the up axis shows copies);
+    # none when its scene was replaced meanwhile (an open, or undoing one).
+    motions = state.scene.motions if state.scene is not None else []
+    loaded = next((m for m in motions if m.history is job.loaded.history), None)
+    if job.error is not None:
+        state.report(f"could not lock the feet: {job.error}", error=True, place="edit")
+    elif job.cancelled or job.result is None:
+        state.report("locking the feet was cancelled; the motion is unchanged", place="edit")
+    elif loaded is None:
+        state.report("the motion was closed while locking the feet: locked nothing", place="edit")
+    elif loaded.motion is not job.source:
+        state.report("the motion changed while locking the feet: locked nothing", place="edit")
+    else:
+        result = job.result
+        commit_motion(
+            state, loaded, "Lock feet", result.motion, replace(loaded.edits, locks=result.locks)
+        )
+        missed = sum(len(frames) for frames in result.unreached.values())
+        state.report(
+            f"locked {len(result.locks)} contacts: foot skate "
+            f"{result.skate_before['all']:.3g} -> {result.skate_after['all']:.3g} units/s"
+            + (f", {missed} frames not reached" if missed else ""),
+            place="edit",
+        )
+    return True
+
+
+def restore_sidecar(loaded: LoadedMotion, skeleton: Skeleton) -> str | None:
+    """Take the keys and locks of the sidecar beside ``loaded``'s file, if there is one.
+
+    The file holds the edited motion, so the base is it without the keys.
+
+    Returns
+    -------
+    error : str or None
+        ``FILE:LINE: message`` for a sidecar that cannot be read (the motion
+        is then left without edits).
+    """
+    if loaded.path is None or not sidecar_path(loaded.path).is_file():
+        return None
+    try:
+        edits = read_sidecar(sidecar_path(loaded.path), skeleton, loaded.motion)
+    except (OSError, FormatError) as error:
+        return str(error)
+    loaded.edits = edits
+    loaded.base = unwarp(loaded.motion, edits.keys)
+    return None

@@ -1,0 +1,1 @@
+"""Video, GIF and PNG export of a motion, with overlays."""

@@ -1,0 +1,350 @@
+"""What is loaded: one skeleton, its motions, and their display geometry.
+
+A :class:`Scene` is replaced, never edited, when files are opened, so a file
+that fails to load leaves the previous scene untouched.
+
+Files: an ASF starts a scene with its skeleton, AMC files are read against
+it. A BVH file holds its own skeleton: it starts a scene with it, unless
+the scene shown comes from a BVH with the same skeleton (joint names,
+hierarchy, channels and offsets), which it then joins as another motion.
+
+Display space is metres with y up: file points are turned by the scene's
+up axis (:func:`viewer.model.figure.up_rotation`) and scaled to metres
+(:meth:`Scene.to_display`); IK targets stay in file units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from kinematics import (
+    FormatError,
+    Motion,
+    Posture,
+    Skeleton,
+    forward_kinematics,
+    read_amc,
+    read_asf,
+    read_bvh,
+    read_joint_limits,
+)
+from kinematics.edit.edits import Edits
+from kinematics.edit.history import History
+
+from . import figure
+
+HISTORY_BYTES = 50 * 2**20
+"""Most bytes a motion's undo history keeps (the oldest steps are dropped beyond it)."""
+
+HISTORY_STEPS = 1000
+"""Most steps the viewer's undo history keeps: a small step (a drag) holds about 5 KiB
+of Python objects beside the arrays its bytes count."""
+
+SKELETON_SUFFIX = ".asf"
+MOTION_SUFFIX = ".amc"
+BVH_SUFFIX = ".bvh"
+LIMITS_SUFFIXES = (".json", ".toml")
+"""Joint-limit files (:func:`kinematics.read_joint_limits`), applied to the scene's skeleton."""
+SUFFIXES = (SKELETON_SUFFIX, MOTION_SUFFIX, BVH_SUFFIX, *LIMITS_SUFFIXES)
+
+
+class BonePoints(NamedTuple):
+    """Where the bones of one posture are drawn.
+
+    Attributes
+    ----------
+    start, end : ndarray, shape (B, 3)
+        Bone start and end points, display space (metres, y up).
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+
+
+@dataclass(eq=False)
+class LoadedMotion:
+    """A motion with where it came from and where its floor is.
+
+    Attributes
+    ----------
+    name : str
+        Shown in the motion list (the file name).
+    motion : Motion
+    floor_height : float
+        Floor y in metres: under the lowest joint of all its frames.
+    modified : bool
+        It was edited and not saved since.
+    path : Path or None
+        The file it was read from (saves go next to it by default).
+    base : Motion
+        The motion before its keys: ``motion`` is ``apply_keys(base, edits.keys)``
+        (:mod:`viewer.edit.editing`); ``motion`` itself by default.
+    edits : Edits
+        Its displacement keys and foot locks.
+    history : History
+        Its undo and redo steps, at most :data:`HISTORY_BYTES`.
+    """
+
+    name: str
+    motion: Motion
+    floor_height: float
+    modified: bool = False
+    path: Path | None = None
+    base: Motion | None = None
+    edits: Edits = field(default_factory=Edits)
+    history: History = field(default_factory=lambda: History(HISTORY_BYTES))
+
+    def __post_init__(self) -> None:
+        if self.base is None:
+            self.base = self.motion
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes it holds: the motion's arrays, the base's when it has keys, and the history."""
+        held = self.motion.nbytes + self.history.nbytes
+        return held if self.base is self.motion else held + self.base.nbytes
+
+
+@dataclass(eq=False)
+class Scene:
+    """A skeleton, its loaded motions and how to draw them.
+
+    Attributes
+    ----------
+    skeleton : Skeleton
+    name : str
+        The skeleton file's name (the BVH file's for a BVH skeleton).
+    motions : list of LoadedMotion
+    scale : float
+        Metres per file length unit.
+    up : {"y", "z"}
+        The files' vertical axis, turned to the display's y.
+    source : {"asf", "bvh"}
+        The format the skeleton was read from (a BVH skeleton saved as AMC
+        needs its ASF written beside it).
+    bone_radius : ndarray, shape (B,)
+        Display radius of each bone, metres.
+    joint_radius : ndarray, shape (B,)
+        Display radius of the sphere at each bone's end, metres.
+    rest_floor_height : float
+        Floor y in metres under the rest posture (used without motions).
+    limited_from : Skeleton or None
+        The skeleton this one is with other joint limits, when a limits file
+        made it (:meth:`with_joint_limits`): the IK targets carry over.
+    """
+
+    skeleton: Skeleton
+    name: str
+    motions: list[LoadedMotion] = field(default_factory=list)
+    scale: float = 1.0
+    bone_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    joint_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rest_floor_height: float = 0.0
+    up: str = "y"
+    source: str = "asf"
+    limited_from: Skeleton | None = field(default=None, repr=False)
+
+    @classmethod
+    def from_skeleton(
+        cls, skeleton: Skeleton, name: str, up: str = "y", source: str = "asf"
+    ) -> Scene:
+        """A scene with no motions, display sizes derived from the skeleton.
+
+        An ASF skeleton is shown at its ``:units length`` (inches), a BVH
+        skeleton :data:`viewer.model.figure.HUMAN_HEIGHT` tall.
+        """
+        if source == "bvh":
+            rest = forward_kinematics(skeleton, Posture.rest(skeleton))
+            scale = figure.height_scale(np.concatenate([rest.start, rest.end]))
+        else:
+            scale = figure.display_scale(skeleton.length_unit)
+        bone_radius = figure.bone_radii(skeleton.length, scale)
+        joint_radius = figure.joint_radii(bone_radius, skeleton.parent)
+        scene = cls(skeleton, name, [], scale, bone_radius, joint_radius, up=up, source=source)
+        return scene.with_up(up)
+
+    def to_display(self, points: np.ndarray) -> np.ndarray:
+        """File points in display space.
+
+        Parameters
+        ----------
+        points : ndarray, shape (..., 3)
+            File length units, the file's axes.
+
+        Returns
+        -------
+        display : ndarray, shape (..., 3)
+            Metres, y up.
+        """
+        return np.asarray(points, dtype=np.float64) @ (figure.up_rotation(self.up).T * self.scale)
+
+    def from_display(self, points: np.ndarray) -> np.ndarray:
+        """Display points (metres, y up), shape (..., 3), back in file units and axes."""
+        return np.asarray(points, dtype=np.float64) @ figure.up_rotation(self.up) / self.scale
+
+    def display_points(self, posture: Posture) -> BonePoints:
+        """Forward kinematics of one posture in display space (metres, y up).
+
+        Parameters
+        ----------
+        posture : Posture
+            Dof values for this scene's skeleton.
+        """
+        pose = forward_kinematics(self.skeleton, posture)
+        return BonePoints(self.to_display(pose.start), self.to_display(pose.end))
+
+    def floor_under(self, values: Posture | Motion) -> float:
+        """Floor y in metres touching the lowest joint sphere of a posture or of all frames."""
+        end = self.to_display(forward_kinematics(self.skeleton, values).end)
+        return float((end[..., 1] - self.joint_radius).min())
+
+    def with_motion(self, name: str, motion: Motion, path: Path | None = None) -> Scene:
+        """A new scene with ``motion`` (read from ``path``) appended to the motion list."""
+        loaded = LoadedMotion(name, motion, self.floor_under(motion), path=path)
+        return replace(self, motions=[*self.motions, loaded])
+
+    def with_joint_limits(self, path: Path) -> Scene:
+        """This scene with the joint limits of ``path`` on its skeleton (and its motions')."""
+        skeleton = read_joint_limits(path, self.skeleton)
+        motions = [
+            replace(
+                loaded,
+                motion=replace(loaded.motion, skeleton=skeleton),
+                base=replace(loaded.base, skeleton=skeleton),
+            )
+            for loaded in self.motions
+        ]
+        return replace(self, skeleton=skeleton, motions=motions, limited_from=self.skeleton)
+
+    def with_up(self, up: str) -> Scene:
+        """This scene shown with ``up`` ("y" or "z") as the vertical axis, floors put under it.
+
+        The motions are the same objects' copies (their changes and paths
+        kept); the skeleton is the same object, so IK targets stay.
+        """
+        figure.up_rotation(up)  # checks ``up``
+        scene = replace(self, up=up)
+        scene.rest_floor_height = scene.floor_under(Posture.rest(self.skeleton))
+        scene.motions = [
+            replace(loaded, floor_height=scene.floor_under(loaded.motion))
+            for loaded in self.motions
+        ]
+        return scene
+
+
+def same_skeleton(one: Skeleton, other: Skeleton) -> bool:
+    """Whether two skeletons have the same bones, hierarchy, dofs and rest geometry."""
+    if one.bone_names != other.bone_names or one.dofs != other.dofs:
+        return False
+    size = max(float(np.abs(one.length).max(initial=0.0)), 1.0)
+    arrays = (
+        (one.parent, other.parent),
+        (one.helper, other.helper),
+        (one.direction * one.length[:, None], other.direction * other.length[:, None]),
+        (one.rest_translation, other.rest_translation),
+        (one.axis, other.axis),
+    )
+    return all(
+        a.shape == b.shape and np.allclose(a, b, rtol=0.0, atol=1e-9 * size) for a, b in arrays
+    )
+
+
+def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = None) -> Scene:
+    """Open skeleton and motion files on top of the current scene.
+
+    An ASF among ``paths`` starts a new scene with that skeleton (its old
+    motions are dropped); joint-limit files (``.json``, ``.toml``) are applied
+    last, to the resulting scene's skeleton; AMC files are read against the resulting skeleton
+    and appended to its motions. BVH files are opened on their own (not with
+    ASF or AMC files): each joins the current scene when that holds a BVH
+    skeleton the same as its own (:func:`same_skeleton`), and otherwise
+    starts a new scene with its skeleton; BVH files opened together must
+    share one skeleton.
+
+    Parameters
+    ----------
+    paths : list of str or Path
+        ASF and AMC files in any order, or BVH files.
+    scene : Scene or None
+        What is loaded now; not modified.
+    up : {"y", "z"}, optional
+        The vertical axis of a new scene; by default that of ``scene`` (y
+        without one).
+
+    Returns
+    -------
+    scene : Scene
+        The new scene.
+
+    Raises
+    ------
+    FormatError
+        A file is malformed, has an unknown suffix, motions come without
+        any skeleton, BVH files come with ASF/AMC files or with different
+        skeletons.
+    ValueError
+        ``paths`` is empty.
+    OSError
+        A file cannot be read.
+    """
+    paths = [Path(p) for p in paths]
+    for path in paths:
+        if path.suffix.lower() not in SUFFIXES:
+            raise FormatError(
+                path, None, "not an ASF skeleton, AMC motion, BVH or joint-limits file"
+            )
+    limits = [p for p in paths if p.suffix.lower() in LIMITS_SUFFIXES]
+    paths = [p for p in paths if p not in limits]
+    if limits and not paths and scene is None:
+        raise FormatError(limits[0], None, "open a skeleton before its joint limits")
+    scene = load_motion_files(paths, scene, up) if paths else scene
+    for path in limits:
+        scene = scene.with_joint_limits(path)
+    return scene
+
+
+def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) -> Scene:
+    """The skeleton and motion part of :func:`load_files` (no joint-limit files)."""
+    up = up or (scene.up if scene is not None else "y")
+    bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
+    if bvh:
+        return load_bvh(bvh, scene, up, others=[p for p in paths if p not in bvh])
+    skeletons = [p for p in paths if p.suffix.lower() == SKELETON_SUFFIX]
+    for path in skeletons:
+        scene = Scene.from_skeleton(read_asf(path), path.name, up)
+    for path in paths:
+        if path.suffix.lower() == MOTION_SUFFIX:
+            if scene is None:
+                raise FormatError(path, None, "open a skeleton (ASF) before its motions")
+            if scene.source == "bvh":
+                raise FormatError(path, None, "open its ASF first: the skeleton shown is a BVH's")
+            scene = scene.with_motion(path.name, read_amc(path, scene.skeleton), path.resolve())
+    if scene is None:
+        raise ValueError("no skeleton or motion files given")
+    return scene
+
+
+def load_bvh(paths: list[Path], scene: Scene | None, up: str, others: list[Path]) -> Scene:
+    """The BVH part of :func:`load_files`: ``paths`` joining ``scene`` or replacing it."""
+    if others:
+        raise FormatError(
+            others[0], None, "open BVH files apart from ASF/AMC files (a BVH holds its skeleton)"
+        )
+    first = None
+    for path in paths:
+        skeleton, motion = read_bvh(path)
+        joins = scene is not None and scene.source == "bvh"
+        if not (joins and same_skeleton(scene.skeleton, skeleton)):
+            if first is not None:
+                raise FormatError(
+                    path, None, f"its skeleton is not that of {first.name}: open them one at a time"
+                )
+            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh")
+        first = first or path
+        motion = replace(motion, skeleton=scene.skeleton)
+        scene = scene.with_motion(path.name, motion, path.resolve())
+    return scene

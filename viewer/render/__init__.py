@@ -1,0 +1,1 @@
+"""Drawing with moderngl: the renderer, picking rays, offscreen rendering."""

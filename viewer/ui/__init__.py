@@ -1,0 +1,1 @@
+"""Dear ImGui panels, the gizmo and input: plain functions of the state."""
