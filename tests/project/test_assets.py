@@ -21,7 +21,41 @@ def test_generator_reproduces_the_committed_files(assets, tmp_path):
         capture_output=True,
     )
     for name in ("skeleton.asf", "walk.amc", "wave.amc", "rest.amc"):
-        assert (tmp_path / name).read_bytes() == (assets / name).read_bytes(), name
+        made, committed = (tmp_path / name).read_text(), (assets / name).read_text()
+        assert same_text_and_numbers(made, committed), name
+
+
+def same_text_and_numbers(made: str, committed: str) -> bool:
+    """The same lines and words, numbers equal to 1e-12 of their size.
+
+    The motions' root heights come from forward kinematics, whose last bit
+    depends on the processor's floating-point instructions (FMA or not), so
+    the shortest text of a number may differ in its last digit between machines.
+    """
+    made_lines, committed_lines = made.splitlines(), committed.splitlines()
+    if len(made_lines) != len(committed_lines):
+        return False
+    for made_line, committed_line in zip(made_lines, committed_lines):
+        made_words, committed_words = made_line.split(), committed_line.split()
+        if len(made_words) != len(committed_words):
+            return False
+        for a, b in zip(made_words, committed_words):
+            if a == b:
+                continue
+            try:
+                x, y = float(a), float(b)
+            except ValueError:
+                return False
+            if abs(x - y) > 1e-12 * max(abs(x), abs(y)):
+                return False
+    return True
+
+
+def test_the_number_comparison_tells_a_changed_motion():
+    assert same_text_and_numbers("root 18.756672028751407", "root 18.75667202875141")
+    assert not same_text_and_numbers("root 18.7566720288", "root 18.75667202875141")
+    assert not same_text_and_numbers("root 1 2", "root 1")
+    assert not same_text_and_numbers("lfemur 1", "rfemur 1")
 
 
 @pytest.mark.parametrize("name", ["walk", "wave", "rest"])

@@ -78,12 +78,16 @@ def test_an_unreachable_orientation_reverts_to_the_input_exactly(sample, solver)
     assert result.position_errors[0] == 0.0 and result.error > EPSILON
 
 
-@pytest.mark.parametrize("solver", ["pinv", "dls", "sdls", "transpose", "ccd"])
+@pytest.mark.parametrize("solver", ["dls", "sdls", "transpose", "ccd"])
 def test_a_heavier_rotation_weight_trades_position_for_orientation(sample, solver):
     """Point 30 units out (out of reach) and the hand turned: no pose satisfies both.
 
     Limits off: the rules settle where the arm is stretched, a singular pose,
-    the only place where the weights of a full-rank system matter."""
+    the only place where the weights of a full-rank system matter. Not
+    ``pinv``: the undamped pseudo-inverse does not settle at that singular
+    pose (its error after 200, 400 or 1000 iterations rises and falls, and on
+    another processor's rounding it stops elsewhere), so the weights' trade
+    shows in the rules that damp or descend."""
     skeleton, posture = sample
     chain = Chain(skeleton, "lowerback", "rfingers")
     held = hold_orientation(skeleton, posture, chain)
