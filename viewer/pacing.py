@@ -1,7 +1,8 @@
 """Render on demand: draw while something moves, wait for input when nothing does.
 
 A frame is drawn while the motion plays, a target is dragged, a mouse button
-is held, IK is still solving or a dialog is pending, and for
+is held, IK is still solving, a dialog is pending or ImGui still has queued
+input to take, and for
 :data:`SETTLE_FRAMES` frames after any input event or busy frame (ImGui
 takes queued input one event per frame, and needs a frame to show hover and
 release).

@@ -40,7 +40,7 @@ from .trace import TraceWriter, frame_record
 from .ui.browser_panel import draw_browser
 from .ui.gizmo import draw_triads, gizmo, target_gizmo
 from .ui.ik_panel import draw_ik_panel, unsaved_prompt
-from .ui.input import handle_keyboard, handle_mouse, hover_target
+from .ui.input import KeyPresses, handle_keyboard, handle_mouse, hover_target
 from .ui.panels import draw_panels, fill_panels, help_window
 from .ui.requests import Requests
 
@@ -57,7 +57,6 @@ FILE_FILTERS = [
 LINUX_DIALOG_TOOLS = ("zenity", "kdialog", "matedialog", "qarma")
 MAX_CENTER_SHIFT = 0.5  # never push the character further right than this (NDC)
 INPUT_CALLBACKS = (
-    glfw.set_key_callback,
     glfw.set_char_callback,
     glfw.set_mouse_button_callback,
     glfw.set_cursor_pos_callback,
@@ -67,7 +66,7 @@ INPUT_CALLBACKS = (
     glfw.set_window_focus_callback,
     glfw.set_window_refresh_callback,
 )
-"""GLFW callbacks that wake the frame loop (drops and closing have their own)."""
+"""GLFW callbacks that wake the frame loop (keys, drops and closing have their own)."""
 MOUSE_BUTTONS = (glfw.MOUSE_BUTTON_LEFT, glfw.MOUSE_BUTTON_RIGHT, glfw.MOUSE_BUTTON_MIDDLE)
 
 
@@ -154,6 +153,8 @@ class ViewerWindow:
         # Installed before ImGui's, which calls them in turn: any input wakes the loop.
         for install in INPUT_CALLBACKS:
             install(self.window, self.pacer.note_event)
+        self.keys = KeyPresses()
+        glfw.set_key_callback(self.window, self.on_key)
         self.ctx = moderngl.create_context(require=330)
         # glFlush, which moderngl does not wrap: it hands the scene's draws to the
         # rasterizer while the panels are built (llvmpipe rasterizes in its own
@@ -188,6 +189,11 @@ class ViewerWindow:
         self._dropped.extend(paths)
         self.pacer.note_event()
 
+    def on_key(self, *event) -> None:
+        """GLFW key callback: wake the loop and keep the press for the shortcuts."""
+        self.pacer.note_event()
+        self.keys.on_key(*event)
+
     def run(self) -> int:
         """Run the frame loop until the window closes; returns the exit code.
 
@@ -219,7 +225,12 @@ class ViewerWindow:
         return 0
 
     def busy(self) -> bool:
-        """Whether the next frame differs from the last without any input: something moves."""
+        """Whether the next frame differs from the last without any input.
+
+        Something moves, or ImGui still holds input it has not taken (it takes
+        queued events a little per frame: 43 characters typed in 0.35 s need
+        about a hundred frames, and each must be drawn for the text to arrive).
+        """
         state = self.state
         return (
             (state.playback.playing and state.num_frames() > 1)
@@ -230,6 +241,7 @@ class ViewerWindow:
             or bool(self._dropped)
             or self.exporter.running
             or state.edit.lock is not None
+            or not imgui.get_current_context().input_events_queue.empty()
         )
 
     def frame(self, seconds: float) -> None:
@@ -241,7 +253,7 @@ class ViewerWindow:
         imgui.new_frame()
         gizmo.begin_frame()
         requests = Requests()
-        handle_keyboard(state, requests)
+        handle_keyboard(state, requests, self.keys.take())
         window_size, (width, height) = self._sizes()
         hover_target(state, window_size)
         handle_mouse(state, window_size, target_gizmo(state, window_size))

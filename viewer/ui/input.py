@@ -7,6 +7,9 @@ turning the camera.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import glfw
 from imgui_bundle import imgui
 
 from ..model.state import ViewerState
@@ -39,41 +42,105 @@ MOUSE_ACTIONS = (
 """Every mouse action, as the "Keys and mouse" window lists them."""
 
 
-def handle_keyboard(state: ViewerState, requests: Requests) -> None:
-    """Apply this frame's shortcut keys to the playback and ``requests``.
+@dataclass(frozen=True)
+class KeyPress:
+    """One key press (or auto-repeat) as the window system sent it.
 
-    The keys are those of :data:`SHORTCUTS`.
+    Attributes
+    ----------
+    key : int
+        GLFW key code; a letter key is the letter the keyboard layout gives it.
+    mods : int
+        GLFW modifier bits held at that press (``glfw.MOD_CONTROL``, ``glfw.MOD_SHIFT``).
+    repeat : bool
+        An auto-repeat of a held key.
+    """
+
+    key: int
+    mods: int
+    repeat: bool = False
+
+
+class KeyPresses:
+    """The key presses since the last frame, collected by the window's GLFW key callback.
+
+    Shortcuts act on these events rather than on ImGui's key state of a frame:
+    ImGui takes queued input a little per frame, and an input method may hand
+    on a key after the release of its modifier, so a quick chord (``xdotool key
+    ctrl+z``, a remote desktop, a macro tool: 12 ms between the events) would
+    reach ImGui as a Z without Ctrl. Each event carries the modifiers that
+    were down when the key went down, however fast the chord.
+    """
+
+    def __init__(self) -> None:
+        self._presses: list[KeyPress] = []
+
+    def on_key(self, _window, key: int, scancode: int, action: int, mods: int) -> None:
+        """The GLFW key callback: keeps presses and repeats (releases are not shortcuts)."""
+        if action == glfw.RELEASE:
+            return
+        name = glfw.get_key_name(key, scancode) if glfw.KEY_A <= key <= glfw.KEY_Z else None
+        if name and len(name) == 1 and name.isascii() and name.isalpha():
+            key = glfw.KEY_A + ord(name.upper()) - ord("A")  # the layout's letter
+        self._presses.append(KeyPress(key, mods, action == glfw.REPEAT))
+
+    def take(self) -> list[KeyPress]:
+        """The presses collected since the last call, oldest first."""
+        presses, self._presses = self._presses, []
+        return presses
+
+
+REPEATING = (glfw.KEY_LEFT, glfw.KEY_RIGHT)
+"""Keys whose auto-repeat acts again (stepping frames while held)."""
+
+
+def handle_keyboard(state: ViewerState, requests: Requests, presses: list[KeyPress]) -> None:
+    """Apply this frame's shortcut key presses to the playback and ``requests``.
+
+    The keys are those of :data:`SHORTCUTS`; a press with Ctrl held is only an
+    undo or redo. Nothing is done while ImGui takes the keyboard (typing in a field).
     """
     if imgui.get_io().want_capture_keyboard:
         return
-    playback, count = state.playback, state.num_frames()
-    if imgui.is_key_pressed(imgui.Key.space, False):
-        playback.toggle(count)
-    if imgui.is_key_pressed(imgui.Key.right_arrow):
-        playback.step(1, count)
-    if imgui.is_key_pressed(imgui.Key.left_arrow):
-        playback.step(-1, count)
-    if imgui.is_key_pressed(imgui.Key.home, False):
-        playback.seek(0, count)
-    if imgui.is_key_pressed(imgui.Key.end, False):
-        playback.seek(count - 1, count)
-    if imgui.is_key_pressed(imgui.Key.f, False):
-        requests.frame_camera = True
-    if imgui.is_key_pressed(imgui.Key.f12, False):
-        requests.screenshot = True
-    if imgui.is_key_pressed(imgui.Key.w, False):
-        state.ik_controls.gizmo_mode = "translate"
-    if imgui.is_key_pressed(imgui.Key.e, False):
-        state.ik_controls.gizmo_mode = "rotate"
-    if imgui.is_key_pressed(imgui.Key.f1, False):
-        state.panels.help_open = not state.panels.help_open
-    if imgui.is_key_pressed(imgui.Key.escape, False):
-        requests.quit = True
-    io = imgui.get_io()
-    if io.key_ctrl and imgui.is_key_pressed(imgui.Key.z, False):
-        requests.redo, requests.undo = io.key_shift, not io.key_shift
-    if io.key_ctrl and imgui.is_key_pressed(imgui.Key.y, False):
+    for press in presses:
+        if press.repeat and press.key not in REPEATING:
+            continue
+        if press.mods & glfw.MOD_CONTROL:
+            undo_or_redo(press, requests)
+        else:
+            shortcut(press.key, state, requests)
+
+
+def undo_or_redo(press: KeyPress, requests: Requests) -> None:
+    """Ctrl+Z undoes; Ctrl+Shift+Z and Ctrl+Y redo."""
+    if press.key == glfw.KEY_Z:
+        shift = bool(press.mods & glfw.MOD_SHIFT)
+        requests.redo, requests.undo = shift, not shift
+    elif press.key == glfw.KEY_Y:
         requests.redo = True
+
+
+def shortcut(key: int, state: ViewerState, requests: Requests) -> None:
+    """The shortcut of a plain key press (no Ctrl), if ``key`` has one."""
+    playback, count = state.playback, state.num_frames()
+    if key == glfw.KEY_SPACE:
+        playback.toggle(count)
+    elif key in REPEATING:
+        playback.step(1 if key == glfw.KEY_RIGHT else -1, count)
+    elif key == glfw.KEY_HOME:
+        playback.seek(0, count)
+    elif key == glfw.KEY_END:
+        playback.seek(count - 1, count)
+    elif key == glfw.KEY_F:
+        requests.frame_camera = True
+    elif key == glfw.KEY_F12:
+        requests.screenshot = True
+    elif key in (glfw.KEY_W, glfw.KEY_E):
+        state.ik_controls.gizmo_mode = "translate" if key == glfw.KEY_W else "rotate"
+    elif key == glfw.KEY_F1:
+        state.panels.help_open = not state.panels.help_open
+    elif key == glfw.KEY_ESCAPE:
+        requests.quit = True
 
 
 def handle_mouse(state: ViewerState, size: tuple[float, float], gizmo_busy: bool = False) -> None:
