@@ -23,6 +23,8 @@ import glfw
 import moderngl
 import numpy as np
 
+from kinematics.formats.errors import failure_text
+
 from .edit.editing import finish_lock, redo, undo
 from .edit.motion_edit import bake_selected, output_folder, save_selected, save_unsaved
 from .edit.undo import open_scene
@@ -79,7 +81,9 @@ def open_files(state: ViewerState, paths: list[str | Path]) -> bool:
     """Open files (from a drop or the dialog) into ``state``.
 
     On failure the status line shows the error (``FILE:LINE: message`` for
-    bad input) and the current scene stays loaded.
+    bad input) and the current scene stays loaded, whatever the failure: a
+    defect met while reading (``MemoryError``, ``RecursionError``) is reported
+    the same way and never ends the session.
 
     Returns
     -------
@@ -87,8 +91,8 @@ def open_files(state: ViewerState, paths: list[str | Path]) -> bool:
     """
     try:
         scene = load_files(list(paths), state.scene)
-    except (OSError, ValueError) as error:  # FormatError is a ValueError
-        state.report(str(error), error=True)
+    except Exception as error:  # whatever goes wrong, the session and its edits stay
+        state.report(failure_text(error, paths), error=True)
         return False
     names = ", ".join(Path(p).name for p in paths)
     open_scene(state, scene, f"opened {names}", f"Open {names}")

@@ -42,3 +42,30 @@ class FormatError(ValueError):
         self.message = message
         where = self.path if line is None else f"{self.path}:{line}"
         super().__init__(f"{where}: {message}")
+
+
+MESSAGE_CHARACTERS = 200
+"""The longest message :func:`failure_text` gives."""
+
+
+def failure_text(error: BaseException, paths) -> str:
+    """One line saying why opening ``paths`` failed, for a program that goes on running.
+
+    A :class:`FormatError` or an ``OSError`` says it in its own words
+    (``FILE:LINE: message``, or the system's words with the path). Anything
+    else met while reading (``MemoryError``, ``RecursionError``: a defect, not
+    the user's file) is named by its type after the files, so the line still
+    says which files and what happened. At most :data:`MESSAGE_CHARACTERS`.
+
+    Parameters
+    ----------
+    error : BaseException
+        What reading raised.
+    paths : sequence of str or Path
+        The files being opened.
+    """
+    if isinstance(error, (FormatError, OSError)):
+        return cut(str(error), MESSAGE_CHARACTERS)
+    names = ", ".join(Path(path).name for path in paths)
+    said = f": {error}" if str(error) else ""
+    return cut(f"{names}: could not be read ({type(error).__name__}{said})", MESSAGE_CHARACTERS)

@@ -20,12 +20,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kinematics import FormatError, Motion
+from kinematics import Motion
 from kinematics.edit.contacts import Contacts, detect_contacts
 from kinematics.edit.edits import Edits
 from kinematics.edit.feet import LockResult, lock_feet, plan_locks
 from kinematics.edit.sidecar import read_sidecar, sidecar_path
 from kinematics.edit.warp import DisplacementKeys, apply_keys, key_from_posture
+from kinematics.formats.errors import failure_text
 
 from ..model.scene import LoadedMotion
 
@@ -362,12 +363,13 @@ def restore_sidecar(loaded: LoadedMotion, skeleton: Skeleton) -> str | None:
         ``FILE:LINE: message`` for a sidecar that cannot be read (the motion
         is then left without edits).
     """
-    if loaded.path is None or not sidecar_path(loaded.path).is_file():
+    path = None if loaded.path is None else sidecar_path(loaded.path)
+    if path is None or not path.is_file():
         return None
     try:
-        edits = read_sidecar(sidecar_path(loaded.path), skeleton, loaded.motion)
-    except (OSError, FormatError) as error:
-        return str(error)
+        edits = read_sidecar(path, skeleton, loaded.motion)
+    except Exception as error:  # the motion opens all the same, without its edits
+        return failure_text(error, [path])
     loaded.edits = edits
     loaded.base = unwarp(loaded.motion, edits.keys)
     return None

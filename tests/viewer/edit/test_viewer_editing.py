@@ -208,6 +208,26 @@ def test_a_bad_sidecar_is_reported_and_the_motion_opens(assets, tmp_path):
     assert state.messages["edit"].error and "edits.json:1:" in state.messages["edit"].text
 
 
+@pytest.mark.parametrize(
+    "text",
+    [
+        '{"version": 1, "keys": [' + "[" * 1000 + "]" * 1000 + "]}",
+        '{"version": ' + "7" * 5000 + "}",
+    ],
+    ids=["nested 1000 deep", "5000 digits"],
+)
+def test_a_sidecar_that_breaks_the_json_reader_is_reported_and_the_motion_opens(
+    assets, tmp_path, text
+):
+    for name in ("skeleton.asf", "walk.amc"):
+        shutil.copy(assets / name, tmp_path / name)
+    sidecar_path(tmp_path / "walk.amc").write_text(text)
+    state = open_state(tmp_path)
+    assert state.motion() is not None and not len(state.motion().edits.keys)
+    message = state.messages["edit"]
+    assert message.error and "walk.amc.edits.json" in message.text and len(message.text) <= 200
+
+
 @pytest.mark.parametrize(("frames", "width"), [(2751, 300.0), (10, 300.0), (100000, 250.0)])
 def test_timeline_ticks_are_round_and_fit(frames, width):
     step = tick_step(frames, width)

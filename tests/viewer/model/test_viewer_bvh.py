@@ -81,6 +81,36 @@ def test_the_drop_path_opens_a_bvh_and_a_bad_one_keeps_the_scene(tmp_path, asset
     assert "apart from ASF/AMC" in state.message and state.scene is scene
 
 
+def test_a_file_that_breaks_the_reader_keeps_the_scene_and_says_so(tmp_path, assets):
+    """Not only the reader's own errors: whatever reading raises, the session goes on."""
+    state = opened(assets / "skeleton.asf", assets / "walk.amc")
+    scene = state.scene
+    huge = tmp_path / "huge.bvh"
+    huge.write_text(humanoid_bvh().replace("Frames: 3", "Frames: 1000000000000"))
+    assert not open_files(state, [str(huge)])
+    assert state.scene is scene and state.message_is_error
+    assert "huge.bvh" in state.message and len(state.message) <= 200
+
+
+@pytest.mark.parametrize(
+    "failure", [MemoryError("Unable to allocate 131. TiB"), RecursionError(), KeyError("x")]
+)
+def test_any_failure_while_opening_is_reported_and_the_scene_stays(
+    tmp_path, assets, monkeypatch, failure
+):
+    state = opened(assets / "skeleton.asf", assets / "walk.amc")
+    scene = state.scene
+
+    def breaks(*_args, **_kwargs):
+        raise failure
+
+    monkeypatch.setattr("viewer.window.load_files", breaks)
+    assert not open_files(state, [str(assets / "wave.amc")])
+    assert state.scene is scene and state.message_is_error
+    assert state.message.startswith("wave.amc: could not be read (")
+    assert type(failure).__name__ in state.message
+
+
 def test_a_bvh_of_the_same_skeleton_joins_another_replaces(tmp_path):
     first = write_humanoid(tmp_path, "walk.bvh")
     second = write_humanoid(tmp_path, "run.bvh", frames=5)
