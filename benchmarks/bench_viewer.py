@@ -1,6 +1,6 @@
 """The viewer as a user sees it on a CPU renderer: a real window under Xvfb, driven by xdotool.
 
-For this checkout and, side by side, for the viewer of commit ``bc00824``
+For this checkout and, side by side, for the viewer of commit ``bc00824`` (by default)
 (the baseline of issue 10, extracted with ``git archive`` into a temporary
 folder and run with the same Python), at 1280x720 with the IK panel open
 (``--chain lhumerus:lhand`` on the bundled skeleton and rest posture):
@@ -13,12 +13,16 @@ folder and run with the same Python), at 1280x720 with the IK panel open
   (all its threads, from ``/proc/PID/stat``), in cores;
 - playing the walk (paused off): the same CPU measure and the frame rate.
 
+``--baseline COMMIT`` compares with another commit, ``--rounds N`` runs both
+viewers N times alternately and takes each figure's median.
+
 Needs Xvfb, xdotool and git. Run: ``.venv/bin/python benchmarks/bench_viewer.py``.
 Prints medians; asserts nothing.
 """
 
 from __future__ import annotations
 
+import argparse
 import io
 import json
 import os
@@ -176,14 +180,24 @@ def measure(display: str, source: Path, folder: Path) -> dict:
     return figures
 
 
-def baseline_source(folder: Path) -> Path:
-    """The code of commit BASELINE, extracted into ``folder``."""
+def baseline_source(folder: Path, commit: str) -> Path:
+    """The code of ``commit``, extracted into ``folder``."""
     archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", BASELINE], capture_output=True, check=True
+        ["git", "-C", str(ROOT), "archive", commit], capture_output=True, check=True
     ).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(folder, filter="data")
     return folder
+
+
+def median_figures(runs: list[dict]) -> dict:
+    """Each figure's median over ``runs`` (nested like :func:`measure`'s result)."""
+    first = runs[0]
+    if isinstance(first, dict):
+        return {key: median_figures([run[key] for run in runs]) for key in first}
+    if first is None:
+        return None
+    return statistics.median(runs)
 
 
 def offscreen_ms() -> float:
@@ -205,6 +219,12 @@ def offscreen_ms() -> float:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--baseline", default=BASELINE, help=f"the commit to compare against ({BASELINE})"
+    )
+    parser.add_argument("--rounds", type=int, default=1, help="alternating runs of both viewers")
+    options = parser.parse_args()
     if not (shutil.which("Xvfb") and shutil.which("xdotool")):
         sys.exit("needs Xvfb and xdotool")
     number = random.choice([n for n in range(120, 600) if not Path(f"/tmp/.X{n}-lock").exists()])
@@ -216,12 +236,14 @@ def main() -> None:
     try:
         with tempfile.TemporaryDirectory() as temporary:
             folder = Path(temporary)
-            old = baseline_source(folder / "baseline")
-            runs = {"this checkout": ROOT, f"baseline {BASELINE}": old}
-            results = {}
-            for name, source in runs.items():
-                (folder / name).mkdir()
-                results[name] = measure(f":{number}", source, folder / name)
+            old = baseline_source(folder / "baseline", options.baseline)
+            runs = {"this checkout": ROOT, f"baseline {options.baseline}": old}
+            rounds = {name: [] for name in runs}
+            for round_ in range(options.rounds):
+                for name, source in runs.items():
+                    (folder / f"{name} {round_}").mkdir()
+                    rounds[name].append(measure(f":{number}", source, folder / f"{name} {round_}"))
+            results = {name: median_figures(figures) for name, figures in rounds.items()}
     finally:
         server.terminate()
     print(
