@@ -1,9 +1,11 @@
 """Writers of exported frames: H.264 MP4, animated GIF, numbered PNG files.
 
-Each writer takes RGB images one by one and puts nothing at the output path
-until :meth:`finish`: frames go to a temporary file (or folder) beside it,
-renamed over the path at the end, so a cancelled or failed export
-(:meth:`abort`) leaves no partial file behind.
+Each writer takes RGB images one by one, passing each on to its encoder as
+it comes (none keeps the frames), and puts nothing at the output path until
+:meth:`finish`: frames go to a temporary file (or folder) beside it, renamed
+over the path at the end, so a cancelled or failed export (:meth:`abort`, or
+``finish(cancelled)``) leaves no partial file behind. ``finish`` may run on
+another thread than ``write`` (the window finishes on a worker thread).
 """
 
 from __future__ import annotations
@@ -16,9 +18,7 @@ from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
-
-from kinematics.formats.atomic import atomic_write
+from PIL import GifImagePlugin, Image
 
 FORMATS = {"mp4": "H.264 video", "gif": "animated GIF", "png": "numbered PNG files"}
 """Export formats by name, as the Files panel lists them."""
@@ -114,14 +114,30 @@ class Mp4Writer:
         """Add ``image``, RGB (H, W, 3) uint8, as the next frame (``number`` is unused)."""
         self._frames.send(np.ascontiguousarray(image))
 
-    def finish(self) -> None:
-        """Wait for ffmpeg to finish the file and move it to :attr:`path`."""
+    def finish(self, cancelled=None) -> bool:
+        """Wait for ffmpeg to finish the file and move it to :attr:`path`.
+
+        Parameters
+        ----------
+        cancelled : callable, optional
+            Asked before the file is put in place; when it returns True the
+            temporary file is removed instead (as :meth:`abort`).
+
+        Returns
+        -------
+        written : bool
+            Whether the file is in place.
+        """
         try:
             self._frames.close()
+            if cancelled is not None and cancelled():
+                self.abort()
+                return False
             os.replace(self.temporary, self.path)
         except (OSError, RuntimeError) as error:
             self.abort()
             raise OSError(f"cannot write {self.path}: {error}") from None
+        return True
 
     def abort(self) -> None:
         """Stop ffmpeg and remove the temporary file."""
@@ -133,11 +149,15 @@ class Mp4Writer:
 
 
 class GifWriter:
-    """An animated GIF, looping, with one palette made for the scene.
+    """An animated GIF, looping, with one palette made for the scene, written as frames come.
 
     The palette is an adaptive one (median cut) of the first frame, whose
     colours (sky, floor, bones, targets) the later frames share; frames are
-    mapped to it without dithering, which keeps the file small.
+    mapped to it without dithering, which keeps the file small. Each frame
+    is encoded when it is written (only the rectangle that changed since the
+    previous frame) into a temporary file beside :attr:`path`, so the writer
+    holds one frame whatever the length of the export, and :meth:`finish`
+    only ends the file and renames it.
 
     Parameters
     ----------
@@ -152,33 +172,84 @@ class GifWriter:
         check_gif_rate(fps)
         self.path, self.size = path, size
         self.duration_ms = 10 * round(100 / fps)
+        self.temporary = _temporary_file(path, ".gif")
+        self._stream = open(self.temporary, "wb")  # noqa: SIM115 (closed by finish or abort)
         self._palette: Image.Image | None = None
-        self._frames: list[Image.Image] = []
+        self._previous: np.ndarray | None = None
 
     def write(self, image: np.ndarray, number: int) -> None:
-        """Add ``image``, RGB (H, W, 3) uint8, as the next frame (``number`` is unused)."""
+        """Encode ``image``, RGB (H, W, 3) uint8, as the next frame (``number`` is unused)."""
         rgb = Image.fromarray(image)
         if self._palette is None:
             self._palette = rgb.quantize(GIF_COLORS, Image.Quantize.MEDIANCUT)
-        self._frames.append(rgb.quantize(palette=self._palette, dither=Image.Dither.NONE))
+            header, _ = GifImagePlugin.getheader(self._palette.copy(), info={"loop": 0})
+            self._stream.writelines(header)
+        frame = rgb.quantize(palette=self._palette, dither=Image.Dither.NONE)
+        indices = np.asarray(frame)
+        box = changed_box(self._previous, indices)
+        self._previous = indices
+        part = frame if box == (0, 0, *frame.size) else frame.crop(box)
+        self._stream.writelines(
+            GifImagePlugin.getdata(part, offset=box[:2], duration=self.duration_ms)
+        )
+        self._stream.flush()  # the frame is on its way to the disk, not kept here
 
-    def finish(self) -> None:
-        """Write the GIF (atomically)."""
-        first, *rest = self._frames
-        with atomic_write(self.path, binary=True) as stream:
-            first.save(
-                stream,
-                format="GIF",
-                save_all=True,
-                append_images=rest,
-                duration=self.duration_ms,
-                loop=0,
-            )
-        self._frames = []
+    def finish(self, cancelled=None) -> bool:
+        """End the GIF and move it to :attr:`path`.
+
+        Parameters
+        ----------
+        cancelled : callable, optional
+            Asked before the file is put in place; when it returns True the
+            temporary file is removed instead (as :meth:`abort`).
+
+        Returns
+        -------
+        written : bool
+            Whether the file is in place.
+        """
+        try:
+            self._stream.write(b";")  # the GIF trailer
+            self._stream.close()
+            if cancelled is not None and cancelled():
+                self.abort()
+                return False
+            os.replace(self.temporary, self.path)
+        except OSError as error:
+            self.abort()
+            raise OSError(f"cannot write {self.path}: {error}") from None
+        return True
 
     def abort(self) -> None:
-        """Drop the frames kept so far (nothing was written)."""
-        self._frames = []
+        """Close and remove the temporary file."""
+        self._stream.close()
+        self.temporary.unlink(missing_ok=True)
+
+
+def changed_box(previous: np.ndarray | None, image: np.ndarray) -> tuple[int, int, int, int]:
+    """The rectangle of ``image`` that differs from ``previous``, as ``(left, top, right, bottom)``.
+
+    Parameters
+    ----------
+    previous : ndarray, shape (H, W), or None
+        The frame before (None: the whole of ``image`` is new).
+    image : ndarray, shape (H, W)
+        Pixels, e.g. palette indices.
+
+    Returns
+    -------
+    box : tuple of int
+        Pixel bounds, right and bottom excluded; the top-left pixel alone
+        when nothing changed (a GIF frame holds at least one pixel).
+    """
+    height, width = image.shape[:2]
+    if previous is None:
+        return (0, 0, width, height)
+    changed = previous != image
+    rows, columns = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    if len(rows) == 0:
+        return (0, 0, 1, 1)
+    return (int(columns[0]), int(rows[0]), int(columns[-1]) + 1, int(rows[-1]) + 1)
 
 
 class PngSequenceWriter:
@@ -208,11 +279,27 @@ class PngSequenceWriter:
         Image.fromarray(image).save(self.folder / name, format="PNG")
         self._written.append(name)
 
-    def finish(self) -> None:
-        """Move every file into place."""
+    def finish(self, cancelled=None) -> bool:
+        """Move every file into place.
+
+        Parameters
+        ----------
+        cancelled : callable, optional
+            Asked before the file is put in place; when it returns True the
+            temporary folder is removed instead (as :meth:`abort`).
+
+        Returns
+        -------
+        written : bool
+            Whether the files are in place.
+        """
+        if cancelled is not None and cancelled():
+            self.abort()
+            return False
         for name in self._written:
             os.replace(self.folder / name, self.path.parent / name)
         shutil.rmtree(self.folder, ignore_errors=True)
+        return True
 
     def abort(self) -> None:
         """Remove the temporary folder and the files in it."""

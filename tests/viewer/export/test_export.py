@@ -6,6 +6,7 @@ and PNG) and compares frames with headless screenshots of the same frames.
 
 from __future__ import annotations
 
+import gc
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -16,6 +17,7 @@ from PIL import Image
 from kinematics.cli.main import FrameRange
 from viewer.app import initial_state, main
 from viewer.export import job as export_module
+from viewer.export.encoders import GifWriter
 from viewer.export.job import GROUND, Export, run_export, sample_indices, settings_for
 from viewer.render.frame import current_points, frame_camera, update_ik
 from viewer.render.headless import OffscreenView
@@ -308,3 +310,39 @@ def test_panel_messages_use_the_panel_words():
         "Size 321x240"
     )
     assert "--" not in in_panel_words("give either a --frames step or --fps, not both")
+
+
+# -- streaming, and finishing off the window's thread ----------------------------
+
+
+def live_images() -> int:
+    """How many Pillow images exist now."""
+    gc.collect()
+    return sum(isinstance(thing, Image.Image) for thing in gc.get_objects())
+
+
+def moving_block(number: int) -> np.ndarray:
+    """Frame ``number`` of a test animation: a block moving over a strip of its 8 colours."""
+    colours = np.array([[255 * (k & 1), 255 * (k >> 1 & 1), 255 * (k >> 2 & 1)] for k in range(8)])
+    image = np.zeros((48, 64, 3), dtype=np.uint8)
+    image[40:] = np.repeat(colours, 8, axis=0)[None]
+    image[number % 30 : number % 30 + 10, number % 50 : number % 50 + 14] = colours[number % 8]
+    return image
+
+
+def test_the_gif_writer_streams_frames_and_holds_one_whatever_the_length(tmp_path):
+    writer = GifWriter(tmp_path / "block.gif", (64, 48), 25.0)
+    held, sizes = [], []
+    for number in range(60):
+        writer.write(moving_block(number), number)
+        held.append(live_images())
+        sizes.append(sum(path.stat().st_size for path in tmp_path.iterdir()))
+    assert max(held) - held[0] <= 2, "images kept: memory would grow with the frame count"
+    assert writer.finish() and [p.name for p in tmp_path.iterdir()] == ["block.gif"]
+    assert sizes[-1] > (tmp_path / "block.gif").stat().st_size / 2, "encoded as frames come"
+    gif = Image.open(tmp_path / "block.gif")
+    assert gif.n_frames == 60 and gif.info["loop"] == 0
+    for number in (0, 1, 29, 30, 59):
+        gif.seek(number)
+        assert gif.info["duration"] == 40
+        np.testing.assert_array_equal(np.asarray(gif.convert("RGB")), moving_block(number))
