@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import math
+import threading
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -222,9 +223,21 @@ class Export:
             elapsed / done * (len(self.indices) - done),
         )
 
-    def finish(self) -> None:
-        """Put the file in place (call once :attr:`finished`)."""
-        self.writer.finish()
+    def finish(self, cancelled=None) -> bool:
+        """Put the file in place (call once :attr:`finished`); may run on another thread.
+
+        Parameters
+        ----------
+        cancelled : callable, optional
+            Asked before the file is put in place; when it returns True
+            nothing is written (the temporary file goes).
+
+        Returns
+        -------
+        written : bool
+            Whether the file is in place.
+        """
+        return self.writer.finish(cancelled)
 
     def cancel(self) -> None:
         """Stop; whatever was written so far is removed."""
@@ -350,13 +363,56 @@ FRAME_BUDGET = 0.04
 """Seconds of export work per window frame: the window keeps drawing at about 20 fps."""
 
 
+class Finishing:
+    """An export's :meth:`Export.finish` running on a worker thread.
+
+    Ending the file (ffmpeg flushing its last frames, the rename) takes
+    longer than a window frame, so the window only polls :attr:`done`.
+
+    Parameters
+    ----------
+    job : Export
+        Every frame written (:attr:`Export.finished`).
+    """
+
+    def __init__(self, job: Export):
+        self.job = job
+        self.cancelled = threading.Event()
+        self.written = False
+        self.error: Exception | None = None
+        self._thread = threading.Thread(target=self._run, name="export-finish", daemon=True)
+        self._thread.start()
+
+    @property
+    def done(self) -> bool:
+        """Whether the worker has ended: the file is in place, or cancelled, or failed."""
+        return not self._thread.is_alive()
+
+    def cancel(self) -> None:
+        """Ask for nothing to be written; the worker still ends on its own (poll :attr:`done`)."""
+        self.cancelled.set()
+
+    def wait(self) -> None:
+        """Block until the worker has ended (the window is closing)."""
+        self._thread.join()
+
+    def _run(self) -> None:
+        try:
+            self.written = self.job.finish(self.cancelled.is_set)
+        except Exception as error:  # any failure at all is the window's to report
+            self.error = error
+
+
 class ExportRunner:
     """Runs the export the Files panel asks for in the window, a few frames per window frame.
 
     Frames are drawn on the window's own GL context into an offscreen target,
-    between two window frames, and ffmpeg encodes them in its own process; so
-    the window thread only renders and hands over pixels, and the window
-    stays responsive (:data:`FRAME_BUDGET`).
+    between two window frames, and the writers encode them as they come
+    (ffmpeg in its own process); so the window thread only renders and hands
+    over pixels, and the window stays responsive (:data:`FRAME_BUDGET`).
+    Once every frame is written the file is finished on a worker thread
+    (:class:`Finishing`), the panel showing "finishing..." meanwhile; Cancel
+    still writes nothing then.
 
     Parameters
     ----------
@@ -368,32 +424,38 @@ class ExportRunner:
         self.ctx = ctx
         self.view: OffscreenView | None = None
         self.job: Export | None = None
+        self.finishing: Finishing | None = None
 
     @property
     def running(self) -> bool:
-        """Whether an export is under way (the window keeps drawing meanwhile)."""
+        """Whether an export is under way, finishing included (the window keeps drawing)."""
         return self.job is not None
 
     def advance(self, state: ViewerState, budget: float = FRAME_BUDGET) -> None:
         """Start, step, finish or cancel the export as the panel asked, for about ``budget`` s."""
         controls = state.export
-        if controls.cancel and self.job is not None:
+        if controls.cancel and self.finishing is not None:
+            self.finishing.cancel()
+        elif controls.cancel and self.job is not None:
             self._stop(state, f"export cancelled; {self.job.settings.path} was not written")
         controls.cancel = False
         if controls.start and self.job is None:
             self._start(state)
         controls.start = False
-        if self.job is None:
+        if self.finishing is not None:
+            self._poll_finishing(state)
+        if self.job is None or self.finishing is not None:
             return
         began = time.perf_counter()
         try:
             while not self.job.finished and time.perf_counter() - began < budget:
                 self.job.step()
-            controls.progress = self.job.progress
             if self.job.finished:
-                self.job.finish()
-                self._done(state)
+                self.finishing = Finishing(self.job)
+                controls.progress = replace(self.job.progress, finishing=True)
+                state.report(f"finishing {self.job.settings.path.name}...")
             else:
+                controls.progress = self.job.progress
                 state.report("exporting " + self.job.progress.describe())
         except (OSError, ValueError) as error:
             self._stop(state, f"export failed: {error}", error=True)
@@ -401,10 +463,29 @@ class ExportRunner:
             self.ctx.screen.use()
 
     def close(self) -> None:
-        """Cancel a running export (the window is closing)."""
-        if self.job is not None:
+        """Cancel a running export (the window is closing); a finishing one is waited for."""
+        if self.finishing is not None:
+            self.finishing.cancel()
+            self.finishing.wait()
+        elif self.job is not None:
             self.job.cancel()
-            self.job = None
+        self.job, self.finishing = None, None
+
+    def _poll_finishing(self, state: ViewerState) -> None:
+        """Report the finished file once the worker has ended."""
+        finishing = self.finishing
+        if not finishing.done:
+            return
+        path = self.job.settings.path
+        if finishing.error is not None:
+            state.report(f"export failed: {finishing.error}", error=True)
+        elif finishing.written:
+            count = self.job.progress.done
+            fps = self.job.settings.fps
+            state.report(f"saved {path.absolute()} ({count} frames, {fps:g} fps)")
+        else:
+            state.report(f"export cancelled; {path} was not written")
+        self.job, self.finishing, state.export.progress = None, None, None
 
     def _start(self, state: ViewerState) -> None:
         controls = state.export
@@ -425,12 +506,6 @@ class ExportRunner:
             return
         controls.progress = self.job.progress
         state.report("exporting " + self.job.progress.describe())
-
-    def _done(self, state: ViewerState) -> None:
-        settings = self.job.settings
-        count = self.job.progress.done
-        state.report(f"saved {settings.path.absolute()} ({count} frames, {settings.fps:g} fps)")
-        self.job, state.export.progress = None, None
 
     def _stop(self, state: ViewerState, message: str, error: bool = False) -> None:
         self.job.cancel()

@@ -22,12 +22,15 @@ class Progress:
         The motion file's number of the frame written last (the first before any).
     seconds_left : float or None
         Estimated from the time per frame so far (``None`` before the first frame).
+    finishing : bool
+        Every frame is written and the file is being finished (on a worker thread).
     """
 
     done: int
     total: int
     frame: int
     seconds_left: float | None = None
+    finishing: bool = False
 
     @property
     def fraction(self) -> float:

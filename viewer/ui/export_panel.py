@@ -59,7 +59,7 @@ def export_section(state: ViewerState, requests: Requests) -> None:
 def progress_rows(controls: ExportControls, requests: Requests) -> None:
     """The progress bar and Cancel; the message under them gives the frame and time left."""
     progress = controls.progress
-    overlay = f"{progress.done} / {progress.total}"
+    overlay = "finishing..." if progress.finishing else f"{progress.done} / {progress.total}"
     imgui.progress_bar(progress.fraction, imgui.ImVec2(-1, 0), overlay)
     requests.widget("export_progress")
     if requests.widget("export_cancel", imgui.button("Cancel export")):

@@ -7,6 +7,8 @@ and PNG) and compares frames with headless screenshots of the same frames.
 from __future__ import annotations
 
 import gc
+import threading
+import time
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -18,7 +20,14 @@ from kinematics.cli.main import FrameRange
 from viewer.app import initial_state, main
 from viewer.export import job as export_module
 from viewer.export.encoders import GifWriter
-from viewer.export.job import GROUND, Export, run_export, sample_indices, settings_for
+from viewer.export.job import (
+    GROUND,
+    Export,
+    ExportRunner,
+    run_export,
+    sample_indices,
+    settings_for,
+)
 from viewer.render.frame import current_points, frame_camera, update_ik
 from viewer.render.headless import OffscreenView
 
@@ -346,3 +355,90 @@ def test_the_gif_writer_streams_frames_and_holds_one_whatever_the_length(tmp_pat
         gif.seek(number)
         assert gif.info["duration"] == 40
         np.testing.assert_array_equal(np.asarray(gif.convert("RGB")), moving_block(number))
+
+
+class WindowContext:
+    """A standalone GL context standing in for the window's: with a ``screen`` to go back to."""
+
+    def __init__(self, ctx):
+        self._ctx = ctx
+        self.screen = ctx.simple_framebuffer((16, 16))
+
+    def __getattr__(self, name):
+        return getattr(self._ctx, name)
+
+
+@pytest.fixture
+def held_finish(monkeypatch):
+    """Every GIF writer's ``finish`` waits for ``release`` and notes its thread in ``threads``."""
+    release, threads = threading.Event(), []
+    finish = GifWriter.finish
+
+    def held(self, cancelled=None):
+        threads.append(threading.current_thread())
+        release.wait(timeout=10)  # a safety only: the test releases it
+        return finish(self, cancelled)
+
+    monkeypatch.setattr(GifWriter, "finish", held)
+    return release, threads
+
+
+def window_export(tmp_path):
+    """A runner on a stand-in window context and a state asking for a short GIF export."""
+    view = OffscreenView((16, 16), samples=0)
+    state = job_state()
+    controls = state.export
+    controls.path, controls.frames = str(tmp_path / "out.gif"), [1, 20]
+    controls.size, controls.start = [64, 48], True
+    return view, state, ExportRunner(WindowContext(view.ctx))
+
+
+def advance_until(runner, state, done, most=2000) -> int:
+    """Window frames until ``done()`` (at most ``most``): each is one ``advance``."""
+    for count in range(most):
+        if done():
+            return count
+        runner.advance(state)
+        time.sleep(0.001)  # the window's frame; the worker thread runs meanwhile
+    raise AssertionError(f"not done after {most} window frames")
+
+
+def test_the_window_finishes_an_export_on_a_worker_thread_and_keeps_drawing(tmp_path, held_finish):
+    release, threads = held_finish
+    view, state, runner = window_export(tmp_path)
+    try:
+        advance_until(runner, state, lambda: bool(threads))
+        assert threads[0] is not threading.main_thread(), "finish ran on the window's thread"
+        for _ in range(5):  # the window keeps drawing while the file is finished
+            runner.advance(state)
+        assert runner.running and state.export.progress.finishing
+        assert state.messages["files"].text == "finishing out.gif..."
+        assert not (tmp_path / "out.gif").exists(), "nothing is in place before the end"
+        release.set()
+        more = advance_until(runner, state, lambda: not runner.running)
+    finally:
+        release.set()
+        runner.close()
+        view.release()
+    assert more >= 1 and state.export.progress is None
+    message = state.messages["files"].text
+    assert message.startswith("saved") and "(4 frames, 25 fps)" in message  # 1 to 20 at 25 fps
+    assert [p.name for p in tmp_path.iterdir()] == ["out.gif"]
+    assert Image.open(tmp_path / "out.gif").n_frames == 4
+
+
+def test_cancel_while_finishing_writes_nothing(tmp_path, held_finish):
+    release, threads = held_finish
+    view, state, runner = window_export(tmp_path)
+    try:
+        advance_until(runner, state, lambda: bool(threads))
+        state.export.cancel = True
+        runner.advance(state)
+        release.set()
+        advance_until(runner, state, lambda: not runner.running)
+    finally:
+        release.set()
+        runner.close()
+        view.release()
+    assert "export cancelled" in state.messages["files"].text
+    assert list(tmp_path.iterdir()) == [], "no file, and no temporary file"
