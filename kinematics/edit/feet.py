@@ -8,7 +8,10 @@ leg has a pinned point is solved with the multi-target IK
 (:func:`kinematics.solve_frames`, all legs together, each frame starting
 from its own posture plus the previous frame's change, so the legs keep
 their own movement; limits as the options say, ``"on"`` by default) and
-frames a leg cannot reach keep the closest pose and are reported. Only the
+frames a leg cannot reach keep the closest pose and are reported; inside a
+contact the leg eases into and out of such frames from the reached frames
+beside them, with the ease curve of the blend (:func:`_ease_unreached`), so
+it does not jump where a pin goes out of reach (a kick). Only the
 legs' dofs change (a leg is the chain from below the hips, the first bone
 above the foot with several children, down to the foot point); the root is
 never moved. Around each contact the legs' change eases in and out over
@@ -31,7 +34,7 @@ from ..ik.chain import Chain
 from ..ik.frames import solve_frames
 from ..ik.options import IKOptions
 from .contacts import Contacts, point_paths, runs, vertical
-from .warp import DisplacementKeys, Key, angle_difference, apply_keys
+from .warp import DisplacementKeys, Key, angle_difference, apply_keys, ease
 
 LOCK_OPTIONS = IKOptions(solver="dls", step=1.0, max_iterations=50, restarts=0, on_failure="keep")
 """The solver's options of :func:`lock_feet` by default: a leg near its pin gets there in a
@@ -256,6 +259,14 @@ def lock_feet(
             )
         active[rows, t] = True
         paths[rows, t] = lock.pin
+    stopped_at = [count]  # the frames solved before a progress callback stopped the solve
+    if progress is not None:
+        asked = progress
+
+        def progress(done: int, total: int):
+            stopped_at[0] = done
+            return asked(done, total)
+
     solved = solve_frames(
         skeleton,
         motion,
@@ -267,7 +278,12 @@ def lock_feet(
         warm="change",
         progress=progress,
     ).motion
-    locked = _blend_legs(skeleton, motion, solved, chains, active, first, blend)
+    reached = ~active | (
+        np.linalg.norm(point_paths(skeleton, solved, bones)[first : last + 1] - paths, axis=2)
+        < options.epsilon
+    )
+    reached[stopped_at[0] :] = True  # frames left unsolved stay as they were: nothing to ease
+    locked = _blend_legs(skeleton, motion, solved, chains, active, reached, first, blend)
     ends = point_paths(skeleton, locked, bones)
     unreached = {}
     for t, bone in enumerate(bones):
@@ -279,16 +295,72 @@ def lock_feet(
     return LockResult(locked, locks, unreached, before, after, legs, seconds)
 
 
+def _ease_unreached(change: np.ndarray, reached: np.ndarray, blend: int) -> np.ndarray:
+    """A leg's change eased into and out of the frames where it misses its pin.
+
+    Where a pin is out of the leg's reach (a kick), the solver's closest pose
+    (or the input posture) can be far from the pinned pose of the frame next
+    to it. So on each run of unreached frames the change goes from the
+    reached frames' change beside the run (held, or from one side's to the
+    other's along the ease curve when reached frames lie on both sides) to
+    its own, weighed by ``ease(min(d / (blend + 1), 1))`` at ``d`` frames from
+    the nearest reached frame: the ease curve of the contacts' blend
+    (:func:`kinematics.edit.warp.ease`), so a step of ``D`` between the two
+    adds at most ``1.5 D / (blend + 1)`` to the change between neighbouring
+    frames. Reached frames, and runs with no reached frame beside them, keep
+    their change.
+
+    Parameters
+    ----------
+    change : ndarray, shape (N, B, 3)
+        The leg's change (solved minus input angles, the motion's unit) on
+        N consecutive frames of its contacts.
+    reached : ndarray of bool, shape (N,)
+        The frames where the leg reaches its pins.
+    blend : int
+        Frames to ease over, >= 0 (0: no easing).
+
+    Returns
+    -------
+    eased : ndarray, shape (N, B, 3)
+        A new array.
+    """
+    eased = np.array(change, dtype=np.float64)
+    count = len(change)
+    for start, end in runs(~np.asarray(reached, dtype=bool)).tolist():
+        before, after = start - 1, end + 1
+        if before < 0 and after >= count:
+            continue
+        t = np.arange(start, end + 1)
+        if before < 0:
+            outside, near = np.broadcast_to(change[after], eased[t].shape), after - t
+        elif after >= count:
+            outside, near = np.broadcast_to(change[before], eased[t].shape), t - before
+        else:
+            share = ease((t - before) / (after - before))[:, None, None]
+            outside = change[before] + share * (change[after] - change[before])
+            near = np.minimum(t - before, after - t)
+        weight = ease(np.minimum(near / (blend + 1.0), 1.0))[:, None, None]
+        eased[t] = outside + weight * (eased[t] - outside)
+    return eased
+
+
 def _blend_legs(
     skeleton: Skeleton,
     motion: Motion,
     solved: Motion,
     chains: list[Chain],
     active: np.ndarray,
+    reached: np.ndarray,
     first: int,
     blend: int,
 ) -> Motion:
-    """``motion`` with each leg's solved dofs during its contacts, eased in and out around them."""
+    """``motion`` with each leg's solved dofs during its contacts, eased in and out around them.
+
+    ``active`` and ``reached`` (N, T) mark, from frame ``first`` on, each
+    chain's pinned frames and those where its pin is reached (or not pinned);
+    a leg's frames that miss a pin are eased in and out (:func:`_ease_unreached`).
+    """
     result = motion.copy()
     for base in dict.fromkeys(chain.base for chain in chains):
         leg = [t for t, chain in enumerate(chains) if chain.base == base]
@@ -304,6 +376,9 @@ def _blend_legs(
         keys = []
         zero = np.zeros(3)
         for start, end in runs(np.isin(np.arange(motion.num_frames), frames)):
+            rows = slice(np.searchsorted(frames, start), np.searchsorted(frames, end) + 1)
+            leg_reached = reached[start - first : end - first + 1][:, leg].all(axis=1)
+            change[rows] = _ease_unreached(change[rows], leg_reached, blend)
             for frame in sorted({start, end}):
                 row = np.searchsorted(frames, frame)
                 keys.append(Key(frame, change[row], zero, blend))

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from kinematics import (
+    Chain,
     IKOptions,
     Motion,
     Posture,
@@ -14,7 +15,13 @@ from kinematics import (
     read_asf,
     read_bvh,
 )
-from kinematics.edit.contacts import contact_intervals, default_feet, detect_contacts, point_paths
+from kinematics.edit.contacts import (
+    contact_intervals,
+    default_feet,
+    detect_contacts,
+    point_paths,
+    runs,
+)
 from kinematics.edit.feet import foot_skate, leg_base, lock_feet, plan_locks
 
 STEPPER_ASF = """\
@@ -236,3 +243,41 @@ def test_an_unreachable_pin_is_reported_per_frame(locked):
         lock_feet(skeleton, motion, [lock, lock])
     with pytest.raises(ValueError, match="inside"):
         lock_feet(skeleton, motion, [type(lock)(lock.bone, 0, motion.num_frames, lock.pin)])
+
+
+def largest_leg_steps(skeleton, motion, result, bone, edge, reach):
+    """The largest per-frame change of the leg dofs of ``bone`` within ``reach`` frames of
+    frame ``edge``, in the result and in the input (the motion's unit)."""
+    chain = Chain(skeleton, result.legs[bone], bone)
+    rows = slice(max(edge - reach - 1, 0), min(edge + reach + 1, motion.num_frames))
+
+    def steps(angles):
+        return np.abs(np.diff(angles[rows][:, chain.dof_bone, chain.dof_axis], axis=0)).max()
+
+    return steps(result.motion.angles), steps(motion.angles)
+
+
+def test_legs_ease_into_and_out_of_frames_whose_pin_is_out_of_reach(mocap):
+    # On 01_01 the right toes' second contact pins them where the leg cannot also keep the
+    # ball of the foot on its pin: its frames 2111-2206 are out of reach (the leg jumped
+    # 17.5 degrees in one frame into them, where the input moves 1.4 degrees at most).
+    skeleton = read_asf(mocap / "01.asf")
+    motion = read_amc(mocap / "01_01.amc", skeleton)
+    locks = plan_locks(skeleton, motion, detect_contacts(skeleton, motion))
+    blend = 12
+    result = lock_feet(skeleton, motion, locks, blend=blend)
+    pinned = {bone: np.zeros(motion.num_frames, dtype=bool) for bone in result.unreached}
+    for lock in locks:
+        pinned[lock.bone][lock.first : lock.last + 1] = True
+    edges = []
+    for bone, frames in result.unreached.items():
+        missed = np.zeros(motion.num_frames, dtype=bool)
+        missed[frames] = True
+        for start, end in runs(missed).tolist():
+            # Edges inside a contact, between frames that reach the pin and frames that miss it.
+            inside = [edge for edge in (start, end + 1) if pinned[bone][edge - 1 : edge + 1].all()]
+            edges += [(bone, edge) for edge in inside]
+    assert edges, "01_01 has pinned frames out of reach inside a contact"
+    for bone, edge in edges:
+        locked_step, input_step = largest_leg_steps(skeleton, motion, result, bone, edge, blend)
+        assert locked_step <= 2.0 * input_step, (bone, edge, locked_step, input_step)
