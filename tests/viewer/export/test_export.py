@@ -6,6 +6,9 @@ and PNG) and compares frames with headless screenshots of the same frames.
 
 from __future__ import annotations
 
+import gc
+import threading
+import time
 from pathlib import Path
 
 import imageio_ffmpeg
@@ -16,7 +19,15 @@ from PIL import Image
 from kinematics.cli.main import FrameRange
 from viewer.app import initial_state, main
 from viewer.export import job as export_module
-from viewer.export.job import GROUND, Export, run_export, sample_indices, settings_for
+from viewer.export.encoders import GifWriter
+from viewer.export.job import (
+    GROUND,
+    Export,
+    ExportRunner,
+    run_export,
+    sample_indices,
+    settings_for,
+)
 from viewer.render.frame import current_points, frame_camera, update_ik
 from viewer.render.headless import OffscreenView
 
@@ -308,3 +319,126 @@ def test_panel_messages_use_the_panel_words():
         "Size 321x240"
     )
     assert "--" not in in_panel_words("give either a --frames step or --fps, not both")
+
+
+# -- streaming, and finishing off the window's thread ----------------------------
+
+
+def live_images() -> int:
+    """How many Pillow images exist now."""
+    gc.collect()
+    return sum(isinstance(thing, Image.Image) for thing in gc.get_objects())
+
+
+def moving_block(number: int) -> np.ndarray:
+    """Frame ``number`` of a test animation: a block moving over a strip of its 8 colours."""
+    colours = np.array([[255 * (k & 1), 255 * (k >> 1 & 1), 255 * (k >> 2 & 1)] for k in range(8)])
+    image = np.zeros((48, 64, 3), dtype=np.uint8)
+    image[40:] = np.repeat(colours, 8, axis=0)[None]
+    image[number % 30 : number % 30 + 10, number % 50 : number % 50 + 14] = colours[number % 8]
+    return image
+
+
+def test_the_gif_writer_streams_frames_and_holds_one_whatever_the_length(tmp_path):
+    writer = GifWriter(tmp_path / "block.gif", (64, 48), 25.0)
+    held, sizes = [], []
+    for number in range(60):
+        writer.write(moving_block(number), number)
+        held.append(live_images())
+        sizes.append(sum(path.stat().st_size for path in tmp_path.iterdir()))
+    assert max(held) - held[0] <= 2, "images kept: memory would grow with the frame count"
+    assert writer.finish() and [p.name for p in tmp_path.iterdir()] == ["block.gif"]
+    assert sizes[-1] > (tmp_path / "block.gif").stat().st_size / 2, "encoded as frames come"
+    gif = Image.open(tmp_path / "block.gif")
+    assert gif.n_frames == 60 and gif.info["loop"] == 0
+    for number in (0, 1, 29, 30, 59):
+        gif.seek(number)
+        assert gif.info["duration"] == 40
+        np.testing.assert_array_equal(np.asarray(gif.convert("RGB")), moving_block(number))
+
+
+class WindowContext:
+    """A standalone GL context standing in for the window's: with a ``screen`` to go back to."""
+
+    def __init__(self, ctx):
+        self._ctx = ctx
+        self.screen = ctx.simple_framebuffer((16, 16))
+
+    def __getattr__(self, name):
+        return getattr(self._ctx, name)
+
+
+@pytest.fixture
+def held_finish(monkeypatch):
+    """Every GIF writer's ``finish`` waits for ``release`` and notes its thread in ``threads``."""
+    release, threads = threading.Event(), []
+    finish = GifWriter.finish
+
+    def held(self, cancelled=None):
+        threads.append(threading.current_thread())
+        release.wait(timeout=10)  # a safety only: the test releases it
+        return finish(self, cancelled)
+
+    monkeypatch.setattr(GifWriter, "finish", held)
+    return release, threads
+
+
+def window_export(tmp_path):
+    """A runner on a stand-in window context and a state asking for a short GIF export."""
+    view = OffscreenView((16, 16), samples=0)
+    state = job_state()
+    controls = state.export
+    controls.path, controls.frames = str(tmp_path / "out.gif"), [1, 20]
+    controls.size, controls.start = [64, 48], True
+    return view, state, ExportRunner(WindowContext(view.ctx))
+
+
+def advance_until(runner, state, done, most=2000) -> int:
+    """Window frames until ``done()`` (at most ``most``): each is one ``advance``."""
+    for count in range(most):
+        if done():
+            return count
+        runner.advance(state)
+        time.sleep(0.001)  # the window's frame; the worker thread runs meanwhile
+    raise AssertionError(f"not done after {most} window frames")
+
+
+def test_the_window_finishes_an_export_on_a_worker_thread_and_keeps_drawing(tmp_path, held_finish):
+    release, threads = held_finish
+    view, state, runner = window_export(tmp_path)
+    try:
+        advance_until(runner, state, lambda: bool(threads))
+        assert threads[0] is not threading.main_thread(), "finish ran on the window's thread"
+        for _ in range(5):  # the window keeps drawing while the file is finished
+            runner.advance(state)
+        assert runner.running and state.export.progress.finishing
+        assert state.messages["files"].text == "finishing out.gif..."
+        assert not (tmp_path / "out.gif").exists(), "nothing is in place before the end"
+        release.set()
+        more = advance_until(runner, state, lambda: not runner.running)
+    finally:
+        release.set()
+        runner.close()
+        view.release()
+    assert more >= 1 and state.export.progress is None
+    message = state.messages["files"].text
+    assert message.startswith("saved") and "(4 frames, 25 fps)" in message  # 1 to 20 at 25 fps
+    assert [p.name for p in tmp_path.iterdir()] == ["out.gif"]
+    assert Image.open(tmp_path / "out.gif").n_frames == 4
+
+
+def test_cancel_while_finishing_writes_nothing(tmp_path, held_finish):
+    release, threads = held_finish
+    view, state, runner = window_export(tmp_path)
+    try:
+        advance_until(runner, state, lambda: bool(threads))
+        state.export.cancel = True
+        runner.advance(state)
+        release.set()
+        advance_until(runner, state, lambda: not runner.running)
+    finally:
+        release.set()
+        runner.close()
+        view.release()
+    assert "export cancelled" in state.messages["files"].text
+    assert list(tmp_path.iterdir()) == [], "no file, and no temporary file"
