@@ -59,7 +59,7 @@ import numpy as np
 from ..core.motion import Motion
 from ..core.skeleton import ROTATION_DOFS, TRANSLATION_DOFS, Skeleton
 from .bvh_scan import BLANK, POWERS_OF_TEN, scan_rows
-from .errors import FormatError
+from .errors import FormatError, shown
 from .textfile import MAX_MAGNITUDE, decode_text, parse_float, read_bytes
 
 CHANNELS = {
@@ -106,7 +106,7 @@ def read_bvh(path: str | Path) -> tuple[Skeleton, Motion]:
     skeleton, columns = _build_skeleton(root, Path(path).stem)
     motion_line = data.count(b"\n", 0, found.start()) + 1
     frames_line, frames, time_line, frame_time, body = _read_header(
-        path, data, found.end(), motion_line
+        path, data, found.end(), motion_line, len(columns)
     )
     outputs = _fast_rows(skeleton, columns, data, body, frames)
     if outputs is None:
@@ -444,9 +444,9 @@ def _build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
 
 
 def _read_header(
-    path, data: bytes, offset: int, motion_line: int
+    path, data: bytes, offset: int, motion_line: int, width: int
 ) -> tuple[int, int, int, float, int]:
-    """``Frames:`` and ``Frame Time:`` after the MOTION line.
+    """``Frames:`` and ``Frame Time:`` after the MOTION line, for rows of ``width`` values.
 
     Returns the line and value of ``Frames:``, the line and value (seconds)
     of ``Frame Time:``, and the offset in ``data`` where the rows begin (the
@@ -477,7 +477,7 @@ def _read_header(
         raise FormatError(
             path, frames_line, f"Frames: needs a whole number of frames, got {match.group(1)!r}"
         )
-    frames = int(match.group(1))
+    frames = _declared_frames(path, frames_line, match.group(1), len(data) - position - 1, width)
     match = _FRAME_TIME.fullmatch(time_text)
     if not match:
         raise FormatError(path, time_line, f"expected 'Frame Time: SECONDS', got {time_text!r}")
@@ -485,6 +485,27 @@ def _read_header(
     if frame_time <= 0:
         raise FormatError(path, time_line, f"Frame Time must be positive, got {match.group(1)!r}")
     return frames_line, frames, time_line, frame_time, position
+
+
+def _declared_frames(path, line: int, text: str, room: int, width: int) -> int:
+    """The number of ``Frames:``, checked to fit in the ``room`` bytes after its header.
+
+    A row of ``width`` values takes at least ``2 * width - 1`` bytes and an LF
+    (but the last), so no allocation is ever larger than what the file holds.
+    """
+    if len(text) > 18:
+        shown_text = shown(text)
+        raise FormatError(path, line, f"Frames: {shown_text} is more frames than the file holds")
+    frames = int(text)
+    most = (max(room, 0) + 1) // (2 * width) if width else 0
+    if frames > most:
+        raise FormatError(
+            path,
+            line,
+            f"'Frames: {frames}' but the rest of the file holds at most {most} frame rows "
+            f"of {width} values (file truncated?)",
+        )
+    return frames
 
 
 def _fast_rows(

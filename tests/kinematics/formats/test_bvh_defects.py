@@ -1,0 +1,88 @@
+"""BVH reader defects: each input once gave a traceback, a hang or a wrong line number.
+
+Every case must be a :class:`FormatError` ``FILE:LINE: message`` (and, where it
+is about what a user sees, exit status 2 from the CLI without a traceback).
+"""
+
+import re
+
+import pytest
+
+import kinematics as k
+from kinematics.cli.main import main
+
+HEAD = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 3 Xposition Yposition Zposition
+  JOINT Arm
+  {
+    OFFSET 0 1 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    End Site
+    {
+      OFFSET 0 1 0
+    }
+  }
+}
+MOTION
+Frames: {frames}
+Frame Time: {time}
+"""
+ROW = "1 2 3 4 5 6\n"
+FRAMES_LINE = HEAD.split("\n").index("Frames: {frames}") + 1
+TIME_LINE = FRAMES_LINE + 1
+MAX_MESSAGE = 200
+
+
+def bvh_text(frames="2", seconds="0.0333333", rows=ROW * 2):
+    return HEAD.replace("{frames}", frames).replace("{time}", seconds) + rows
+
+
+def write(path, text):
+    path.write_bytes(text.encode() if isinstance(text, str) else text)
+    return path
+
+
+def line_of(text, fragment):
+    """1-based line (counted at LF) of the first line holding ``fragment``."""
+    return next(i for i, line in enumerate(text.split("\n"), 1) if fragment in line)
+
+
+def raises_at(path, line, message=""):
+    where = f"{path}:{line}: " if line else f"{path}: "
+    return pytest.raises(k.FormatError, match=re.escape(where) + ".*" + re.escape(message))
+
+
+def cli_fails_at(capsys, path, line, message=""):
+    assert main(["info", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{path}:{line}: ") and message in err, err
+    assert "Traceback" not in err and len(err) < 300
+
+
+# 1. Declared counts are checked against what the file can hold before allocating.
+
+
+@pytest.mark.parametrize("frames", ["1000000000000", "9" * 30, "3", "9" * 5000])
+def test_frames_beyond_what_the_file_holds_is_refused_before_allocating(tmp_path, capsys, frames):
+    path = write(tmp_path / "big.bvh", bvh_text(frames=frames))
+    with raises_at(path, FRAMES_LINE, "Frames:"):
+        k.read_bvh(path)
+    cli_fails_at(capsys, path, FRAMES_LINE, "Frames:")
+
+
+@pytest.mark.parametrize("frames", ["1e30", "1.0", "-1", "+2", "0x2", "2 2"])
+def test_frames_that_is_not_a_whole_number_is_refused(tmp_path, frames):
+    path = write(tmp_path / "bad.bvh", bvh_text(frames=frames))
+    with raises_at(path, FRAMES_LINE, "Frames:"):
+        k.read_bvh(path)
+
+
+def test_frames_as_many_as_the_rows_hold_at_their_shortest(tmp_path):
+    """The bound is exact: six one-digit values a row, no LF after the last row."""
+    path = write(
+        tmp_path / "short.bvh", bvh_text(frames="3", rows="0 0 0 0 0 0\n" * 2 + "0 0 0 0 0 0")
+    )
+    assert k.read_bvh(path)[1].num_frames == 3
