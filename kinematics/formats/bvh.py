@@ -59,7 +59,7 @@ import numpy as np
 from ..core.motion import Motion
 from ..core.skeleton import ROTATION_DOFS, TRANSLATION_DOFS, Skeleton
 from .bvh_scan import BLANK, POWERS_OF_TEN, scan_rows
-from .errors import FormatError, shown
+from .errors import FormatError, cut, shown
 from .textfile import MAX_MAGNITUDE, decode_text, parse_float, read_bytes
 
 CHANNELS = {
@@ -269,9 +269,14 @@ class _HierarchyParser:
 
     def channels(self, line: int, joint: str) -> list[tuple[str, int]]:
         token, at = self.take("the number of channels")
-        if not token.isdigit():
+        if not (token.isascii() and token.isdigit()):
             raise self.error(at, f"expected the number of channels after CHANNELS, got {token!r}")
-        count = int(token)
+        digits = token.lstrip("0") or "0"
+        if len(digits) > 1 or int(digits) > len(CHANNELS):
+            raise self.error(
+                at, f"CHANNELS of joint {joint} says {cut(token)}: a joint has at most 6 channels"
+            )
+        count = int(digits)
         listed: list[tuple[str, int]] = []
         names: list[str] = []
         for _ in range(count):
@@ -473,7 +478,7 @@ def _read_header(
     match = _FRAMES.fullmatch(frames_text)
     if not match:
         raise FormatError(path, frames_line, f"expected 'Frames: N', got {frames_text!r}")
-    if not match.group(1).isdigit():
+    if not (match.group(1).isascii() and match.group(1).isdigit()):
         raise FormatError(
             path, frames_line, f"Frames: needs a whole number of frames, got {match.group(1)!r}"
         )

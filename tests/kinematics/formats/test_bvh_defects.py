@@ -86,3 +86,27 @@ def test_frames_as_many_as_the_rows_hold_at_their_shortest(tmp_path):
         tmp_path / "short.bvh", bvh_text(frames="3", rows="0 0 0 0 0 0\n" * 2 + "0 0 0 0 0 0")
     )
     assert k.read_bvh(path)[1].num_frames == 3
+
+
+# 3. Counts are ASCII digits only.
+
+
+@pytest.mark.parametrize("digit", ["³", "٢", "２", "①"])
+def test_frames_in_other_digits_is_refused(tmp_path, capsys, digit):
+    path = write(tmp_path / "digits.bvh", bvh_text(frames=digit))
+    with raises_at(path, FRAMES_LINE, "whole number"):
+        k.read_bvh(path)
+    cli_fails_at(capsys, path, FRAMES_LINE)
+
+
+@pytest.mark.parametrize("count", ["³", "٣", "３", "9" * 5000, "7", "0003"])
+def test_a_channel_count_in_other_digits_or_too_large_is_refused(tmp_path, capsys, count):
+    text = bvh_text().replace("CHANNELS 3 Zrotation", f"CHANNELS {count} Zrotation")
+    path = write(tmp_path / "channels.bvh", text)
+    if count == "0003":
+        skeleton = k.read_bvh(path)[0]
+        assert skeleton.dofs[skeleton.bone_index("Arm")] == ("ry", "rx", "rz")
+        return
+    with raises_at(path, line_of(text, "Zrotation"), "CHANNELS"):
+        k.read_bvh(path)
+    cli_fails_at(capsys, path, line_of(text, "Zrotation"))
