@@ -50,6 +50,7 @@ everywhere).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -489,6 +490,12 @@ def _read_header(
     frame_time = parse_float(match.group(1), path, time_line, "Frame Time")
     if frame_time <= 0:
         raise FormatError(path, time_line, f"Frame Time must be positive, got {match.group(1)!r}")
+    if not math.isfinite(1.0 / frame_time):
+        raise FormatError(
+            path,
+            time_line,
+            f"Frame Time {match.group(1)!r} is too small: its frame rate is not finite",
+        )
     return frames_line, frames, time_line, frame_time, position
 
 

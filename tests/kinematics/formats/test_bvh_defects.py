@@ -6,6 +6,7 @@ is about what a user sees, exit status 2 from the CLI without a traceback).
 
 import re
 
+import numpy as np
 import pytest
 
 import kinematics as k
@@ -110,3 +111,18 @@ def test_a_channel_count_in_other_digits_or_too_large_is_refused(tmp_path, capsy
     with raises_at(path, line_of(text, "Zrotation"), "CHANNELS"):
         k.read_bvh(path)
     cli_fails_at(capsys, path, line_of(text, "Zrotation"))
+
+
+# 5. The frame rate must be finite.
+
+
+@pytest.mark.parametrize("seconds", ["1e-320", "4.9e-324", "0", "-0.1", "-0", "1e-309"])
+def test_a_frame_time_whose_rate_is_not_finite_is_refused(tmp_path, seconds):
+    path = write(tmp_path / "time.bvh", bvh_text(seconds=seconds))
+    with raises_at(path, TIME_LINE, "Frame Time"):
+        k.read_bvh(path)
+
+
+def test_the_smallest_frame_time_with_a_finite_rate_is_kept(tmp_path):
+    motion = k.read_bvh(write(tmp_path / "time.bvh", bvh_text(seconds="1e-300")))[1]
+    assert motion.frame_time == 1e-300 and np.isfinite(motion.frame_rate)
