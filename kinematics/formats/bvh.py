@@ -553,7 +553,12 @@ def _fast_rows(
         return None
     for row in np.flatnonzero(status).tolist():
         start = int(line_start[row])
-        values = [float(token) for token in data[start : data.find(b"\n", start)].split()]
+        # The scanner passed only ASCII here; str.split separates at the same bytes as
+        # BLANK (0x1c-0x1f too, which bytes.split keeps in a token).
+        try:
+            values = [float(t) for t in data[start : data.find(b"\n", start)].decode().split()]
+        except ValueError:
+            return None
         if len(values) != len(columns) or not all(abs(v) <= MAX_MAGNITUDE for v in values):
             return None
         outputs[field, row, target] = values

@@ -113,6 +113,28 @@ def test_a_channel_count_in_other_digits_or_too_large_is_refused(tmp_path, capsy
     cli_fails_at(capsys, path, line_of(text, "Zrotation"))
 
 
+# 4. A control character inside a value is a located error, on either path.
+
+
+@pytest.mark.parametrize("character", ["\x1f", "\x01", "\x7f", "\x1c", "\x00", "\x1b"])
+@pytest.mark.parametrize("inexact", [False, True], ids=["exact", "inexact"])
+def test_a_control_character_inside_a_value(tmp_path, capsys, character, inexact):
+    """0x1c-0x1f separate values (as in ``str.split``) on both paths; others are errors."""
+    last = "0.30000000000000004" if inexact else "6"
+    text = bvh_text(rows=ROW + f"1{character}2 3 4 5 {last}\n")
+    path = write(tmp_path / "control.bvh", text)
+    line = TIME_LINE + 2
+    if character.isspace():
+        motion = k.read_bvh(path)[1]
+        assert motion.translation[1, 0].tolist() == [1, 2, 3]
+        assert motion.angles[1, 2].tolist() == [5, float(last), 4]
+        return
+    with raises_at(path, line if character else None):
+        k.read_bvh(path)
+    assert main(["info", str(path)]) == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
 # 5. The frame rate must be finite.
 
 
