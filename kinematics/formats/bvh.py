@@ -173,7 +173,7 @@ class _HierarchyParser:
     def expect(self, word: str, what: str) -> int:
         token, line = self.take(what)
         if token.lower() != word.lower():
-            raise self.error(line, f"expected {what}, got {token!r}")
+            raise self.error(line, f"expected {what}, got {shown(token)}")
         return line
 
     def parse(self, has_motion: bool) -> _Node:
@@ -189,7 +189,7 @@ class _HierarchyParser:
                 raise self.error(at, "a second ROOT: only one skeleton per file is supported")
             if token == "}":
                 raise self.error(at, "unmatched '}' (more closing than opening braces)")
-            raise self.error(at, f"expected MOTION after the hierarchy, got {token!r}")
+            raise self.error(at, f"expected MOTION after the hierarchy, got {shown(token)}")
         if not has_motion:
             raise self.error(self.last_line, "no MOTION section after the hierarchy (truncated?)")
         return root
@@ -197,32 +197,32 @@ class _HierarchyParser:
     def joint(self, line: int) -> _Node:
         name, at = self.take("a joint name")
         if name in "{}":
-            raise self.error(at, f"expected a joint name, got {name!r}")
+            raise self.error(at, f"expected a joint name, got {shown(name)}")
         brace = self.peek()
         if brace is not None and brace[0] != "{":
             raise self.error(
-                brace[1], f"joint name must be one word followed by '{{', got {brace[0]!r}"
+                brace[1], f"joint name must be one word followed by '{{', got {shown(brace[0])}"
             )
         if name in self.names:
             raise self.error(
-                at, f"joint name {name!r} is defined twice (first at line {self.names[name]})"
+                at, f"joint name {shown(name)} is defined twice (first at line {self.names[name]})"
             )
         self.names[name] = at
         node = _Node(name, at)
-        open_line = self.expect("{", f"'{{' after joint {name}")
+        open_line = self.expect("{", f"'{{' after joint {cut(name)}")
         seen_offset = seen_channels = False
         while True:
-            token, at = self.take(f"'}}' closing joint {name} (opened at line {open_line})")
+            token, at = self.take(f"'}}' closing joint {cut(name)} (opened at line {open_line})")
             word = token.lower()
             if token == "}":
                 break
             if word == "offset":
                 if seen_offset:
-                    raise self.error(at, f"joint {name} has two OFFSET lines")
+                    raise self.error(at, f"joint {cut(name)} has two OFFSET lines")
                 node.offset, seen_offset = self.offset(at), True
             elif word == "channels":
                 if seen_channels:
-                    raise self.error(at, f"joint {name} has two CHANNELS lines")
+                    raise self.error(at, f"joint {cut(name)} has two CHANNELS lines")
                 node.channels, seen_channels = self.channels(at, name), True
             elif word == "joint":
                 node.children.append(self.joint(at))
@@ -230,32 +230,36 @@ class _HierarchyParser:
                 node.children.append(self.end_site(at, node))
             elif word in ("root", "motion", "hierarchy"):
                 raise self.error(
-                    at, f"{token!r} inside joint {name}: '{{' at line {open_line} is never closed"
+                    at,
+                    f"{shown(token)} inside joint {cut(name)}: "
+                    f"'{{' at line {open_line} is never closed",
                 )
             elif token == "{":
-                raise self.error(at, f"unexpected '{{' inside joint {name}")
+                raise self.error(at, f"unexpected '{{' inside joint {cut(name)}")
             else:
                 raise self.error(
-                    at, f"expected OFFSET, CHANNELS, JOINT, End Site or '}}', got {token!r}"
+                    at, f"expected OFFSET, CHANNELS, JOINT, End Site or '}}', got {shown(token)}"
                 )
         if not seen_offset:
-            raise self.error(node.line, f"joint {name} has no OFFSET")
+            raise self.error(node.line, f"joint {cut(name)} has no OFFSET")
         return node
 
     def end_site(self, line: int, parent: _Node) -> _Node:
         self.expect("Site", "'Site' after 'End'")
         if any(child.end for child in parent.children):
-            raise self.error(line, f"joint {parent.name} has two End Sites")
+            raise self.error(line, f"joint {cut(parent.name)} has two End Sites")
         node = _Node(f"{parent.name}_end", line, end=True)
         open_line = self.expect("{", "'{' after End Site")
         token, at = self.take("OFFSET of the End Site")
         if token.lower() != "offset":
-            raise self.error(at, f"expected OFFSET in the End Site, got {token!r}")
+            raise self.error(at, f"expected OFFSET in the End Site, got {shown(token)}")
         node.offset = self.offset(at)
         token, at = self.take(f"'}}' closing the End Site opened at line {open_line}")
         if token != "}":
             raise self.error(
-                at, f"expected '}}' closing the End Site opened at line {open_line}, got {token!r}"
+                at,
+                f"expected '}}' closing the End Site opened at line {open_line}, "
+                f"got {shown(token)}",
             )
         return node
 
@@ -271,11 +275,14 @@ class _HierarchyParser:
     def channels(self, line: int, joint: str) -> list[tuple[str, int]]:
         token, at = self.take("the number of channels")
         if not (token.isascii() and token.isdigit()):
-            raise self.error(at, f"expected the number of channels after CHANNELS, got {token!r}")
+            raise self.error(
+                at, f"expected the number of channels after CHANNELS, got {shown(token)}"
+            )
         digits = token.lstrip("0") or "0"
         if len(digits) > 1 or int(digits) > len(CHANNELS):
             raise self.error(
-                at, f"CHANNELS of joint {joint} says {cut(token)}: a joint has at most 6 channels"
+                at,
+                f"CHANNELS of joint {cut(joint)} says {cut(token)}: a joint has at most 6 channels",
             )
         count = int(digits)
         listed: list[tuple[str, int]] = []
@@ -284,17 +291,18 @@ class _HierarchyParser:
             token, at = self.take("a channel name")
             if token.lower() in _KEYWORDS:
                 raise self.error(
-                    line, f"CHANNELS of joint {joint} says {count} but lists {len(listed)} names"
+                    line,
+                    f"CHANNELS of joint {cut(joint)} says {count} but lists {len(listed)} names",
                 )
             channel = CHANNELS.get(token.lower())
             if channel is None:
                 raise self.error(
                     at,
-                    f"unknown channel {token!r} (expected Xposition Yposition Zposition "
+                    f"unknown channel {shown(token)} (expected Xposition Yposition Zposition "
                     "Xrotation Yrotation Zrotation)",
                 )
             if channel in listed:
-                raise self.error(at, f"channel {token} listed twice for joint {joint}")
+                raise self.error(at, f"channel {cut(token)} listed twice for joint {cut(joint)}")
             listed.append(channel)
             names.append(token)
         after = self.peek()
@@ -306,7 +314,7 @@ class _HierarchyParser:
             ):
                 extra += 1
             raise self.error(
-                line, f"CHANNELS of joint {joint} says {count} but lists {extra} names"
+                line, f"CHANNELS of joint {cut(joint)} says {count} but lists {extra} names"
             )
         return listed
 
@@ -478,23 +486,29 @@ def _read_header(
     )
     match = _FRAMES.fullmatch(frames_text)
     if not match:
-        raise FormatError(path, frames_line, f"expected 'Frames: N', got {frames_text!r}")
+        raise FormatError(path, frames_line, f"expected 'Frames: N', got {shown(frames_text)}")
     if not (match.group(1).isascii() and match.group(1).isdigit()):
         raise FormatError(
-            path, frames_line, f"Frames: needs a whole number of frames, got {match.group(1)!r}"
+            path,
+            frames_line,
+            f"Frames: needs a whole number of frames, got {shown(match.group(1))}",
         )
     frames = _declared_frames(path, frames_line, match.group(1), len(data) - position - 1, width)
     match = _FRAME_TIME.fullmatch(time_text)
     if not match:
-        raise FormatError(path, time_line, f"expected 'Frame Time: SECONDS', got {time_text!r}")
+        raise FormatError(
+            path, time_line, f"expected 'Frame Time: SECONDS', got {shown(time_text)}"
+        )
     frame_time = parse_float(match.group(1), path, time_line, "Frame Time")
     if frame_time <= 0:
-        raise FormatError(path, time_line, f"Frame Time must be positive, got {match.group(1)!r}")
+        raise FormatError(
+            path, time_line, f"Frame Time must be positive, got {shown(match.group(1))}"
+        )
     if not math.isfinite(1.0 / frame_time):
         raise FormatError(
             path,
             time_line,
-            f"Frame Time {match.group(1)!r} is too small: its frame rate is not finite",
+            f"Frame Time {shown(match.group(1))} is too small: its frame rate is not finite",
         )
     return frames_line, frames, time_line, frame_time, position
 
@@ -506,8 +520,7 @@ def _declared_frames(path, line: int, text: str, room: int, width: int) -> int:
     (but the last), so no allocation is ever larger than what the file holds.
     """
     if len(text) > 18:
-        shown_text = shown(text)
-        raise FormatError(path, line, f"Frames: {shown_text} is more frames than the file holds")
+        raise FormatError(path, line, f"Frames: {cut(text)} is more frames than the file holds")
     frames = int(text)
     most = (max(room, 0) + 1) // (2 * width) if width else 0
     if frames > most:

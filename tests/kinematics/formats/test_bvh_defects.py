@@ -148,3 +148,49 @@ def test_a_frame_time_whose_rate_is_not_finite_is_refused(tmp_path, seconds):
 def test_the_smallest_frame_time_with_a_finite_rate_is_kept(tmp_path):
     motion = k.read_bvh(write(tmp_path / "time.bvh", bvh_text(seconds="1e-300")))[1]
     assert motion.frame_time == 1e-300 and np.isfinite(motion.frame_rate)
+
+
+# 7. Messages stay short, however long the token or line.
+
+
+@pytest.mark.parametrize(
+    "old, new",
+    [
+        ("Frames: 2", "Frames: " + "y" * 750),
+        ("Frames: 2", "F" * 750),
+        ("Frame Time: 0.0333333", "Frame Time: " + "t" * 750),
+        ("Frame Time: 0.0333333", "T" * 750),
+        ("Xrotation", "X" * 750),
+        ("OFFSET 0 1 0", "OFFSET 0 " + "1" * 750 + " 0"),
+        ("OFFSET 0 1 0", "OFFSET 0 1 0 OFFSET"),
+        ("CHANNELS 3 Zrot", "CHANNELS " + "3" * 750 + " Zrot"),
+        ("CHANNELS 3 Zrot", "CHANNELS " + "q" * 750 + " Zrot"),
+        ("JOINT Arm", "JOINT " + "A" * 750 + " " + "B" * 750),
+        ("JOINT Arm", "JOINT " + "A" * 750 + "\n {\n }\n JOINT " + "A" * 750),
+        ("HIERARCHY", "H" * 750),
+        ("ROOT", "R" * 750),
+        ("End Site", "End " + "S" * 750),
+        ("}\nMOTION", "}\n" + "M" * 750 + "\nMOTION"),
+        ("1 2 3 4 5 6\n1", "1 2 3 4 5 6\n" + "9" * 750 + "x 2 3 4 5 6\n1"),
+    ],
+)
+def test_messages_stay_short(tmp_path, capsys, old, new):
+    text = bvh_text().replace(old, new, 1)
+    path = write(tmp_path / "long.bvh", text)
+    with pytest.raises(k.FormatError) as error:
+        k.read_bvh(path)
+    assert len(error.value.message) <= MAX_MESSAGE, error.value.message
+    assert error.value.line is not None
+    assert main(["info", str(path)]) == 2
+    assert len(capsys.readouterr().err) <= MAX_MESSAGE + len(str(path)) + 10
+
+
+def test_long_joint_names_are_cut_in_messages(tmp_path):
+    name = "A" * 750
+    text = bvh_text().replace("JOINT Arm", f"JOINT {name}")
+    twice = "OFFSET 0 1 0\n OFFSET 0 0 0\n    CHANNELS"
+    text = text.replace("OFFSET 0 1 0\n    CHANNELS", twice, 1)
+    path = write(tmp_path / "name.bvh", text)
+    with raises_at(path, text.split("\n").index(" OFFSET 0 0 0") + 1, "two OFFSET") as error:
+        k.read_bvh(path)
+    assert len(error.value.message) <= MAX_MESSAGE
