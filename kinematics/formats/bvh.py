@@ -71,7 +71,7 @@ CHANNELS = {
 """Lower-case BVH channel name -> ("p" or "r", axis index)."""
 
 _TOKEN = re.compile(r"[{}]|[^\s{}]+")
-_MOTION = re.compile(rb"^[ \t]*MOTION[ \t]*\r?$", re.MULTILINE | re.IGNORECASE)
+_MOTION = re.compile(rb"^[ \t\r\x0b\x0c\x1c-\x1f]*MOTION[ \t\r\x0b\x0c\x1c-\x1f]*$", re.M | re.I)
 _FRAMES = re.compile(r"\s*frames\s*:\s*(\S*)\s*", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"\s*frame\s+time\s*:\s*(\S*)\s*", re.IGNORECASE)
 _KEYWORDS = {"root", "joint", "end", "offset", "channels", "{", "}", "motion", "hierarchy"}
@@ -99,6 +99,8 @@ def read_bvh(path: str | Path) -> tuple[Skeleton, Motion]:
         ``FILE:LINE: message`` for malformed, truncated or inconsistent input.
     """
     data = read_bytes(path)
+    if b"\n" not in data:  # lines end at CR (classic Mac OS): counted at CR
+        data = data.replace(b"\r", b"\n")
     found = _MOTION.search(data)
     # The hierarchy is decoded, the rows are scanned as bytes; a NUL byte anywhere is
     # reported first, as in every text file.
@@ -150,7 +152,7 @@ class _HierarchyParser:
         self.path = path
         self.tokens = [
             (match.group(), number)
-            for number, line in enumerate(head.splitlines(), start=1)
+            for number, line in enumerate(head.split("\n"), start=1)
             for match in _TOKEN.finditer(line)
         ]
         self.position = 0

@@ -150,6 +150,60 @@ def test_the_smallest_frame_time_with_a_finite_rate_is_kept(tmp_path):
     assert motion.frame_time == 1e-300 and np.isfinite(motion.frame_rate)
 
 
+# 6. Line numbers are those of an editor or grep -n.
+
+ODD = ["\x0c", "\x0b", "\x85", "\u2028", "\u2029", "\x1c", "\x1d", "\x1e", "\r", "\xa0"]
+
+
+@pytest.mark.parametrize("space", ODD, ids=repr)
+@pytest.mark.parametrize("where", ["hierarchy", "rows"])
+def test_line_numbers_ignore_other_line_breaks(tmp_path, space, where):
+    text = bvh_text().replace("OFFSET 0 1 0\n    CHANNELS", f"OFFSET 0 1 0{space}\n    CHANNELS")
+    text = text.replace("JOINT Arm", f"JOINT{space}Arm{space}")
+    if where == "hierarchy":
+        text = text.replace("Xrotation", "Qrotation")
+        line = line_of(text, "Qrotation")
+    else:
+        text = text[: -len(ROW)] + f"1 2{space}3 4 5 x\n"
+        line = TIME_LINE + 2
+    path = write(tmp_path / "odd.bvh", text)
+    with raises_at(path, line):
+        k.read_bvh(path)
+
+
+def test_odd_whitespace_reads_the_same(tmp_path):
+    good = k.read_bvh(write(tmp_path / "good.bvh", bvh_text()))[1]
+    text = bvh_text().replace("JOINT Arm", "JOINT\x0cArm\x85").replace("3 4 5", "3\x0b4\x1c5")
+    np.testing.assert_array_equal(
+        k.read_bvh(write(tmp_path / "odd.bvh", text))[1].angles, good.angles
+    )
+
+
+CR_CASES = [("Xrotation", "Qrotation"), ("Frames: 2", "Frames: x"), ("4 5 6\n", "4 5 x\n")]
+
+
+@pytest.mark.parametrize("old, new", CR_CASES)
+def test_cr_only_files_count_lines_at_cr(tmp_path, capsys, old, new):
+    text = bvh_text()
+    good = k.read_bvh(write(tmp_path / "good.bvh", text))[1]
+    cr = write(tmp_path / "cr.bvh", text.replace("\n", "\r"))
+    np.testing.assert_array_equal(k.read_bvh(cr)[1].angles, good.angles)
+    broken = text[::-1].replace(old[::-1], new[::-1], 1)[::-1]  # the last one
+    path = write(tmp_path / "bad.bvh", broken.replace("\n", "\r"))
+    line = len(broken[: broken.rindex(new.strip())].split("\n"))
+    with raises_at(path, line):
+        k.read_bvh(path)
+    cli_fails_at(capsys, path, line)
+
+
+def test_truncated_cr_only_file_is_located_within_it(tmp_path):
+    text = bvh_text().replace("\n", "\r")
+    path = write(tmp_path / "cut.bvh", text[: text.index("MOTION")])
+    with pytest.raises(k.FormatError) as error:
+        k.read_bvh(path)
+    assert error.value.line == text[: text.index("MOTION")].count("\r")
+
+
 # 7. Messages stay short, however long the token or line.
 
 
