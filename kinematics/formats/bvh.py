@@ -146,15 +146,15 @@ class _Node:
 
 
 class _HierarchyParser:
-    """Recursive descent over the tokens of the HIERARCHY part."""
+    """A pass over the tokens of the HIERARCHY part, with a stack of the open joints."""
 
     def __init__(self, path, head: str):
         self.path = path
-        self.tokens = [
-            (match.group(), number)
-            for number, line in enumerate(head.split("\n"), start=1)
-            for match in _TOKEN.finditer(line)
-        ]
+        self.tokens = []
+        for number, line in enumerate(head.split("\n"), start=1):
+            # str.split separates at the same characters as the pattern's \s.
+            words = _TOKEN.findall(line) if "{" in line or "}" in line else line.split()
+            self.tokens.extend([(word, number) for word in words])
         self.position = 0
         self.last_line = max(1, head.count("\n") + (0 if head.endswith("\n") else 1))
         self.names: dict[str, int] = {}
@@ -183,7 +183,7 @@ class _HierarchyParser:
             raise self.error(None, "file has no HIERARCHY")
         self.expect("HIERARCHY", "'HIERARCHY' at the start of the file")
         line = self.expect("ROOT", "'ROOT'")
-        root = self.joint(line)
+        root = self.joints(line)
         extra = self.peek()
         if extra is not None:
             token, at = extra
@@ -196,7 +196,8 @@ class _HierarchyParser:
             raise self.error(self.last_line, "no MOTION section after the hierarchy (truncated?)")
         return root
 
-    def joint(self, line: int) -> _Node:
+    def open_joint(self) -> tuple[_Node, int]:
+        """The joint whose name comes next, and the line of its '{'."""
         name, at = self.take("a joint name")
         if name in "{}":
             raise self.error(at, f"expected a joint name, got {shown(name)}")
@@ -210,41 +211,56 @@ class _HierarchyParser:
                 at, f"joint name {shown(name)} is defined twice (first at line {self.names[name]})"
             )
         self.names[name] = at
-        node = _Node(name, at)
-        open_line = self.expect("{", f"'{{' after joint {cut(name)}")
-        seen_offset = seen_channels = False
-        while True:
-            token, at = self.take(f"'}}' closing joint {cut(name)} (opened at line {open_line})")
-            word = token.lower()
+        return _Node(name, at), self.expect("{", f"'{{' after joint {cut(name)}")
+
+    def joints(self, line: int) -> _Node:
+        """The joint after ``ROOT`` at ``line`` with all below it, read with a stack of open joints.
+
+        Iterative, so nesting depth is bounded by memory only, and linear in the tokens.
+        """
+        root, open_line = self.open_joint()
+        # Each open joint: its node, the line of its '{', and whether OFFSET and CHANNELS came.
+        stack = [(root, open_line, [False, False])]
+        tokens, count = self.tokens, len(self.tokens)
+        while stack:
+            node, open_line, seen = stack[-1]
+            if self.position >= count:
+                self.take(f"'}}' closing joint {cut(node.name)} (opened at line {open_line})")
+            token, at = tokens[self.position]
+            self.position += 1
             if token == "}":
-                break
+                if not seen[0]:
+                    raise self.error(node.line, f"joint {cut(node.name)} has no OFFSET")
+                stack.pop()
+                continue
+            word = token.lower()
             if word == "offset":
-                if seen_offset:
-                    raise self.error(at, f"joint {cut(name)} has two OFFSET lines")
-                node.offset, seen_offset = self.offset(at), True
+                if seen[0]:
+                    raise self.error(at, f"joint {cut(node.name)} has two OFFSET lines")
+                node.offset, seen[0] = self.offset(at), True
             elif word == "channels":
-                if seen_channels:
-                    raise self.error(at, f"joint {cut(name)} has two CHANNELS lines")
-                node.channels, seen_channels = self.channels(at, name), True
+                if seen[1]:
+                    raise self.error(at, f"joint {cut(node.name)} has two CHANNELS lines")
+                node.channels, seen[1] = self.channels(at, node.name), True
             elif word == "joint":
-                node.children.append(self.joint(at))
+                child, child_open = self.open_joint()
+                node.children.append(child)
+                stack.append((child, child_open, [False, False]))
             elif word == "end":
                 node.children.append(self.end_site(at, node))
             elif word in ("root", "motion", "hierarchy"):
                 raise self.error(
                     at,
-                    f"{shown(token)} inside joint {cut(name)}: "
+                    f"{shown(token)} inside joint {cut(node.name)}: "
                     f"'{{' at line {open_line} is never closed",
                 )
             elif token == "{":
-                raise self.error(at, f"unexpected '{{' inside joint {cut(name)}")
+                raise self.error(at, f"unexpected '{{' inside joint {cut(node.name)}")
             else:
                 raise self.error(
                     at, f"expected OFFSET, CHANNELS, JOINT, End Site or '}}', got {shown(token)}"
                 )
-        if not seen_offset:
-            raise self.error(node.line, f"joint {cut(name)} has no OFFSET")
-        return node
+        return root
 
     def end_site(self, line: int, parent: _Node) -> _Node:
         self.expect("Site", "'Site' after 'End'")
@@ -387,49 +403,52 @@ def _build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
     bones = _Bones()
     columns: list[tuple[int, int, int]] = []
 
-    def add_joint(node: _Node, parent: int) -> None:
+    # Depth first in file order, with an explicit stack (nesting is bounded by memory only).
+    # An item: a node, the bone it hangs from, and the name of the joint whose helper bone
+    # leads to it (None: no helper).
+    stack: list[tuple[_Node, int, str | None]] = [(root, -1, None)]
+    while stack:
+        node, parent, via = stack.pop()
+        if node.end:  # an End Site at the end of a helper
+            helper = bones.add(f"{via}>end", parent, helper=True)
+            bones.span[helper] = node.offset
+            bones.end_site[helper] = True
+            continue
+        if via is not None:
+            helper = bones.add(f"{via}>{node.name}", parent, helper=True)
+            bones.span[helper] = node.fixed_offset()
+            parent = helper
         bone = bones.add(node.name, parent, channels_to_dofs(node.channels))
         for kind, axis in node.channels:
             columns.append((bone, 0 if kind == "r" else 1, axis))
-        bones.rest[bone] = np.where(
-            [any(c == ("p", a) for c in node.channels) for a in range(3)], node.offset, 0.0
-        )
         if parent < 0:
             bones.rest[bone] = node.offset.copy()
+        elif node.moves:
+            bones.rest[bone] = node.offset - node.fixed_offset()
         kids = node.children
         joints = [kid for kid in kids if not kid.end]
-        fixed = [kid.fixed_offset() for kid in joints]
         span = None
         if parent >= 0 and len(kids) == 1 and kids[0].end:
             span = kids[0].offset
             bones.end_site[bone] = True
-        elif (
-            parent >= 0
-            and joints
-            and len(joints) == len(kids)
-            and not any(kid.moves for kid in joints)
-            and all(np.array_equal(f, fixed[0]) for f in fixed)
-        ):
-            span = fixed[0]
+        elif parent >= 0 and joints and len(joints) == len(kids):
+            fixed = [kid.fixed_offset() for kid in joints]
+            if not any(kid.moves for kid in joints) and all(
+                np.array_equal(f, fixed[0]) for f in fixed
+            ):
+                span = fixed[0]
         if span is not None:
             bones.span[bone] = span
-            for kid in joints:
-                add_joint(kid, bone)
-            return
+            stack.extend((kid, bone, None) for kid in reversed(joints))
+            continue
+        work = []
         for kid in kids:
-            offset = kid.offset if kid.end else kid.fixed_offset()
-            if kid.end:
-                helper = bones.add(f"{node.name}>end", bone, helper=True)
-                bones.span[helper] = offset
-                bones.end_site[helper] = True
-            elif np.any(offset != 0.0):
-                helper = bones.add(f"{node.name}>{kid.name}", bone, helper=True)
-                bones.span[helper] = offset
-                add_joint(kid, helper)
+            if kid.end or np.any(kid.fixed_offset() != 0.0):
+                work.append((kid, bone, node.name))
             else:
-                add_joint(kid, bone)
+                work.append((kid, bone, None))
+        stack.extend(reversed(work))
 
-    add_joint(root, -1)
     count = len(bones.names)
     direction, length = span_geometry(np.array(bones.span).reshape(count, 3))
     rotation_order = np.zeros((count, 3), dtype=np.intp)

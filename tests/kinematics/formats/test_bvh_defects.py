@@ -5,6 +5,7 @@ is about what a user sees, exit status 2 from the CLI without a traceback).
 """
 
 import re
+import time
 
 import numpy as np
 import pytest
@@ -87,6 +88,61 @@ def test_frames_as_many_as_the_rows_hold_at_their_shortest(tmp_path):
         tmp_path / "short.bvh", bvh_text(frames="3", rows="0 0 0 0 0 0\n" * 2 + "0 0 0 0 0 0")
     )
     assert k.read_bvh(path)[1].num_frames == 3
+
+
+# 2. The hierarchy is read iteratively, in linear time.
+
+
+def nested(depth: int) -> str:
+    parts = ["HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n"]
+    parts += [f"JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n" for i in range(depth)]
+    parts.append("End Site\n{\nOFFSET 0 1 0\n}\n" + "}\n" * (depth + 1))
+    rows = " ".join(["0"] * (depth + 1))
+    return "".join(parts) + f"MOTION\nFrames: 1\nFrame Time: 0.1\n{rows}\n"
+
+
+def flat(count: int) -> str:
+    parts = ["HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n"]
+    parts += [
+        f"JOINT j{i}\n{{\nOFFSET 0 {i % 7} 0\nCHANNELS 1 Xrotation\n"
+        "End Site\n{\nOFFSET 0 1 0\n}\n}\n"
+        for i in range(count)
+    ]
+    parts.append("}\nMOTION\nFrames: 1\nFrame Time: 0.1\n" + " ".join(["0"] * (count + 1)) + "\n")
+    return "".join(parts)
+
+
+def test_many_sibling_joints_read(tmp_path):
+    skeleton, motion = k.read_bvh(write(tmp_path / "flat.bvh", flat(20_000)))
+    assert len(skeleton.joint_names) == 40_001 and motion.angles.shape[1] == skeleton.num_bones
+
+
+@pytest.mark.parametrize("depth", [999, 5000])
+def test_deep_nesting_reads(tmp_path, depth):
+    path = write(tmp_path / "deep.bvh", nested(depth))
+    skeleton, motion = k.read_bvh(path)
+    assert skeleton.joint_names[-2:] == (f"j{depth - 1}", f"j{depth - 1}_end")
+    assert motion.angles.shape == (1, skeleton.num_bones, 3)
+
+
+def test_deep_nesting_that_is_never_closed_is_located(tmp_path):
+    text = nested(999).replace("}\n" * 1000, "}\n" * 999)
+    path = write(tmp_path / "open.bvh", text)
+    with raises_at(path, line_of(text, "MOTION") - 1, "'}' closing joint r (opened at line 3)"):
+        k.read_bvh(path)
+
+
+@pytest.mark.parametrize("shape", [nested])
+def test_many_joints_read_in_linear_time(tmp_path, shape):
+    """100,000 joints read; ten times the joints take far less than a hundred times as long."""
+    spent = {}
+    for count in (10_000, 100_000):
+        path = write(tmp_path / f"{shape.__name__}{count}.bvh", shape(count))
+        start = time.process_time()
+        skeleton, _ = k.read_bvh(path)
+        spent[count] = time.process_time() - start
+        assert len(skeleton.joint_names) == count + (1 if shape is nested else count) + 1
+    assert spent[100_000] < 30 * max(spent[10_000], 0.01), spent
 
 
 # 3. Counts are ASCII digits only.
