@@ -113,9 +113,8 @@ def read_bvh(path: str | Path) -> tuple[Skeleton, Motion]:
     )
     outputs = _fast_rows(skeleton, columns, data, body, frames)
     if outputs is None:
-        decode_text(path, data)  # raises at the first byte that is not UTF-8 text
         outputs = _careful_rows(
-            path, skeleton, columns, data[body:].decode(), time_line, frames_line, frames
+            path, skeleton, columns, _rows_text(path, data, body), time_line, frames_line, frames
         )
     return skeleton, _motion(skeleton, outputs, frame_time)
 
@@ -561,19 +560,20 @@ def _fast_rows(
 
     ``data[body:]`` are the rows. Numbers the scanner converts itself are below
     1e38 in magnitude; the others are converted by ``float`` and checked here.
+    Besides the arrays, this takes 9 bytes a row (and never copies the file).
     """
     outputs = _blank_outputs(skeleton, columns, frames)
-    if not data.endswith(b"\n"):
-        data += b"\n"
     field = np.ascontiguousarray(columns[:, 1])
     target = columns[:, 0] * 3 + columns[:, 2]
     status = np.zeros(frames, dtype=np.int8)
     line_start = np.zeros(frames, dtype=np.intp)
-    buffer = np.frombuffer(data, dtype=np.uint8)
+    # The scanner needs an LF at the end of what it scans: all up to the last LF in
+    # place, then a copy of the last line with an LF added, if it has none.
+    split = max(data.rfind(b"\n") + 1, body)
     found = scan_rows(
-        buffer,
+        np.frombuffer(data, dtype=np.uint8),
         body,
-        buffer.size,
+        split,
         0,
         field,
         target,
@@ -583,20 +583,45 @@ def _fast_rows(
         BLANK,
         POWERS_OF_TEN,
     )
+    last = found
+    if found >= 0 and split < len(data):
+        tail = np.frombuffer(data[split:] + b"\n", dtype=np.uint8)
+        found = scan_rows(
+            tail, 0, tail.size, found, field, target, outputs, status, line_start, BLANK,
+            POWERS_OF_TEN,
+        )  # fmt: skip
+        line_start[last : max(found, last)] += split
     if found != frames:  # BAD, or too few rows
         return None
     for row in np.flatnonzero(status).tolist():
         start = int(line_start[row])
+        stop = data.find(b"\n", start)
         # The scanner passed only ASCII here; str.split separates at the same bytes as
         # BLANK (0x1c-0x1f too, which bytes.split keeps in a token).
         try:
-            values = [float(t) for t in data[start : data.find(b"\n", start)].decode().split()]
+            values = [float(t) for t in data[start : stop if stop >= 0 else None].decode().split()]
         except ValueError:
             return None
         if len(values) != len(columns) or not all(abs(v) <= MAX_MAGNITUDE for v in values):
             return None
         outputs[field, row, target] = values
     return outputs
+
+
+def _rows_text(path, data: bytes, body: int) -> str:
+    """The text of ``data[body:]`` (decoded without copying the bytes first).
+
+    Raises
+    ------
+    FormatError
+        At the line of the first byte that is not UTF-8 text.
+    """
+    try:
+        return str(memoryview(data)[body:], "utf-8")
+    except UnicodeDecodeError as error:
+        at = body + error.start
+        line = data.count(b"\n", 0, at) + 1
+        raise FormatError(path, line, f"byte 0x{data[at]:02x} is not UTF-8 text") from None
 
 
 def _blank_outputs(skeleton: Skeleton, columns: np.ndarray, frames: int) -> np.ndarray:
@@ -614,11 +639,19 @@ def _blank_outputs(skeleton: Skeleton, columns: np.ndarray, frames: int) -> np.n
 def _careful_rows(
     path, skeleton, columns, body: str, time_line: int, frames_line: int, frames: int
 ) -> np.ndarray:
-    """Parse the rows line by line, raising a located FormatError at the first problem."""
+    """Parse the rows line by line, raising a located FormatError at the first problem.
+
+    ``body`` starts with the LF that ends line ``time_line``. The lines are taken one at
+    a time (no list of them), and the values go straight into the arrays.
+    """
     width = len(columns)
-    values = np.zeros((frames, width))
-    row = 0
-    for number, line in enumerate(body.split("\n"), start=time_line):
+    outputs = _blank_outputs(skeleton, columns, frames)
+    field, target = columns[:, 1], columns[:, 0] * 3 + columns[:, 2]
+    row, number, position, size = 0, time_line - 1, 0, len(body)
+    while position <= size:
+        stop = body.find("\n", position)
+        stop = size if stop < 0 else stop
+        line, position, number = body[position:stop], stop + 1, number + 1
         tokens = line.split()
         if not tokens:
             continue
@@ -635,10 +668,10 @@ def _careful_rows(
                 f"frame row {row + 1} has {len(tokens)} values, expected {width} "
                 "(one per channel of the hierarchy)",
             )
-        for column, token in enumerate(tokens):
-            values[row, column] = parse_float(
-                token, path, number, f"value {column + 1} of frame row {row + 1}"
-            )
+        outputs[field, row, target] = [
+            parse_float(token, path, number, f"value {column + 1} of frame row {row + 1}")
+            for column, token in enumerate(tokens)
+        ]
         row += 1
     if row < frames:
         raise FormatError(
@@ -646,8 +679,6 @@ def _careful_rows(
             frames_line,
             f"'Frames: {frames}' but {row} frame rows follow (file truncated?)",
         )
-    outputs = _blank_outputs(skeleton, columns, frames)
-    outputs[columns[:, 1], :, columns[:, 0] * 3 + columns[:, 2]] = values.T
     return outputs
 
 

@@ -6,12 +6,14 @@ is about what a user sees, exit status 2 from the CLI without a traceback).
 
 import re
 import time
+import tracemalloc
 
 import numpy as np
 import pytest
 
 import kinematics as k
 from kinematics.cli.main import main
+from kinematics.formats import bvh
 
 HEAD = """HIERARCHY
 ROOT Hips
@@ -304,3 +306,41 @@ def test_long_joint_names_are_cut_in_messages(tmp_path):
     with raises_at(path, text.split("\n").index(" OFFSET 0 0 0") + 1, "two OFFSET") as error:
         k.read_bvh(path)
     assert len(error.value.message) <= MAX_MESSAGE
+
+
+# 8. A motion's memory is about its arrays.
+
+
+@pytest.mark.parametrize("path_taken", ["fast", "fast, no LF at the end", "careful"])
+def test_memory_is_about_the_arrays(tmp_path, path_taken):
+    frames = 200_000
+    head = "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 4 Xposition Yposition Zposition"
+    head += f" Zrotation\n}}\nMOTION\nFrames: {frames}\nFrame Time: 0.01\n"
+    rows = "0 1 2 3\n" * frames
+    if path_taken == "careful":  # a no-break space sends the reader down its careful path
+        rows = rows[:-2] + "\xa03\n"
+    elif path_taken.endswith("no LF at the end"):
+        rows = rows[:-1]
+    path = write(tmp_path / "long.bvh", head + rows)
+    k.read_bvh(path)  # compiled and cached before measuring
+    tracemalloc.start()
+    try:
+        _, motion = k.read_bvh(path)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    arrays = motion.angles.nbytes + motion.translation.nbytes + motion.stretch.nbytes
+    size = path.stat().st_size
+    assert motion.num_frames == frames and motion.translation[-1, 0, 2] == 2
+    # the arrays, the scanner's 9 bytes a row, the file's bytes and (careful path) its text
+    allowed = arrays + 9 * frames + size * (2 if path_taken == "careful" else 1) + 2**20
+    assert peak <= allowed, (peak / arrays, size / arrays)
+
+
+def test_fast_and_careful_paths_agree_on_the_last_row_without_lf(tmp_path, monkeypatch):
+    path = write(tmp_path / "nolf.bvh", bvh_text(rows=ROW + "0.30000000000000004 2 3 4 5 6"))
+    fast = k.read_bvh(path)[1]
+    monkeypatch.setattr(bvh, "_fast_rows", lambda *arguments: None)
+    careful = k.read_bvh(path)[1]
+    np.testing.assert_array_equal(fast.translation, careful.translation)
+    assert fast.translation[1, 0, 0] == 0.30000000000000004
