@@ -118,8 +118,10 @@ class Skeleton:
 
         Every bone but the helpers (where it starts), and after each bone
         whose end is an end site that end, named ``<bone>_end`` after the
-        nearest non-helper bone: for a BVH skeleton the joints and End Sites
-        in file order; for an ASF skeleton every bone and each leaf's end.
+        nearest non-helper bone (``<bone>_end_2``, ``_end_3``, ... when a
+        joint already has that name, so the names are unique): for a BVH
+        skeleton the joints and End Sites in file order; for an ASF skeleton
+        every bone and each leaf's end.
         """
         return tuple(name for name, _, _ in self._joints)
 
@@ -136,6 +138,7 @@ class Skeleton:
     @cached_property
     def _joints(self) -> list[tuple[str, int, int]]:
         joints = []
+        taken = {name for bone, name in enumerate(self.bone_names) if not self.helper[bone]}
         for bone, name in enumerate(self.bone_names):
             if not self.helper[bone]:
                 joints.append((name, bone, 0))
@@ -143,7 +146,12 @@ class Skeleton:
                 owner = bone
                 while self.helper[owner] and self.parent[owner] >= 0:
                     owner = int(self.parent[owner])
-                joints.append((f"{self.bone_names[owner]}_end", bone, 1))
+                end, suffix = f"{self.bone_names[owner]}_end", 1
+                while end in taken:  # a joint is called that already: _end_2, _end_3, ...
+                    suffix += 1
+                    end = f"{self.bone_names[owner]}_end_{suffix}"
+                taken.add(end)
+                joints.append((end, bone, 1))
         return joints
 
     def visible_parent(self, bone: int) -> int:

@@ -344,3 +344,55 @@ def test_fast_and_careful_paths_agree_on_the_last_row_without_lf(tmp_path, monke
     careful = k.read_bvh(path)[1]
     np.testing.assert_array_equal(fast.translation, careful.translation)
     assert fast.translation[1, 0, 0] == 0.30000000000000004
+
+
+# 10. Joint names in joint_positions and `kinematics fk` are unique.
+
+CLASHING = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 3 Xposition Yposition Zposition
+  JOINT Arm
+  {
+    OFFSET 1 0 0
+    CHANNELS 1 Zrotation
+    End Site
+    {
+      OFFSET 1 0 0
+    }
+  }
+  JOINT Arm_end
+  {
+    OFFSET -1 0 0
+    CHANNELS 1 Zrotation
+    End Site
+    {
+      OFFSET -1 0 0
+    }
+  }
+  JOINT Arm_end_2
+  {
+    OFFSET 0 1 0
+    CHANNELS 1 Zrotation
+  }
+}
+MOTION
+Frames: 1
+Frame Time: 0.1
+0 0 0 0 0 0
+"""
+
+
+def test_end_site_names_never_repeat_a_joint_name(tmp_path, capsys):
+    path = write(tmp_path / "clash.bvh", CLASHING)
+    skeleton, motion = k.read_bvh(path)
+    names = skeleton.joint_names
+    assert names == ("Hips", "Arm", "Arm_end_3", "Arm_end", "Arm_end_end", "Arm_end_2")
+    positions = k.joint_positions(skeleton, motion)
+    assert positions[0, names.index("Arm_end_3")].tolist() == [2, 0, 0]
+    assert positions[0, names.index("Arm_end_end")].tolist() == [-2, 0, 0]
+    output = tmp_path / "fk.npz"
+    assert main(["fk", str(path), "-o", str(output)]) == 0
+    joints = np.load(output)["joints"].tolist()
+    assert len(set(joints)) == len(joints) == len(names)
