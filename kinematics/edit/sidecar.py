@@ -28,7 +28,7 @@ import numpy as np
 from ..core.motion import Motion
 from ..core.skeleton import Skeleton
 from ..formats.atomic import atomic_write_text
-from ..formats.errors import FormatError
+from ..formats.errors import FormatError, cut
 from .edits import Edits
 from .feet import Lock
 from .warp import DisplacementKeys, Key
@@ -36,6 +36,23 @@ from .warp import DisplacementKeys, Key
 FORMAT = "kinematics-edits"
 VERSION = 1
 SUFFIX = ".edits.json"
+MAX_DIGITS = 300
+"""Most digits of a whole number in a sidecar (so that any of them converts to a float)."""
+
+
+def _brief(value) -> str:
+    """``repr(value)`` cut to 40 characters, for a message."""
+    return cut(repr(value))
+
+
+class _TooLong(ValueError):
+    """A whole number with more than :data:`MAX_DIGITS` digits (its text in ``args[0]``)."""
+
+
+def _whole_number(text: str) -> int:
+    if len(text.lstrip("-")) > MAX_DIGITS:
+        raise _TooLong(text)
+    return int(text)
 
 
 def sidecar_path(motion_path: str | Path) -> Path:
@@ -86,33 +103,47 @@ def read_sidecar(path: str | Path, skeleton: Skeleton, motion: Motion) -> Edits:
     FormatError
         ``FILE:LINE: message`` for text that is not JSON, another format or
         version, a unit or first frame that differs from the motion's, an
-        unknown bone, a frame outside the motion, or a value of the wrong kind.
+        unknown bone, a frame outside the motion, or a value of the wrong kind;
+        also for JSON nested too deeply to read and whole numbers of more than
+        :data:`MAX_DIGITS` digits. Messages quote values cut to 40 characters.
     OSError
-        When the file cannot be read.
+        When the file cannot be read. Nothing else is raised.
     """
     try:
         text = Path(path).read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as error:
         raise FormatError(path, None, f"not UTF-8 text ({error.reason})") from None
     try:
-        document = json.loads(text)
+        document = json.loads(text, parse_int=_whole_number)
     except json.JSONDecodeError as error:
         raise FormatError(path, error.lineno, f"not JSON: {error.msg}") from None
+    except _TooLong as error:
+        line = text.count("\n", 0, max(text.find(error.args[0]), 0)) + 1
+        raise FormatError(
+            path, line, f"a whole number of {len(error.args[0])} digits (at most {MAX_DIGITS})"
+        ) from None
+    except RecursionError:
+        raise FormatError(path, None, "not a sidecar: JSON nested too deeply to read") from None
+    except ValueError as error:  # anything else json refuses
+        raise FormatError(path, None, f"not JSON: {cut(str(error), 120)}") from None
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise FormatError(path, 1, f'not a sidecar: expected "format": "{FORMAT}"')
     if document.get("version") != VERSION:
         raise FormatError(
-            path, 1, f"sidecar version {document.get('version')!r}; expected {VERSION}"
+            path, 1, f"sidecar version {_brief(document.get('version'))}; expected {VERSION}"
         )
     for name, expected in (("first_frame", motion.first_frame), ("degrees", motion.degrees)):
         if document.get(name) != expected or type(document.get(name)) is not type(expected):
             raise FormatError(
                 path,
                 1,
-                f"{name} is {document.get(name)!r} but the motion's is {expected!r}: "
+                f"{name} is {_brief(document.get(name))} but the motion's is {expected!r}: "
                 "the sidecar belongs to another motion",
             )
-    lines = _element_lines(text)
+    try:
+        lines = _element_lines(text)
+    except (ValueError, IndexError, RecursionError):  # cannot be for JSON that loaded
+        lines = {}
     keys, locks = [], []
     for kind, build, found in (("keys", _key, keys), ("locks", _lock, locks)):
         items = document.get(kind, [])
@@ -122,20 +153,20 @@ def read_sidecar(path: str | Path, skeleton: Skeleton, motion: Motion) -> Edits:
             line = lines.get((kind, i))
             try:
                 found.append(build(item, skeleton, motion))
-            except (TypeError, ValueError, KeyError) as error:
-                message = error.args[0] if error.args else str(error)
-                raise FormatError(path, line, f"{kind[:-1]} {i + 1}: {message}") from None
+            except (TypeError, ValueError, KeyError, ArithmeticError, RecursionError) as error:
+                message = str(error.args[0] if error.args else error)
+                raise FormatError(path, line, f"{kind[:-1]} {i + 1}: {cut(message, 160)}") from None
     try:
         key_set = DisplacementKeys(tuple(keys))
-    except ValueError as error:
-        raise FormatError(path, lines.get(("keys", 0)), str(error)) from None
+    except (TypeError, ValueError, ArithmeticError) as error:
+        raise FormatError(path, lines.get(("keys", 0)), cut(str(error), 160)) from None
     return Edits(key_set, tuple(locks))
 
 
 def _frame(value, motion: Motion, name: str) -> int:
     """A frame number of the file as a 0-based index, checked to be in the motion."""
     if isinstance(value, bool) or not isinstance(value, int):
-        raise ValueError(f"{name} must be a frame number; got {value!r}")
+        raise ValueError(f"{name} must be a frame number; got {_brief(value)}")
     last = motion.first_frame + motion.num_frames - 1
     if not motion.first_frame <= value <= last:
         raise ValueError(
@@ -150,22 +181,22 @@ def _vector(value, name: str) -> np.ndarray:
         and len(value) == 3
         and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
     ):
-        raise ValueError(f"{name} must be 3 numbers; got {value!r}")
+        raise ValueError(f"{name} must be 3 numbers; got {_brief(value)}")
     array = np.array(value, dtype=np.float64)
     if not np.isfinite(array).all():
-        raise ValueError(f"{name} must be finite; got {value!r}")
+        raise ValueError(f"{name} must be finite; got {_brief(value)}")
     return array
 
 
 def _fields(item, names: set[str]) -> dict:
     if not isinstance(item, dict):
-        raise ValueError(f"expected an object; got {item!r}")
+        raise ValueError(f"expected an object; got {_brief(item)}")
     missing, unknown = names - item.keys(), item.keys() - names
     if missing or unknown:
         raise ValueError(
             f"expected the fields {', '.join(sorted(names))}"
             + (f"; missing {', '.join(sorted(missing))}" if missing else "")
-            + (f"; unknown {', '.join(sorted(unknown))}" if unknown else "")
+            + (f"; unknown {cut(', '.join(sorted(unknown)))}" if unknown else "")
         )
     return item
 
@@ -174,14 +205,14 @@ def _key(item, skeleton: Skeleton, motion: Motion) -> Key:
     item = _fields(item, {"frame", "falloff", "root", "angles"})
     falloff = item["falloff"]
     if isinstance(falloff, bool) or not isinstance(falloff, int) or falloff < 0:
-        raise ValueError(f"falloff must be a number of frames >= 0; got {falloff!r}")
+        raise ValueError(f"falloff must be a number of frames >= 0; got {_brief(falloff)}")
     if not isinstance(item["angles"], dict):
-        raise ValueError(f"angles must map bone names to 3 numbers; got {item['angles']!r}")
+        raise ValueError(f"angles must map bone names to 3 numbers; got {_brief(item['angles'])}")
     angles = np.zeros((skeleton.num_bones, 3))
     for bone, values in item["angles"].items():
         if bone not in skeleton.bone_names:
-            raise ValueError(f"unknown bone {bone!r}")
-        angles[skeleton.bone_index(bone)] = _vector(values, f"angles of {bone}")
+            raise ValueError(f"unknown bone {_brief(bone)}")
+        angles[skeleton.bone_index(bone)] = _vector(values, f"angles of {cut(bone)}")
     return Key(
         _frame(item["frame"], motion, "frame"), angles, _vector(item["root"], "root"), falloff
     )
@@ -190,7 +221,7 @@ def _key(item, skeleton: Skeleton, motion: Motion) -> Key:
 def _lock(item, skeleton: Skeleton, motion: Motion) -> Lock:
     item = _fields(item, {"bone", "first", "last", "pin"})
     if item["bone"] not in skeleton.bone_names:
-        raise ValueError(f"unknown bone {item['bone']!r}")
+        raise ValueError(f"unknown bone {_brief(item['bone'])}")
     first, last = _frame(item["first"], motion, "first"), _frame(item["last"], motion, "last")
     if first > last:
         raise ValueError(f"first {item['first']} comes after last {item['last']}")
