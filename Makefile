@@ -28,7 +28,8 @@ test: install
 FUZZ_EXAMPLES ?= 2000
 fuzz: install
 	KINEMATICS_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -q \
-		tests/test_fuzz_readers.py tests/test_fuzz_solver.py
+		tests/kinematics/formats/test_fuzz_readers.py tests/kinematics/formats/test_fuzz_bvh.py \
+		tests/kinematics/edit/test_fuzz_sidecar.py tests/kinematics/ik/test_fuzz_solver.py
 
 # The viewer's soak test (benchmarks/soak_viewer.py): its own Xvfb, minutes of scripted use;
 # fails if memory grows by more than 10% after the warm-up or any step raised.
