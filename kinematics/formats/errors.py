@@ -8,13 +8,19 @@ SHOWN_CHARACTERS = 40
 
 
 def shown(text: str, limit: int = SHOWN_CHARACTERS) -> str:
-    """``repr(text)`` for a message, cut to ``limit`` characters with ``...`` after.
+    """``repr(text)`` for a message, cut to about ``limit`` characters with ``...`` after.
 
     Every reader quotes the offending token through this, so a message stays
     short however long the token in the file is.
     """
     text = str(text)
-    return repr(text) if len(text) <= limit else f"{text[:limit]!r}..."
+    if len(text) <= limit and len(repr(text)) <= limit + 2:
+        return repr(text)
+    # Escapes (\x1b, \U000101fe) make the quoted form up to 10 times as long: cut by it.
+    cutoff = min(len(text), limit)
+    while cutoff > 0 and len(repr(text[:cutoff])) > limit + 2:
+        cutoff -= 1
+    return f"{text[:cutoff]!r}..."
 
 
 def cut(text: str, limit: int = SHOWN_CHARACTERS) -> str:

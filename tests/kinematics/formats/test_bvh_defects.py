@@ -297,6 +297,15 @@ def test_messages_stay_short(tmp_path, capsys, old, new):
     assert len(capsys.readouterr().err) <= MAX_MESSAGE + len(str(path)) + 10
 
 
+def test_tokens_of_escaped_characters_are_cut_by_their_quoted_length(tmp_path):
+    """Found by the fuzz test: 40 characters such as U+101FE quote to 400."""
+    word = "0" * 21 + "\x1b" * 7 + "\U000101fe" * 12
+    path = write(tmp_path / "escaped.bvh", bvh_text(seconds=word))
+    with raises_at(path, TIME_LINE, "expected a number for Frame Time") as error:
+        k.read_bvh(path)
+    assert len(error.value.message) <= 100, error.value.message
+
+
 def test_long_joint_names_are_cut_in_messages(tmp_path):
     name = "A" * 750
     text = bvh_text().replace("JOINT Arm", f"JOINT {name}")
