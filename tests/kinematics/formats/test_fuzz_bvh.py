@@ -111,7 +111,9 @@ def mutate_odd_spaces(rng, text):
 def mutate_frames(rng, text):
     value = rng.choice(["0", "2", "4", "1000000000000", "1e30", "³", "9" * 30, "-0"])
     rows = text.split("\n")
-    line = next(i for i, row in enumerate(rows) if row.startswith("Frames:"))
+    line = next((i for i, row in enumerate(rows) if row.startswith("Frames:")), None)
+    if line is None:  # an earlier mutation took it away
+        return text.encode(), None
     rows[line] = f"Frames: {value}"
     return "\n".join(rows).encode(), None
 
@@ -119,7 +121,9 @@ def mutate_frames(rng, text):
 def mutate_frame_time(rng, text):
     value = rng.choice(["1e-320", "0", "-1", "inf", "nan", "1e-300", "4.9e-324", "x"])
     rows = text.split("\n")
-    line = next(i for i, row in enumerate(rows) if row.startswith("Frame Time:"))
+    line = next((i for i, row in enumerate(rows) if row.startswith("Frame Time:")), None)
+    if line is None:
+        return text.encode(), None
     rows[line] = f"Frame Time: {value}"
     return "\n".join(rows).encode(), None if value == "1e-300" else line + 1
 
@@ -175,9 +179,12 @@ def check(result, path, tmp_path, monkeypatch):
     assert len(set(skeleton.joint_names)) == len(skeleton.joint_names)
     again = tmp_path / "again.bvh"
     k.write_bvh(again, skeleton, motion)
-    _, back = k.read_bvh(again)
-    np.testing.assert_array_equal(back.angles, motion.angles)
-    np.testing.assert_array_equal(back.translation, motion.translation)
+    written, back = k.read_bvh(again)
+    # The bones may differ (a joint's helper bones), the joints and their positions not.
+    assert written.joint_names == skeleton.joint_names
+    np.testing.assert_allclose(
+        k.joint_positions(written, back), k.joint_positions(skeleton, motion), rtol=1e-9, atol=1e-9
+    )
     with monkeypatch.context() as patch:
         patch.setattr(bvh, "_fast_rows", lambda *arguments: None)
         _, careful = k.read_bvh(path)
