@@ -50,6 +50,7 @@ everywhere).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,7 +60,7 @@ import numpy as np
 from ..core.motion import Motion
 from ..core.skeleton import ROTATION_DOFS, TRANSLATION_DOFS, Skeleton
 from .bvh_scan import BLANK, POWERS_OF_TEN, scan_rows
-from .errors import FormatError
+from .errors import FormatError, cut, shown
 from .textfile import MAX_MAGNITUDE, decode_text, parse_float, read_bytes
 
 CHANNELS = {
@@ -70,7 +71,7 @@ CHANNELS = {
 """Lower-case BVH channel name -> ("p" or "r", axis index)."""
 
 _TOKEN = re.compile(r"[{}]|[^\s{}]+")
-_MOTION = re.compile(rb"^[ \t]*MOTION[ \t]*\r?$", re.MULTILINE | re.IGNORECASE)
+_MOTION = re.compile(rb"^[ \t\r\x0b\x0c\x1c-\x1f]*MOTION[ \t\r\x0b\x0c\x1c-\x1f]*$", re.M | re.I)
 _FRAMES = re.compile(r"\s*frames\s*:\s*(\S*)\s*", re.IGNORECASE)
 _FRAME_TIME = re.compile(r"\s*frame\s+time\s*:\s*(\S*)\s*", re.IGNORECASE)
 _KEYWORDS = {"root", "joint", "end", "offset", "channels", "{", "}", "motion", "hierarchy"}
@@ -98,6 +99,8 @@ def read_bvh(path: str | Path) -> tuple[Skeleton, Motion]:
         ``FILE:LINE: message`` for malformed, truncated or inconsistent input.
     """
     data = read_bytes(path)
+    if b"\n" not in data:  # lines end at CR (classic Mac OS): counted at CR
+        data = data.replace(b"\r", b"\n")
     found = _MOTION.search(data)
     # The hierarchy is decoded, the rows are scanned as bytes; a NUL byte anywhere is
     # reported first, as in every text file.
@@ -106,13 +109,12 @@ def read_bvh(path: str | Path) -> tuple[Skeleton, Motion]:
     skeleton, columns = _build_skeleton(root, Path(path).stem)
     motion_line = data.count(b"\n", 0, found.start()) + 1
     frames_line, frames, time_line, frame_time, body = _read_header(
-        path, data, found.end(), motion_line
+        path, data, found.end(), motion_line, len(columns)
     )
     outputs = _fast_rows(skeleton, columns, data, body, frames)
     if outputs is None:
-        decode_text(path, data)  # raises at the first byte that is not UTF-8 text
         outputs = _careful_rows(
-            path, skeleton, columns, data[body:].decode(), time_line, frames_line, frames
+            path, skeleton, columns, _rows_text(path, data, body), time_line, frames_line, frames
         )
     return skeleton, _motion(skeleton, outputs, frame_time)
 
@@ -143,15 +145,15 @@ class _Node:
 
 
 class _HierarchyParser:
-    """Recursive descent over the tokens of the HIERARCHY part."""
+    """A pass over the tokens of the HIERARCHY part, with a stack of the open joints."""
 
     def __init__(self, path, head: str):
         self.path = path
-        self.tokens = [
-            (match.group(), number)
-            for number, line in enumerate(head.splitlines(), start=1)
-            for match in _TOKEN.finditer(line)
-        ]
+        self.tokens = []
+        for number, line in enumerate(head.split("\n"), start=1):
+            # str.split separates at the same characters as the pattern's \s.
+            words = _TOKEN.findall(line) if "{" in line or "}" in line else line.split()
+            self.tokens.extend([(word, number) for word in words])
         self.position = 0
         self.last_line = max(1, head.count("\n") + (0 if head.endswith("\n") else 1))
         self.names: dict[str, int] = {}
@@ -172,7 +174,7 @@ class _HierarchyParser:
     def expect(self, word: str, what: str) -> int:
         token, line = self.take(what)
         if token.lower() != word.lower():
-            raise self.error(line, f"expected {what}, got {token!r}")
+            raise self.error(line, f"expected {what}, got {shown(token)}")
         return line
 
     def parse(self, has_motion: bool) -> _Node:
@@ -180,7 +182,7 @@ class _HierarchyParser:
             raise self.error(None, "file has no HIERARCHY")
         self.expect("HIERARCHY", "'HIERARCHY' at the start of the file")
         line = self.expect("ROOT", "'ROOT'")
-        root = self.joint(line)
+        root = self.joints(line)
         extra = self.peek()
         if extra is not None:
             token, at = extra
@@ -188,73 +190,93 @@ class _HierarchyParser:
                 raise self.error(at, "a second ROOT: only one skeleton per file is supported")
             if token == "}":
                 raise self.error(at, "unmatched '}' (more closing than opening braces)")
-            raise self.error(at, f"expected MOTION after the hierarchy, got {token!r}")
+            raise self.error(at, f"expected MOTION after the hierarchy, got {shown(token)}")
         if not has_motion:
             raise self.error(self.last_line, "no MOTION section after the hierarchy (truncated?)")
         return root
 
-    def joint(self, line: int) -> _Node:
+    def open_joint(self) -> tuple[_Node, int]:
+        """The joint whose name comes next, and the line of its '{'."""
         name, at = self.take("a joint name")
         if name in "{}":
-            raise self.error(at, f"expected a joint name, got {name!r}")
+            raise self.error(at, f"expected a joint name, got {shown(name)}")
         brace = self.peek()
         if brace is not None and brace[0] != "{":
             raise self.error(
-                brace[1], f"joint name must be one word followed by '{{', got {brace[0]!r}"
+                brace[1], f"joint name must be one word followed by '{{', got {shown(brace[0])}"
             )
         if name in self.names:
             raise self.error(
-                at, f"joint name {name!r} is defined twice (first at line {self.names[name]})"
+                at, f"joint name {shown(name)} is defined twice (first at line {self.names[name]})"
             )
         self.names[name] = at
-        node = _Node(name, at)
-        open_line = self.expect("{", f"'{{' after joint {name}")
-        seen_offset = seen_channels = False
-        while True:
-            token, at = self.take(f"'}}' closing joint {name} (opened at line {open_line})")
-            word = token.lower()
+        return _Node(name, at), self.expect("{", f"'{{' after joint {cut(name)}")
+
+    def joints(self, line: int) -> _Node:
+        """The joint after ``ROOT`` at ``line`` with all below it, read with a stack of open joints.
+
+        Iterative, so nesting depth is bounded by memory only, and linear in the tokens.
+        """
+        root, open_line = self.open_joint()
+        # Each open joint: its node, the line of its '{', and whether OFFSET and CHANNELS came.
+        stack = [(root, open_line, [False, False])]
+        tokens, count = self.tokens, len(self.tokens)
+        while stack:
+            node, open_line, seen = stack[-1]
+            if self.position >= count:
+                self.take(f"'}}' closing joint {cut(node.name)} (opened at line {open_line})")
+            token, at = tokens[self.position]
+            self.position += 1
             if token == "}":
-                break
+                if not seen[0]:
+                    raise self.error(node.line, f"joint {cut(node.name)} has no OFFSET")
+                stack.pop()
+                continue
+            word = token.lower()
             if word == "offset":
-                if seen_offset:
-                    raise self.error(at, f"joint {name} has two OFFSET lines")
-                node.offset, seen_offset = self.offset(at), True
+                if seen[0]:
+                    raise self.error(at, f"joint {cut(node.name)} has two OFFSET lines")
+                node.offset, seen[0] = self.offset(at), True
             elif word == "channels":
-                if seen_channels:
-                    raise self.error(at, f"joint {name} has two CHANNELS lines")
-                node.channels, seen_channels = self.channels(at, name), True
+                if seen[1]:
+                    raise self.error(at, f"joint {cut(node.name)} has two CHANNELS lines")
+                node.channels, seen[1] = self.channels(at, node.name), True
             elif word == "joint":
-                node.children.append(self.joint(at))
+                child, child_open = self.open_joint()
+                node.children.append(child)
+                stack.append((child, child_open, [False, False]))
             elif word == "end":
                 node.children.append(self.end_site(at, node))
             elif word in ("root", "motion", "hierarchy"):
                 raise self.error(
-                    at, f"{token!r} inside joint {name}: '{{' at line {open_line} is never closed"
+                    at,
+                    f"{shown(token)} inside joint {cut(node.name)}: "
+                    f"'{{' at line {open_line} is never closed",
                 )
             elif token == "{":
-                raise self.error(at, f"unexpected '{{' inside joint {name}")
+                raise self.error(at, f"unexpected '{{' inside joint {cut(node.name)}")
             else:
                 raise self.error(
-                    at, f"expected OFFSET, CHANNELS, JOINT, End Site or '}}', got {token!r}"
+                    at, f"expected OFFSET, CHANNELS, JOINT, End Site or '}}', got {shown(token)}"
                 )
-        if not seen_offset:
-            raise self.error(node.line, f"joint {name} has no OFFSET")
-        return node
+        return root
 
     def end_site(self, line: int, parent: _Node) -> _Node:
         self.expect("Site", "'Site' after 'End'")
         if any(child.end for child in parent.children):
-            raise self.error(line, f"joint {parent.name} has two End Sites")
+            raise self.error(line, f"joint {cut(parent.name)} has two End Sites")
         node = _Node(f"{parent.name}_end", line, end=True)
         open_line = self.expect("{", "'{' after End Site")
         token, at = self.take("OFFSET of the End Site")
         if token.lower() != "offset":
-            raise self.error(at, f"expected OFFSET in the End Site, got {token!r}")
+            raise self.error(at, f"expected OFFSET in the End Site, got {shown(token)}")
         node.offset = self.offset(at)
         token, at = self.take(f"'}}' closing the End Site opened at line {open_line}")
         if token != "}":
             raise self.error(
-                at, f"expected '}}' closing the End Site opened at line {open_line}, got {token!r}"
+                at,
+                f"expected '}}' closing the End Site opened at line {open_line}, "
+                f"got {shown(token)}",
             )
         return node
 
@@ -269,26 +291,35 @@ class _HierarchyParser:
 
     def channels(self, line: int, joint: str) -> list[tuple[str, int]]:
         token, at = self.take("the number of channels")
-        if not token.isdigit():
-            raise self.error(at, f"expected the number of channels after CHANNELS, got {token!r}")
-        count = int(token)
+        if not (token.isascii() and token.isdigit()):
+            raise self.error(
+                at, f"expected the number of channels after CHANNELS, got {shown(token)}"
+            )
+        digits = token.lstrip("0") or "0"
+        if len(digits) > 1 or int(digits) > len(CHANNELS):
+            raise self.error(
+                at,
+                f"CHANNELS of joint {cut(joint)} says {cut(token)}: a joint has at most 6 channels",
+            )
+        count = int(digits)
         listed: list[tuple[str, int]] = []
         names: list[str] = []
         for _ in range(count):
             token, at = self.take("a channel name")
             if token.lower() in _KEYWORDS:
                 raise self.error(
-                    line, f"CHANNELS of joint {joint} says {count} but lists {len(listed)} names"
+                    line,
+                    f"CHANNELS of joint {cut(joint)} says {count} but lists {len(listed)} names",
                 )
             channel = CHANNELS.get(token.lower())
             if channel is None:
                 raise self.error(
                     at,
-                    f"unknown channel {token!r} (expected Xposition Yposition Zposition "
+                    f"unknown channel {shown(token)} (expected Xposition Yposition Zposition "
                     "Xrotation Yrotation Zrotation)",
                 )
             if channel in listed:
-                raise self.error(at, f"channel {token} listed twice for joint {joint}")
+                raise self.error(at, f"channel {cut(token)} listed twice for joint {cut(joint)}")
             listed.append(channel)
             names.append(token)
         after = self.peek()
@@ -300,7 +331,7 @@ class _HierarchyParser:
             ):
                 extra += 1
             raise self.error(
-                line, f"CHANNELS of joint {joint} says {count} but lists {extra} names"
+                line, f"CHANNELS of joint {cut(joint)} says {count} but lists {extra} names"
             )
         return listed
 
@@ -371,49 +402,52 @@ def _build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
     bones = _Bones()
     columns: list[tuple[int, int, int]] = []
 
-    def add_joint(node: _Node, parent: int) -> None:
+    # Depth first in file order, with an explicit stack (nesting is bounded by memory only).
+    # An item: a node, the bone it hangs from, and the name of the joint whose helper bone
+    # leads to it (None: no helper).
+    stack: list[tuple[_Node, int, str | None]] = [(root, -1, None)]
+    while stack:
+        node, parent, via = stack.pop()
+        if node.end:  # an End Site at the end of a helper
+            helper = bones.add(f"{via}>end", parent, helper=True)
+            bones.span[helper] = node.offset
+            bones.end_site[helper] = True
+            continue
+        if via is not None:
+            helper = bones.add(f"{via}>{node.name}", parent, helper=True)
+            bones.span[helper] = node.fixed_offset()
+            parent = helper
         bone = bones.add(node.name, parent, channels_to_dofs(node.channels))
         for kind, axis in node.channels:
             columns.append((bone, 0 if kind == "r" else 1, axis))
-        bones.rest[bone] = np.where(
-            [any(c == ("p", a) for c in node.channels) for a in range(3)], node.offset, 0.0
-        )
         if parent < 0:
             bones.rest[bone] = node.offset.copy()
+        elif node.moves:
+            bones.rest[bone] = node.offset - node.fixed_offset()
         kids = node.children
         joints = [kid for kid in kids if not kid.end]
-        fixed = [kid.fixed_offset() for kid in joints]
         span = None
         if parent >= 0 and len(kids) == 1 and kids[0].end:
             span = kids[0].offset
             bones.end_site[bone] = True
-        elif (
-            parent >= 0
-            and joints
-            and len(joints) == len(kids)
-            and not any(kid.moves for kid in joints)
-            and all(np.array_equal(f, fixed[0]) for f in fixed)
-        ):
-            span = fixed[0]
+        elif parent >= 0 and joints and len(joints) == len(kids):
+            fixed = [kid.fixed_offset() for kid in joints]
+            if not any(kid.moves for kid in joints) and all(
+                np.array_equal(f, fixed[0]) for f in fixed
+            ):
+                span = fixed[0]
         if span is not None:
             bones.span[bone] = span
-            for kid in joints:
-                add_joint(kid, bone)
-            return
+            stack.extend((kid, bone, None) for kid in reversed(joints))
+            continue
+        work = []
         for kid in kids:
-            offset = kid.offset if kid.end else kid.fixed_offset()
-            if kid.end:
-                helper = bones.add(f"{node.name}>end", bone, helper=True)
-                bones.span[helper] = offset
-                bones.end_site[helper] = True
-            elif np.any(offset != 0.0):
-                helper = bones.add(f"{node.name}>{kid.name}", bone, helper=True)
-                bones.span[helper] = offset
-                add_joint(kid, helper)
+            if kid.end or np.any(kid.fixed_offset() != 0.0):
+                work.append((kid, bone, node.name))
             else:
-                add_joint(kid, bone)
+                work.append((kid, bone, None))
+        stack.extend(reversed(work))
 
-    add_joint(root, -1)
     count = len(bones.names)
     direction, length = span_geometry(np.array(bones.span).reshape(count, 3))
     rotation_order = np.zeros((count, 3), dtype=np.intp)
@@ -444,9 +478,9 @@ def _build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
 
 
 def _read_header(
-    path, data: bytes, offset: int, motion_line: int
+    path, data: bytes, offset: int, motion_line: int, width: int
 ) -> tuple[int, int, int, float, int]:
-    """``Frames:`` and ``Frame Time:`` after the MOTION line.
+    """``Frames:`` and ``Frame Time:`` after the MOTION line, for rows of ``width`` values.
 
     Returns the line and value of ``Frames:``, the line and value (seconds)
     of ``Frame Time:``, and the offset in ``data`` where the rows begin (the
@@ -472,19 +506,51 @@ def _read_header(
     )
     match = _FRAMES.fullmatch(frames_text)
     if not match:
-        raise FormatError(path, frames_line, f"expected 'Frames: N', got {frames_text!r}")
-    if not match.group(1).isdigit():
+        raise FormatError(path, frames_line, f"expected 'Frames: N', got {shown(frames_text)}")
+    if not (match.group(1).isascii() and match.group(1).isdigit()):
         raise FormatError(
-            path, frames_line, f"Frames: needs a whole number of frames, got {match.group(1)!r}"
+            path,
+            frames_line,
+            f"Frames: needs a whole number of frames, got {shown(match.group(1))}",
         )
-    frames = int(match.group(1))
+    frames = _declared_frames(path, frames_line, match.group(1), len(data) - position - 1, width)
     match = _FRAME_TIME.fullmatch(time_text)
     if not match:
-        raise FormatError(path, time_line, f"expected 'Frame Time: SECONDS', got {time_text!r}")
+        raise FormatError(
+            path, time_line, f"expected 'Frame Time: SECONDS', got {shown(time_text)}"
+        )
     frame_time = parse_float(match.group(1), path, time_line, "Frame Time")
     if frame_time <= 0:
-        raise FormatError(path, time_line, f"Frame Time must be positive, got {match.group(1)!r}")
+        raise FormatError(
+            path, time_line, f"Frame Time must be positive, got {shown(match.group(1))}"
+        )
+    if not math.isfinite(1.0 / frame_time):
+        raise FormatError(
+            path,
+            time_line,
+            f"Frame Time {shown(match.group(1))} is too small: its frame rate is not finite",
+        )
     return frames_line, frames, time_line, frame_time, position
+
+
+def _declared_frames(path, line: int, text: str, room: int, width: int) -> int:
+    """The number of ``Frames:``, checked to fit in the ``room`` bytes after its header.
+
+    A row of ``width`` values takes at least ``2 * width - 1`` bytes and an LF
+    (but the last), so no allocation is ever larger than what the file holds.
+    """
+    if len(text) > 18:
+        raise FormatError(path, line, f"Frames: {cut(text)} is more frames than the file holds")
+    frames = int(text)
+    most = (max(room, 0) + 1) // (2 * width) if width else 0
+    if frames > most:
+        raise FormatError(
+            path,
+            line,
+            f"'Frames: {frames}' but the rest of the file holds at most {most} frame rows "
+            f"of {width} values (file truncated?)",
+        )
+    return frames
 
 
 def _fast_rows(
@@ -494,19 +560,20 @@ def _fast_rows(
 
     ``data[body:]`` are the rows. Numbers the scanner converts itself are below
     1e38 in magnitude; the others are converted by ``float`` and checked here.
+    Besides the arrays, this takes 9 bytes a row (and never copies the file).
     """
     outputs = _blank_outputs(skeleton, columns, frames)
-    if not data.endswith(b"\n"):
-        data += b"\n"
     field = np.ascontiguousarray(columns[:, 1])
     target = columns[:, 0] * 3 + columns[:, 2]
     status = np.zeros(frames, dtype=np.int8)
     line_start = np.zeros(frames, dtype=np.intp)
-    buffer = np.frombuffer(data, dtype=np.uint8)
+    # The scanner needs an LF at the end of what it scans: all up to the last LF in
+    # place, then a copy of the last line with an LF added, if it has none.
+    split = max(data.rfind(b"\n") + 1, body)
     found = scan_rows(
-        buffer,
+        np.frombuffer(data, dtype=np.uint8),
         body,
-        buffer.size,
+        split,
         0,
         field,
         target,
@@ -516,15 +583,45 @@ def _fast_rows(
         BLANK,
         POWERS_OF_TEN,
     )
+    last = found
+    if found >= 0 and split < len(data):
+        tail = np.frombuffer(data[split:] + b"\n", dtype=np.uint8)
+        found = scan_rows(
+            tail, 0, tail.size, found, field, target, outputs, status, line_start, BLANK,
+            POWERS_OF_TEN,
+        )  # fmt: skip
+        line_start[last : max(found, last)] += split
     if found != frames:  # BAD, or too few rows
         return None
     for row in np.flatnonzero(status).tolist():
         start = int(line_start[row])
-        values = [float(token) for token in data[start : data.find(b"\n", start)].split()]
+        stop = data.find(b"\n", start)
+        # The scanner passed only ASCII here; str.split separates at the same bytes as
+        # BLANK (0x1c-0x1f too, which bytes.split keeps in a token).
+        try:
+            values = [float(t) for t in data[start : stop if stop >= 0 else None].decode().split()]
+        except ValueError:
+            return None
         if len(values) != len(columns) or not all(abs(v) <= MAX_MAGNITUDE for v in values):
             return None
         outputs[field, row, target] = values
     return outputs
+
+
+def _rows_text(path, data: bytes, body: int) -> str:
+    """The text of ``data[body:]`` (decoded without copying the bytes first).
+
+    Raises
+    ------
+    FormatError
+        At the line of the first byte that is not UTF-8 text.
+    """
+    try:
+        return str(memoryview(data)[body:], "utf-8")
+    except UnicodeDecodeError as error:
+        at = body + error.start
+        line = data.count(b"\n", 0, at) + 1
+        raise FormatError(path, line, f"byte 0x{data[at]:02x} is not UTF-8 text") from None
 
 
 def _blank_outputs(skeleton: Skeleton, columns: np.ndarray, frames: int) -> np.ndarray:
@@ -542,11 +639,19 @@ def _blank_outputs(skeleton: Skeleton, columns: np.ndarray, frames: int) -> np.n
 def _careful_rows(
     path, skeleton, columns, body: str, time_line: int, frames_line: int, frames: int
 ) -> np.ndarray:
-    """Parse the rows line by line, raising a located FormatError at the first problem."""
+    """Parse the rows line by line, raising a located FormatError at the first problem.
+
+    ``body`` starts with the LF that ends line ``time_line``. The lines are taken one at
+    a time (no list of them), and the values go straight into the arrays.
+    """
     width = len(columns)
-    values = np.zeros((frames, width))
-    row = 0
-    for number, line in enumerate(body.split("\n"), start=time_line):
+    outputs = _blank_outputs(skeleton, columns, frames)
+    field, target = columns[:, 1], columns[:, 0] * 3 + columns[:, 2]
+    row, number, position, size = 0, time_line - 1, 0, len(body)
+    while position <= size:
+        stop = body.find("\n", position)
+        stop = size if stop < 0 else stop
+        line, position, number = body[position:stop], stop + 1, number + 1
         tokens = line.split()
         if not tokens:
             continue
@@ -563,10 +668,10 @@ def _careful_rows(
                 f"frame row {row + 1} has {len(tokens)} values, expected {width} "
                 "(one per channel of the hierarchy)",
             )
-        for column, token in enumerate(tokens):
-            values[row, column] = parse_float(
-                token, path, number, f"value {column + 1} of frame row {row + 1}"
-            )
+        outputs[field, row, target] = [
+            parse_float(token, path, number, f"value {column + 1} of frame row {row + 1}")
+            for column, token in enumerate(tokens)
+        ]
         row += 1
     if row < frames:
         raise FormatError(
@@ -574,8 +679,6 @@ def _careful_rows(
             frames_line,
             f"'Frames: {frames}' but {row} frame rows follow (file truncated?)",
         )
-    outputs = _blank_outputs(skeleton, columns, frames)
-    outputs[columns[:, 1], :, columns[:, 0] * 3 + columns[:, 2]] = values.T
     return outputs
 
 
