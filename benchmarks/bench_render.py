@@ -227,6 +227,7 @@ def main() -> None:
     ]
     sys.path.insert(0, str(REPO))
     began = time.perf_counter()
+    from viewer.edit.commands import switch_scene
     from viewer.model.scene import load_files
     from viewer.model.state import ViewerState
     from viewer.render.frame import frame_camera
@@ -238,7 +239,7 @@ def main() -> None:
     ctx.finish()
     context_ready = time.perf_counter()
     state = ViewerState()
-    state.open(load_files(files, None), "bench")
+    switch_scene(state, load_files(files, None), "bench")
     frame_camera(state)
     loaded = time.perf_counter()
     view.render(state)

@@ -190,6 +190,7 @@ def offscreen_ms() -> float:
     """This checkout's scene alone at SIZE offscreen (as ``bench_render.py`` measures it), ms."""
     from bench_render import frame_times
 
+    from viewer.edit.commands import switch_scene
     from viewer.model.scene import load_files
     from viewer.model.state import ViewerState
     from viewer.render.frame import frame_camera
@@ -197,8 +198,10 @@ def offscreen_ms() -> float:
 
     view = OffscreenView(SIZE, create_offscreen_context(), 0)
     state = ViewerState()
-    state.open(
-        load_files([ROOT / "assets" / "skeleton.asf", ROOT / "assets" / "walk.amc"], None), ""
+    switch_scene(
+        state,
+        load_files([ROOT / "assets" / "skeleton.asf", ROOT / "assets" / "walk.amc"], None),
+        "",
     )
     frame_camera(state)
     return sum(frame_times(view, state))

@@ -227,6 +227,7 @@ class Soak:
     """
 
     def __init__(self, folder: Path, size: tuple[int, int], data: Path, samples: int | None):
+        from viewer.edit.commands import switch_scene
         from viewer.model.scene import load_files
         from viewer.model.state import ViewerState
         from viewer.window import ViewerWindow
@@ -236,7 +237,7 @@ class Soak:
         first = self.sets[0]
         self.bad = write_bad_files(folder, first[0], first[1], self.sets[-1][0])
         self.state = ViewerState()
-        self.state.open(load_files(first, None), "opened")
+        switch_scene(self.state, load_files(first, None), "opened")
         self.size = size
         self.window = ViewerWindow(
             self.state,
@@ -329,13 +330,15 @@ class Soak:
 
     def add_chains(self) -> None:
         """Add the preset chains, then a bad one that must be refused."""
+        from viewer.edit.commands import add_target
+
         state = self.state
         for text in CHAINS:
-            state.add_target(text)
+            add_target(state, text)
             self.frames()
         count = len(state.ik.targets)
         try:
-            state.add_target(BAD_CHAIN)
+            add_target(state, BAD_CHAIN)
         except ValueError:
             pass
         else:
@@ -490,9 +493,11 @@ class Soak:
 
     def remove_chains(self) -> None:
         """Remove the targets one by one, from the middle."""
+        from viewer.edit.commands import remove_target
+
         state = self.state
         while state.ik.targets:
-            state.remove_target(len(state.ik.targets) // 2)
+            remove_target(state, len(state.ik.targets) // 2)
             self.frames(2)
         self.homes.clear()
         self.check("remove chains", state.ik.solution is None, "a solution is left")

@@ -20,6 +20,7 @@ from kinematics.cli.options import (
 )
 from kinematics.formats.atomic import check_writable
 
+from .edit.commands import add_target, switch_scene
 from .export.overlay import Overlays
 from .model.figure import UP_AXES
 from .model.scene import load_files
@@ -239,7 +240,7 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
         raise ValueError(f"{len(args.target)} --target for {len(args.chain)} --chain")
     state.ik.options = solver_options(args)
     for index, text in enumerate(args.chain):
-        target = state.add_target(text)
+        target = add_target(state, text)
         if index < len(args.target):
             target.position = np.array(args.target[index], dtype=float)
     state.history.clear()  # editing starts from what the command line set up
@@ -256,7 +257,9 @@ def initial_state(files: list[Path], frame: int | None = None, up: str = "y") ->
     state = ViewerState()
     paths = files or default_files()
     if paths:
-        state.open(load_files(paths, None, up), "opened " + ", ".join(p.name for p in paths))
+        switch_scene(
+            state, load_files(paths, None, up), "opened " + ", ".join(p.name for p in paths)
+        )
         state.select(0)
         if not files:  # the bundled examples: saves go to the current folder, not among them
             for loaded in state.scene.motions:

@@ -23,9 +23,10 @@ import glfw
 import moderngl
 import numpy as np
 
-from .edit.editing import finish_lock, redo, undo
+from .edit.commands import open_scene
+from .edit.editing import finish_lock
 from .edit.motion_edit import bake_selected, output_folder, save_selected, save_unsaved
-from .edit.undo import open_scene
+from .edit.undo import redo, undo
 from .export.job import ExportRunner
 from .model.file_browser import FileBrowser
 from .model.ik_session import FRAME_BUDGET

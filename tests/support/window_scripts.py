@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import sys
 
+from viewer.edit.commands import add_target, switch_scene
 from viewer.edit.motion_edit import bake_selected
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
@@ -29,7 +30,7 @@ def scene_record(state: ViewerState) -> dict:
 def drop_bad_then_good(skeleton: str, motion: str, bad: str, good: str) -> list[dict]:
     """Drop a bad file, then a good one, on a window showing ``skeleton`` and ``motion``."""
     state = ViewerState()
-    state.open(load_files([skeleton, motion], None), "opened")
+    switch_scene(state, load_files([skeleton, motion], None), "opened")
     scene = state.scene
     window = ViewerWindow(state, (320, 240))
     steps = []
@@ -45,8 +46,8 @@ def drop_bad_then_good(skeleton: str, motion: str, bad: str, good: str) -> list[
 def open_over_unsaved(skeleton: str, rest: str, wave: str) -> list[dict]:
     """Bake, drop another motion (the unsaved-changes prompt), then answer "discard"."""
     state = ViewerState()
-    state.open(load_files([skeleton, rest], None), "opened")
-    state.add_target("lhumerus:lhand")
+    switch_scene(state, load_files([skeleton, rest], None), "opened")
+    add_target(state, "lhumerus:lhand")
     window = ViewerWindow(state, (640, 480))
     window.frame(0.01)
     bake_selected(state)

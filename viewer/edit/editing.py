@@ -15,112 +15,21 @@ top of it. Frame numbers in names and messages are the file's own.
 from __future__ import annotations
 
 import threading
-from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING
+from dataclasses import replace
 
 import numpy as np
 
-from kinematics import FormatError, Motion
+from kinematics import FormatError, Motion, Skeleton
 from kinematics.edit.contacts import Contacts, detect_contacts
 from kinematics.edit.edits import Edits
-from kinematics.edit.feet import LockResult, lock_feet, plan_locks
+from kinematics.edit.feet import lock_feet, plan_locks
 from kinematics.edit.sidecar import read_sidecar, sidecar_path
 from kinematics.edit.warp import DisplacementKeys, apply_keys, key_from_posture
 
+from ..model.edit_controls import LockJob
 from ..model.scene import LoadedMotion
-
-if TYPE_CHECKING:
-    from kinematics import Skeleton
-
-    from ..model.state import ViewerState
-
-DEFAULT_FALLOFF = 30
-"""Frames a new key eases out over on each side, by default."""
-MAX_FALLOFF = 600
-"""The falloff slider's largest value, frames."""
-
-
-@dataclass
-class LockJob:
-    """Locking the feet of one motion on a worker thread, with its progress and Cancel.
-
-    Attributes
-    ----------
-    loaded : LoadedMotion
-        The motion being locked.
-    source : Motion
-        ``loaded.motion`` when the job started: the result is dropped if it changed since.
-    done, total : int
-        Frames solved so far, and of all.
-    cancelled : bool
-        Set by Cancel; the solver stops at the next frame.
-    result : LockResult or None
-        Once the thread finished without being cancelled.
-    error : str or None
-        Why the thread failed.
-    """
-
-    loaded: LoadedMotion
-    source: Motion
-    done: int = 0
-    total: int = 0
-    cancelled: bool = False
-    result: LockResult | None = None
-    error: str | None = None
-    thread: threading.Thread | None = field(default=None, repr=False)
-
-    def progress(self, done: int, total: int) -> bool:
-        """The solver's progress callback: note how far it is; ``False`` stops it."""
-        self.done, self.total = done, total
-        return not self.cancelled
-
-    @property
-    def running(self) -> bool:
-        return self.thread is not None and self.thread.is_alive()
-
-    @property
-    def fraction(self) -> float:
-        return self.done / self.total if self.total else 0.0
-
-
-@dataclass
-class EditControls:
-    """The Edit section's fields and the contacts previewed on the timeline.
-
-    Attributes
-    ----------
-    falloff : int
-        Frames a new key eases out over on each side.
-    selected_key : int or None
-        Frame (0-based) of the selected key of the selected motion.
-    height, speed : float or None
-        Contact thresholds (file units above the ground, file units per
-        second); None until contacts are first detected (then the library's defaults).
-    contacts : Contacts or None
-        The latest detected contacts, of ``contacts_of``.
-    contacts_of : Motion or None
-        The motion the contacts were detected on (they are shown only for it).
-    lock : LockJob or None
-        Locking the feet, while it runs.
-    curve_bone : int or None
-        The bone whose dofs the Curves section plots; None until chosen (then
-        the selected target's effector, or the first bone below the root with rotations).
-    """
-
-    falloff: int = DEFAULT_FALLOFF
-    selected_key: int | None = None
-    height: float | None = None
-    speed: float | None = None
-    contacts: Contacts | None = None
-    contacts_of: Motion | None = field(default=None, repr=False)
-    lock: LockJob | None = None
-    curve_bone: int | None = None
-
-    def shown_contacts(self, loaded: LoadedMotion | None) -> Contacts | None:
-        """The detected contacts, when they belong to ``loaded``'s shown motion."""
-        if loaded is None or self.contacts_of is not loaded.motion:
-            return None
-        return self.contacts
+from ..model.state import ViewerState
+from .undo import record_motion
 
 
 def displacement(motion: Motion, keys: DisplacementKeys) -> Motion:
@@ -154,18 +63,11 @@ def commit(state: ViewerState, loaded: LoadedMotion, name: str, base: Motion, ed
     """Make ``base`` and ``edits`` the document of ``loaded`` as the undoable step ``name``.
 
     The step goes on ``loaded``'s own history and, in the order of all
-    edits, on the viewer's (:class:`viewer.edit.undo.EditHistory`).
+    edits, on the viewer's (:class:`viewer.model.edit_history.EditHistory`).
     """
     loaded.history.record(name, loaded.base, base, loaded.edits)
-    state.history.record_motion(state, loaded)
-    show(loaded, base, edits)
-
-
-def show(loaded: LoadedMotion, base: Motion, edits: Edits) -> None:
-    """Put ``base`` and ``edits`` into ``loaded``, its shown motion warped by the keys."""
-    loaded.base, loaded.edits = base, edits
-    loaded.motion = apply_keys(base, edits.keys)
-    loaded.modified = True
+    record_motion(state, loaded)
+    loaded.show(base, edits)
 
 
 def commit_motion(
@@ -192,16 +94,6 @@ def rebase(loaded: LoadedMotion, motion: Motion) -> Motion:
         same = new.view(np.uint64) == old.view(np.uint64)
         arrays[array] = np.where(same, getattr(loaded.base, array), getattr(base, array))
     return replace(base, **arrays)
-
-
-def undo(state: ViewerState) -> bool:
-    """Undo the latest edit (of any motion, chain or target); the Edit section says which."""
-    return state.history.undo(state)
-
-
-def redo(state: ViewerState) -> bool:
-    """Redo the latest undone edit."""
-    return state.history.redo(state)
 
 
 def key_pose(state: ViewerState) -> bool:

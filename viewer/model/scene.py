@@ -34,6 +34,7 @@ from kinematics import (
 )
 from kinematics.edit.edits import Edits
 from kinematics.edit.history import History
+from kinematics.edit.warp import apply_keys
 
 from . import figure
 
@@ -107,6 +108,12 @@ class LoadedMotion:
         """Bytes it holds: the motion's arrays, the base's when it has keys, and the history."""
         held = self.motion.nbytes + self.history.nbytes
         return held if self.base is self.motion else held + self.base.nbytes
+
+    def show(self, base: Motion, edits: Edits) -> None:
+        """Take ``base`` and ``edits`` as its document, the shown motion warped by the keys."""
+        self.base, self.edits = base, edits
+        self.motion = apply_keys(base, edits.keys)
+        self.modified = True
 
 
 @dataclass(eq=False)

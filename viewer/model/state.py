@@ -10,13 +10,13 @@ from dataclasses import dataclass, field
 from kinematics import Posture
 from kinematics.core.motion import CMU_FRAME_RATE
 
-from ..edit.editing import EditControls, restore_sidecar
-from ..edit.undo import EditHistory, capture
 from .camera import OrbitCamera
+from .edit_controls import EditControls
+from .edit_history import EditHistory
 from .export_controls import ExportControls
 from .file_browser import FileBrowser
 from .ik_controls import IKControls
-from .ik_session import IKSession, IKTarget
+from .ik_session import IKSession
 from .layout import PanelState
 from .scene import LoadedMotion, Scene
 
@@ -333,64 +333,6 @@ class ViewerState:
         """Whether the latest message is an error."""
         shown = self.messages.get(self.latest)
         return bool(shown and shown.error)
-
-    def open(self, scene: Scene, message: str) -> None:
-        """Switch to a newly loaded scene, selecting its last motion.
-
-        IK targets are kept while the skeleton stays, and moved onto it when
-        only its joint limits changed (a limits file); another skeleton drops them.
-        A newly read motion with a sidecar beside it (:mod:`kinematics.edit.sidecar`)
-        gets its keys and locks back.
-        """
-        kept = {id(loaded.history) for loaded in self.scene.motions} if self.scene else set()
-        errors = [
-            error
-            for loaded in scene.motions
-            if id(loaded.history) not in kept
-            and (error := restore_sidecar(loaded, scene.skeleton)) is not None
-        ]
-        old = None if self.scene is None else self.scene.skeleton
-        if old is not None and scene.skeleton is not old and scene.limited_from is old:
-            self.ik.rebind(scene.skeleton)
-        elif old is None or scene.skeleton is not old:
-            self.ik.clear()
-            self.ik_controls.targets_changed(0)
-            self.ik_controls.custom = None
-        self.scene = scene
-        self.ik.up = scene.up
-        self.select(max(len(scene.motions) - 1, 0))
-        self.report(message)
-        if errors:
-            self.report("; ".join(errors), error=True, place="edit")
-
-    def add_target(self, text: str) -> IKTarget:
-        """Add the chain ``BASE:EFFECTOR`` with its target on its effector, and select it.
-
-        An undoable step, "Add chain BASE:EFFECTOR".
-
-        Raises
-        ------
-        ValueError
-            For a bad chain, or when no skeleton is loaded.
-        """
-        if self.scene is None:
-            raise ValueError("open a skeleton before adding a chain")
-        before = capture(self)
-        target = self.ik.add(self.scene.skeleton, text, self.posture())
-        self.ik_controls.selected_target = len(self.ik.targets) - 1
-        self.history.record(self, f"Add chain {target.name}", before)
-        return target
-
-    def remove_target(self, index: int) -> None:
-        """Drop target ``index``, keeping the selection on a target that exists.
-
-        An undoable step, "Remove chain BASE:EFFECTOR": undone, the chain
-        comes back with its target as it was.
-        """
-        before, name = capture(self), self.ik.targets[index].name
-        self.ik.remove(index)
-        self.ik_controls.targets_changed(len(self.ik.targets))
-        self.history.record(self, f"Remove chain {name}", before)
 
     def time(self) -> float:
         """Time of the shown frame in seconds from the motion's start."""

@@ -8,6 +8,8 @@ from __future__ import annotations
 from imgui_bundle import imgui
 
 from ..edit import editing
+from ..edit.undo import travel_to
+from ..model.edit_controls import MAX_FALLOFF
 from ..model.state import ViewerState
 from .requests import Requests
 
@@ -86,7 +88,7 @@ def edit_menu(state: ViewerState, requests: Requests) -> None:
             chosen = row + 1
     imgui.end_menu()
     if chosen is not None:
-        state.history.travel_to(state, chosen)
+        travel_to(state, chosen)
 
 
 def history_list(state: ViewerState, requests: Requests) -> None:
@@ -120,7 +122,7 @@ def history_list(state: ViewerState, requests: Requests) -> None:
             imgui.set_scroll_here_y(1.0)  # the latest step in view
         imgui.end_list_box()
     if chosen is not None:
-        state.history.travel_to(state, chosen)
+        travel_to(state, chosen)
 
 
 def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
@@ -131,7 +133,7 @@ def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
         editing.key_pose(state)
     imgui.same_line()
     imgui.set_next_item_width(-60)
-    changed, falloff = imgui.slider_int("Falloff", controls.falloff, 0, editing.MAX_FALLOFF)
+    changed, falloff = imgui.slider_int("Falloff", controls.falloff, 0, MAX_FALLOFF)
     requests.widget("falloff")
     if changed:
         controls.falloff = max(int(falloff), 0)

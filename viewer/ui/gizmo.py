@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from imgui_bundle import imgui, imguizmo
 
+from ..edit.undo import begin_gesture, finish_gesture
 from ..model.figure import up_rotation
 from ..model.state import ViewerState
 
@@ -103,7 +104,7 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
     if moved:
         if not history.dragging("gizmo"):  # one undoable step from press to release
             verb = "Rotate" if rotating else "Move"
-            history.begin(state, "gizmo", f"{verb} target {target.chain.effector}")
+            begin_gesture(state, "gizmo", f"{verb} target {target.chain.effector}")
         placed = np.array(matrix.values, dtype=float).reshape(4, 4).T
         if rotating:
             target.orientation = "set"
@@ -112,6 +113,6 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
             target.position = scene.from_display(placed[:3, 3])
     using = gizmo.is_using()
     if not using and history.dragging("gizmo"):
-        history.finish(state, "gizmo")
+        finish_gesture(state, "gizmo")
     controls.gizmo_busy = enabled and (using or gizmo.is_over())
     return controls.gizmo_busy

@@ -18,8 +18,9 @@ from kinematics import Chain
 from kinematics.ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.ik.reference import REFERENCES
 
+from ..edit.commands import add_target, change_targets, remove_target
 from ..edit.motion_edit import save_path
-from ..edit.undo import change_targets
+from ..edit.undo import begin_gesture, finish_gesture
 from ..model.ik_session import ORIENTATIONS, IKTarget
 from ..model.presets import presets
 from ..model.state import ViewerState
@@ -174,7 +175,7 @@ def default_custom_chain(skeleton) -> list[int]:
 def add_chain(state: ViewerState, text: str) -> None:
     """Add a chain with its target on its effector, or say next to the chain rows why not."""
     try:
-        target = state.add_target(text)
+        target = add_target(state, text)
     except ValueError as error:
         state.report(str(error), error=True, place="chains")
         return
@@ -202,7 +203,7 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
         )
     imgui.same_line()
     if imgui.small_button("Remove"):
-        state.remove_target(index)
+        remove_target(state, index)
         return
     imgui.text("orientation")
     imgui.same_line()
@@ -238,10 +239,10 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     changed, position = requests.widget(f"target_{index}", dragged)
     history, field = state.history, f"field_{index}"
     if changed and np.isfinite(position).all():
-        history.begin(state, field, f"Move target {target.chain.effector}")
+        begin_gesture(state, field, f"Move target {target.chain.effector}")
         target.position = np.array(position, dtype=float)
     if history.dragging(field) and imgui.is_item_deactivated():
-        history.finish(state, field)  # typed or dragged: one step once let go
+        finish_gesture(state, field)  # typed or dragged: one step once let go
     if requests.widget(f"to_effector_{index}", imgui.small_button("Target to effector")):
         change_targets(
             state,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from imgui_bundle import imgui
 
+from ..edit.undo import begin_gesture, finish_gesture
 from ..model.state import ViewerState
 from ..render.picking import PICK_RADIUS, cursor_ray, drag_point, pick_sphere, target_points
 from .requests import Requests
@@ -163,7 +164,7 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
         usable = usable and imgui.is_mouse_pos_valid() and min(size) > 0
         if not usable or not imgui.is_mouse_down(imgui.MouseButton_.left):
             controls.dragging = None
-            state.history.finish(state, "drag")  # the drag is one undoable step
+            finish_gesture(state, "drag")  # the drag is one undoable step
             return True
         scene = state.scene
         through = scene.to_display(ik.targets[dragged].position)
@@ -174,6 +175,6 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
     if controls.hovered is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
         controls.dragging = controls.selected_target = controls.hovered
         name = f"Move target {ik.targets[controls.dragging].chain.effector}"
-        state.history.begin(state, "drag", name)
+        begin_gesture(state, "drag", name)
         return True
     return False

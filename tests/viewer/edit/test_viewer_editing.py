@@ -12,8 +12,9 @@ from kinematics import read_amc
 from kinematics.edit.sidecar import sidecar_path
 from kinematics.edit.warp import key_from_posture
 from viewer.edit import editing
+from viewer.edit.commands import open_scene, switch_scene
 from viewer.edit.motion_edit import bake_selected, default_save_name, save_motion
-from viewer.edit.undo import open_scene
+from viewer.edit.undo import redo, undo
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
 from viewer.render.frame import update_ik
@@ -23,7 +24,7 @@ from viewer.ui.timeline_panel import frame_at, frame_x, tick_step
 
 def open_state(folder, motion="walk.amc") -> ViewerState:
     state = ViewerState()
-    state.open(load_files([folder / "skeleton.asf", folder / motion], None), "opened")
+    switch_scene(state, load_files([folder / "skeleton.asf", folder / motion], None), "opened")
     state.playback.playing = False
     return state
 
@@ -71,10 +72,10 @@ def test_key_this_pose_warps_the_motion_and_moves_and_deletes(assets):
     assert editing.delete_key(state, 30)
     assert not len(loaded.edits.keys) and np.array_equal(loaded.motion.angles, original.angles)
     for _ in range(4):
-        assert editing.undo(state)
+        assert undo(state)
     assert np.array_equal(loaded.motion.angles, original.angles)
-    assert not editing.undo(state) and state.messages["edit"].error
-    assert editing.redo(state) and state.messages["edit"].text == "Redo Key frame 20"
+    assert not undo(state) and state.messages["edit"].error
+    assert redo(state) and state.messages["edit"].text == "Redo Key frame 20"
 
 
 def test_undo_then_redo_of_random_edits_returns_exactly_the_arrays(assets):
@@ -106,10 +107,10 @@ def test_undo_then_redo_of_random_edits_returns_exactly_the_arrays(assets):
         if len(loaded.history.undo_names) == len(snapshots):
             snapshots.append(document(state))
     for expected in reversed(snapshots[:-1]):
-        assert editing.undo(state)
+        assert undo(state)
         assert_document(state, expected)
     for expected in snapshots[1:]:
-        assert editing.redo(state)
+        assert redo(state)
         assert_document(state, expected)
 
 
@@ -126,8 +127,8 @@ def test_bake_is_an_undoable_step_and_keeps_the_keys(assets):
     assert len(loaded.edits.keys) == 1
     assert not np.array_equal(loaded.motion.angles[:4], before[1].angles[:4])
     assert np.array_equal(loaded.base.angles[4:], before[0].angles[4:]), "the rest bit for bit"
-    editing.undo(state)
-    editing.undo(state)
+    undo(state)
+    undo(state)
     assert_document(state, before)
 
 
@@ -144,9 +145,9 @@ def test_lock_feet_runs_on_a_thread_as_one_undoable_step(assets):
     assert "locked" in state.messages["edit"].text
     locked = document(state)
     assert not np.array_equal(locked[1].angles, before[1].angles)
-    editing.undo(state)
+    undo(state)
     assert_document(state, before)
-    editing.redo(state)
+    redo(state)
     assert_document(state, locked)
 
 
@@ -160,7 +161,7 @@ def test_a_lock_whose_scene_was_replaced_meanwhile_changes_nothing(assets):
     assert editing.finish_lock(state, wait=True)
     assert "closed while locking" in state.messages["edit"].text
     assert np.array_equal(hidden.motion.angles, before) and hidden.history.undo_names == []
-    editing.undo(state)  # the open undone: the motion is back, without a lock step
+    undo(state)  # the open undone: the motion is back, without a lock step
     assert state.motion() is hidden and hidden.history.undo_names == []
 
 
@@ -222,7 +223,7 @@ def test_timeline_ticks_are_round_and_fit(frames, width):
 
 def test_a_hundred_edits_of_01_01_keep_the_history_under_50_mb(mocap):
     state = ViewerState()
-    state.open(load_files([mocap / "01.asf", mocap / "01_01.amc"], None), "opened")
+    switch_scene(state, load_files([mocap / "01.asf", mocap / "01_01.amc"], None), "opened")
     loaded, rng = state.motion(), np.random.default_rng(3)
     frames = loaded.motion.num_frames
     for step in range(100):

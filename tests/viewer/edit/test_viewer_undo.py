@@ -8,8 +8,9 @@ import numpy as np
 
 from kinematics.ik.target import euler_rotation
 from viewer.edit import editing
+from viewer.edit.commands import add_target, change_targets, open_scene, remove_target, switch_scene
 from viewer.edit.motion_edit import bake_selected, save_selected
-from viewer.edit.undo import change_targets, open_scene
+from viewer.edit.undo import begin_gesture, finish_gesture, redo, travel_to, undo
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
 from viewer.render.frame import update_ik
@@ -19,7 +20,7 @@ CHAIN = "lhumerus:lhand"
 
 def open_state(folder, motion="walk.amc") -> ViewerState:
     state = ViewerState()
-    state.open(load_files([folder / "skeleton.asf", folder / motion], None), "opened")
+    switch_scene(state, load_files([folder / "skeleton.asf", folder / motion], None), "opened")
     state.playback.playing = False
     return state
 
@@ -27,7 +28,7 @@ def open_state(folder, motion="walk.amc") -> ViewerState:
 def with_chain(folder) -> ViewerState:
     """The walk opened, the lhand chain added as a world target and solved once."""
     state = open_state(folder)
-    state.add_target(f"{CHAIN}@world")
+    add_target(state, f"{CHAIN}@world")
     update_ik(state)
     return state
 
@@ -41,23 +42,23 @@ def open_beside(state: ViewerState, *paths) -> None:
 def drag(state: ViewerState, index: int, offset, source: str = "drag", frames: int = 3) -> None:
     """A drag as the mouse does it: a press, moves solved frame by frame, a release."""
     target = state.ik.targets[index]
-    state.history.begin(state, source, f"Move target {target.chain.effector}")
+    begin_gesture(state, source, f"Move target {target.chain.effector}")
     for _ in range(frames):
         target.position = target.position + np.asarray(offset) / frames
         update_ik(state)
-    state.history.finish(state, source)
+    finish_gesture(state, source)
 
 
 def turn(state: ViewerState, index: int, degrees) -> None:
     """A gizmo turn: the orientation becomes "set", moved over two frames, one step."""
     target = state.ik.targets[index]
-    state.history.begin(state, "gizmo", f"Rotate target {target.chain.effector}")
+    begin_gesture(state, "gizmo", f"Rotate target {target.chain.effector}")
     for _ in range(2):
         target.orientation = "set"
         rotation = target.rotation if target.rotation is not None else np.eye(3)
         target.rotation = euler_rotation(np.asarray(degrees) / 2) @ rotation
         update_ik(state)
-    state.history.finish(state, "gizmo")
+    finish_gesture(state, "gizmo")
 
 
 def placed(target) -> bytes:
@@ -115,37 +116,37 @@ def session(state: ViewerState) -> dict:
 def test_undo_of_add_chain_drops_it_and_redo_brings_it_back(assets):
     state = open_state(assets)
     before = session(state)
-    state.add_target(CHAIN)
+    add_target(state, CHAIN)
     update_ik(state)
     added = session(state)
     assert state.history.undo_names == [f"Add chain {CHAIN}"]
-    assert editing.undo(state) and session(state) == before and not state.ik.targets
+    assert undo(state) and session(state) == before and not state.ik.targets
     assert state.messages["edit"].text == f"Undo Add chain {CHAIN}"
-    assert editing.redo(state) and session(state) == added
+    assert redo(state) and session(state) == added
 
 
 def test_undo_of_remove_chain_restores_its_target_exactly(assets):
     state = open_state(assets)
-    state.add_target("lowerback:head")
-    target = state.add_target(f"{CHAIN}@character")
+    add_target(state, "lowerback:head")
+    target = add_target(state, f"{CHAIN}@character")
     target.set_orientation("hold", state.scene.skeleton, state.shown_posture())
     drag(state, 1, (2.0, 3.0, -1.0))
     turn(state, 1, (20.0, 0.0, 10.0))
     kept = state.ik.targets[1]
     position, rotation = kept.position.copy(), kept.rotation.copy()
     before = session(state)
-    state.remove_target(1)
+    remove_target(state, 1)
     removed = session(state)
     assert state.history.undo_names[-1] == f"Remove chain {CHAIN}"
     assert [t.name for t in state.ik.targets] == ["lowerback:head"]
-    assert editing.undo(state) and session(state) == before
+    assert undo(state) and session(state) == before
     back = state.ik.targets[1]
     assert back.reference == "character" and back.orientation == "set"
     assert np.array_equal(back.position, position) and np.array_equal(back.rotation, rotation)
     assert back is not kept, "a copy: later edits of the restored target keep the step intact"
     update_ik(state)
     assert session(state) == before, "the restored IK posture is the one shown before"
-    assert editing.redo(state) and session(state) == removed
+    assert redo(state) and session(state) == removed
 
 
 def test_a_drag_is_one_step_that_restores_the_target_and_the_posture(assets):
@@ -156,56 +157,56 @@ def test_a_drag_is_one_step_that_restores_the_target_and_the_posture(assets):
     after = session(state)
     assert state.history.undo_names == [f"Add chain {CHAIN}", "Move target lhand"]
     assert after["solution"] != before["solution"]
-    assert editing.undo(state)
+    assert undo(state)
     update_ik(state)
     assert session(state) == before
-    assert editing.redo(state)
+    assert redo(state)
     update_ik(state)
     assert session(state) == after
 
 
 def test_a_gizmo_turn_is_one_step_and_a_click_that_moves_nothing_none(assets):
     state = with_chain(assets)
-    state.history.begin(state, "drag", "Move target lhand")  # a press and release in place
-    state.history.finish(state, "drag")
+    begin_gesture(state, "drag", "Move target lhand")  # a press and release in place
+    finish_gesture(state, "drag")
     assert state.history.undo_names == [f"Add chain {CHAIN}"]
     before = session(state)
     turn(state, 0, (0.0, 30.0, 0.0))
     after = session(state)
     assert state.history.undo_names[-1] == "Rotate target lhand"
-    assert editing.undo(state) and session(state) == before
+    assert undo(state) and session(state) == before
     assert state.ik.targets[0].orientation == "free" and state.ik.targets[0].rotation is None
-    assert editing.redo(state) and session(state) == after
+    assert redo(state) and session(state) == after
 
 
 def test_undo_during_a_drag_ends_it_first_and_undoes_it(assets):
     state = with_chain(assets)
     before = session(state)
-    state.history.begin(state, "drag", "Move target lhand")
+    begin_gesture(state, "drag", "Move target lhand")
     state.ik.targets[0].position = state.ik.targets[0].position + 2.0
-    assert editing.undo(state) and state.messages["edit"].text == "Undo Move target lhand"
+    assert undo(state) and state.messages["edit"].text == "Undo Move target lhand"
     assert session(state) == before and state.history.gesture is None
 
 
 def test_opening_a_motion_beside_is_undone_by_taking_it_out(assets):
     state = open_state(assets)
-    state.add_target(CHAIN)
+    add_target(state, CHAIN)
     editing.key_pose(state)
     before = session(state)
     open_beside(state, assets / "wave.amc")
     opened = session(state)
     assert [m.name for m in state.scene.motions] == ["walk.amc", "wave.amc"]
     assert state.history.undo_names[-1] == "Open wave.amc" and state.motion().name == "wave.amc"
-    assert editing.undo(state) and session(state) == before
+    assert undo(state) and session(state) == before
     assert [m.name for m in state.scene.motions] == ["walk.amc"]
-    assert editing.redo(state) and session(state) == opened
+    assert redo(state) and session(state) == opened
 
 
 def test_opening_another_skeleton_is_undone_with_its_motions_edits_and_chains(assets, tmp_path):
     for name in ("skeleton.asf", "wave.amc"):
         shutil.copy(assets / name, tmp_path / name)
     state = open_state(assets)
-    state.add_target(CHAIN)
+    add_target(state, CHAIN)
     drag(state, 0, (1.0, 2.0, 0.0))
     editing.key_pose(state)
     bake_selected(state)
@@ -214,24 +215,24 @@ def test_opening_another_skeleton_is_undone_with_its_motions_edits_and_chains(as
     open_beside(state, tmp_path / "skeleton.asf", tmp_path / "wave.amc")
     assert state.scene.motions[0] is not walk and not state.ik.targets, "replaced"
     replaced = session(state)
-    assert editing.undo(state) and session(state) == before
+    assert undo(state) and session(state) == before
     assert state.motion() is walk and len(walk.edits.keys) == 1
-    assert editing.undo(state), "the motion's own history came back with it"
+    assert undo(state), "the motion's own history came back with it"
     assert state.history.undo_names[-1].startswith("Key frame")
-    assert editing.redo(state) and editing.redo(state) and session(state) == replaced
+    assert redo(state) and redo(state) and session(state) == replaced
 
 
 def test_undoing_an_edit_of_another_motion_selects_it(assets):
     state = open_state(assets)
-    state.add_target(CHAIN)
+    add_target(state, CHAIN)
     editing.key_pose(state)
     open_beside(state, assets / "wave.amc")
     walk, wave = state.scene.motions
     editing.key_pose(state)
     state.select(0)
-    assert editing.undo(state) and state.motion() is wave and not len(wave.edits.keys)
+    assert undo(state) and state.motion() is wave and not len(wave.edits.keys)
     assert state.messages["edit"].text == "Undo Key frame 1 (wave.amc)"
-    assert editing.undo(state) and state.scene.motions == [walk]
+    assert undo(state) and state.scene.motions == [walk]
     state.seek_number(5)
     editing.key_pose(state)  # a new edit: what was undone cannot be redone
     assert state.history.redo_names == [] and wave.history.redo_names == []
@@ -247,9 +248,9 @@ def test_undo_then_redo_of_random_mixed_edits_returns_exactly_each_state(assets)
         targets = state.ik.targets
         count = len(state.history.undo_names)
         if kind == 0 or not targets:
-            state.add_target(["lhumerus:lhand", "rfemur:rfoot", "lowerback:head"][rng.integers(3)])
+            add_target(state, ["lhumerus:lhand", "rfemur:rfoot", "lowerback:head"][rng.integers(3)])
         elif kind == 1 and len(targets) > 1:
-            state.remove_target(int(rng.integers(len(targets))))
+            remove_target(state, int(rng.integers(len(targets))))
         elif kind == 2:
             drag(state, int(rng.integers(len(targets))), rng.normal(0.0, 2.0, 3))
         elif kind == 3:
@@ -279,12 +280,12 @@ def test_undo_then_redo_of_random_mixed_edits_returns_exactly_each_state(assets)
     names = state.history.undo_names
     assert len(names) == len(snapshots) - 1 and len(set(n.split()[0] for n in names)) >= 5
     for expected in reversed(snapshots[:-1]):
-        assert editing.undo(state)
+        assert undo(state)
         update_ik(state)
         assert _without_selection(session(state)) == _without_selection(expected)
-    assert not editing.undo(state)
+    assert not undo(state)
     for expected in snapshots[1:]:
-        assert editing.redo(state)
+        assert redo(state)
         update_ik(state)
         assert _without_selection(session(state)) == _without_selection(expected)
 
@@ -317,10 +318,10 @@ def test_panel_edits_of_a_target_are_steps_and_no_change_is_none(assets):
     change_targets(state, "Target lhand to effector", lambda: state.ik.target_to_effector(0))
     assert state.history.undo_names[-1] == "Reset posture", "on its effector already: no step"
     for expected in reversed(states[:-1]):
-        assert editing.undo(state)
+        assert undo(state)
         assert _targets(session(state)) == _targets(expected)
     for expected in states[1:]:
-        assert editing.redo(state)
+        assert redo(state)
         assert _targets(session(state)) == _targets(expected)
 
 
@@ -333,7 +334,7 @@ def dragged_often(assets, drags: int, **limits) -> ViewerState:
     state = open_state(assets)
     for name, value in limits.items():
         setattr(state.history, name, value)
-    state.add_target(f"{CHAIN}@world")
+    add_target(state, f"{CHAIN}@world")
     for _ in range(drags):
         drag(state, 0, (0.1, 0.0, 0.0), frames=1)
     return state
@@ -344,7 +345,7 @@ def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
     names = state.history.undo_names
     assert 1 < len(names) < 60 and names[-1] == "Move target lhand"
     assert 0.5 * 200_000 < state.history.nbytes <= 200_000, "full, and within its limit"
-    while editing.undo(state):
+    while undo(state):
         pass
     assert state.ik.targets, "the oldest steps, the chain's add among them, are gone"
 
@@ -356,62 +357,62 @@ def test_steps_beyond_the_step_limit_drop_the_oldest(assets):
     assert len(names) == 10 and names[0] == "Move target lhand" and names[-1] != names[0]
     assert len(state.motion().history.undo_names) == 1
     undone = 0
-    while editing.undo(state):
+    while undo(state):
         undone += 1
     assert undone == 10 and state.ik.targets, "the chain's add was dropped, not undone"
 
 
 def test_undo_back_to_the_opened_or_saved_motion_leaves_nothing_unsaved(assets, tmp_path):
     state = open_state(assets)
-    state.add_target(CHAIN)
+    add_target(state, CHAIN)
     editing.key_pose(state)
     assert state.unsaved() == ["walk.amc"]
-    editing.undo(state)
+    undo(state)
     assert state.unsaved() == [], "as it was opened"
-    editing.redo(state)
+    redo(state)
     assert state.unsaved() == ["walk.amc"]
     state.ik_controls.save_path = str(tmp_path / "walk-ik.amc")
     assert save_selected(state) and state.unsaved() == []
     state.seek_number(30)
     editing.key_pose(state)
-    editing.undo(state)
+    undo(state)
     assert state.unsaved() == [], "as it was saved"
-    editing.undo(state)
+    undo(state)
     assert state.unsaved() == ["walk.amc"], "before the save"
     open_beside(state, tmp_path / "walk-ik.amc")
     state.motion().modified = False  # what "Discard" does before opening another skeleton
     state.scene.motions[0].modified = False
-    editing.undo(state)
+    undo(state)
     assert state.unsaved() == ["walk.amc"], "its unsaved key back with it"
 
 
 def test_travel_to_a_step_of_the_list_undoes_or_redoes_up_to_it(assets):
     state = open_state(assets)
     states = [session(state)]
-    state.add_target(f"{CHAIN}@world")
+    add_target(state, f"{CHAIN}@world")
     states.append(session(state))
     for offset in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
         drag(state, 0, offset, frames=1)
         states.append(session(state))
-    state.history.travel_to(state, 1)
+    travel_to(state, 1)
     assert state.history.undo_names == [f"Add chain {CHAIN}"] and len(state.history.redo_names) == 3
     assert _targets(session(state)) == _targets(states[1])
-    state.history.travel_to(state, 4)
+    travel_to(state, 4)
     assert _targets(session(state)) == _targets(states[4])
-    state.history.travel_to(state, 0)
+    travel_to(state, 0)
     assert not state.ik.targets and state.history.redo_names[0] == "Move target lhand"
 
 
 def test_switching_the_up_axis_keeps_every_step_and_is_not_one(assets):
     state = open_state(assets)
-    state.add_target(CHAIN)
+    add_target(state, CHAIN)
     editing.key_pose(state)
     open_beside(state, assets / "wave.amc")
     state.select(0)
     state.scene = state.scene.with_up("z")  # what the View section's "Z up" does
     state.ik.up = "z"
     assert state.history.undo_names[-1] == "Open wave.amc"
-    assert editing.undo(state) and len(state.scene.motions) == 1 and state.scene.up == "z"
-    assert editing.undo(state) and not len(state.motion().edits.keys), "the key undone"
-    assert editing.redo(state) and len(state.motion().edits.keys) == 1
-    assert editing.redo(state) and len(state.scene.motions) == 2 and state.scene.up == "z"
+    assert undo(state) and len(state.scene.motions) == 1 and state.scene.up == "z"
+    assert undo(state) and not len(state.motion().edits.keys), "the key undone"
+    assert redo(state) and len(state.motion().edits.keys) == 1
+    assert redo(state) and len(state.scene.motions) == 2 and state.scene.up == "z"

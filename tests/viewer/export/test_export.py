@@ -15,6 +15,7 @@ from PIL import Image
 
 from kinematics.cli.main import FrameRange
 from viewer.app import initial_state, main
+from viewer.edit.commands import add_target
 from viewer.export import job as export_module
 from viewer.export.job import GROUND, Export, run_export, sample_indices, settings_for
 from viewer.render.frame import current_points, frame_camera, update_ik
@@ -266,7 +267,7 @@ def test_a_failed_export_leaves_nothing(tmp_path, monkeypatch, name):
 
 def test_a_target_is_dragged_to_its_end_over_the_export(tmp_path):
     state = job_state()
-    state.add_target("lhumerus:lhand@world")
+    add_target(state, "lhumerus:lhand@world")
     start = state.ik.targets[0].position.copy()
     end = start + np.array([3.0, 4.0, 2.0])
     settings = settings_for(

@@ -16,6 +16,7 @@ from bvh_humanoid import HEIGHT, humanoid_bvh, joint_name, write_humanoid
 import kinematics as k
 from kinematics import FormatError
 from viewer.app import main
+from viewer.edit.commands import add_target, switch_scene
 from viewer.edit.motion_edit import bake_selected, default_save_name, save_selected
 from viewer.model.figure import HUMAN_HEIGHT, MAX_BONE_RADIUS, MIN_BONE_RADIUS
 from viewer.model.file_browser import FileBrowser
@@ -34,7 +35,7 @@ CMU_UNIT = 0.0254 / 0.45  # metres per unit of CMU's ASF (and of its BVH convers
 
 def opened(*paths, up: str | None = None) -> ViewerState:
     state = ViewerState()
-    state.open(load_files(list(paths), None, up), "opened")
+    switch_scene(state, load_files(list(paths), None, up), "opened")
     state.playback.playing = False
     return state
 
@@ -87,12 +88,12 @@ def test_a_bvh_of_the_same_skeleton_joins_another_replaces(tmp_path):
     other = write_humanoid(tmp_path, "lafan.bvh", scheme="lafan")
     state = opened(first)
     skeleton = state.scene.skeleton
-    state.add_target(ARM)
-    state.open(load_files([second], state.scene), "opened")
+    add_target(state, ARM)
+    switch_scene(state, load_files([second], state.scene), "opened")
     assert [m.name for m in state.scene.motions] == ["walk.bvh", "run.bvh"]
     assert state.scene.skeleton is skeleton and len(state.ik.targets) == 1, "targets stay"
     assert state.motion().name == "run.bvh" and state.num_frames() == 5
-    state.open(load_files([other], state.scene), "opened")
+    switch_scene(state, load_files([other], state.scene), "opened")
     assert [m.name for m in state.scene.motions] == ["lafan.bvh"]
     assert state.scene.name == "lafan.bvh" and not state.ik.targets
     with pytest.raises(k.FormatError, match="its skeleton is not that of walk.bvh"):
@@ -185,7 +186,7 @@ def test_presets_are_found_by_joint_names(tmp_path, scheme):
     if scheme == "cmu":
         assert found["spine to right hand"] == "LowerBack:RightHand@character"
     for text in found.values():
-        target = state.add_target(text)
+        target = add_target(state, text)
         assert target.reference == text.partition("@")[2]
 
 
@@ -226,7 +227,7 @@ def test_no_presets_without_known_names_but_the_custom_chain_works(tmp_path):
     assert presets(skeleton) == {}
     base, effector = default_custom_chain(skeleton)
     assert effector in descendants(skeleton, base)
-    state.add_target(f"{skeleton.bone_names[base]}:{skeleton.bone_names[effector]}")
+    add_target(state, f"{skeleton.bone_names[base]}:{skeleton.bone_names[effector]}")
 
 
 def test_the_custom_chain_lists_show_joints_only(mixamo):
@@ -246,7 +247,7 @@ def test_the_custom_chain_lists_show_joints_only(mixamo):
 
 def test_ik_moves_a_bvh_chain_to_its_target(mixamo):
     state = opened(mixamo)
-    target = state.add_target(ARM)
+    target = add_target(state, ARM)
     assert target.reference == "character"
     start = target.position.copy()
     target.position = start + [-10.0, 25.0, 15.0]  # centimetres, the file's unit
@@ -262,7 +263,7 @@ def test_ik_moves_a_bvh_chain_to_its_target(mixamo):
 
 def test_bake_and_save_as_bvh_then_as_amc(mixamo, tmp_path):
     state = opened(mixamo)
-    target = state.add_target(ARM)
+    target = add_target(state, ARM)
     target.position = target.position + [-10.0, 25.0, 15.0]
     update_ik(state)
     state.ik_controls.bake_range = [1, 6]
@@ -299,7 +300,7 @@ def test_save_names_and_refusals(mixamo, tmp_path, assets):
     assert default_save_name("run.BVH") == "run-ik.BVH"
     assert default_save_name("take") == "take-ik.amc"
     state = opened(mixamo)
-    state.add_target(ARM)
+    add_target(state, ARM)
     bake_selected(state)
     state.ik_controls.save_path = str(tmp_path / "run.txt")
     assert not save_selected(state) and state.message_is_error
@@ -309,7 +310,7 @@ def test_save_names_and_refusals(mixamo, tmp_path, assets):
 
 def test_an_asf_motion_saves_as_bvh(assets, tmp_path):
     state = opened(assets / "skeleton.asf", assets / "walk.amc")
-    target = state.add_target("lhumerus:lhand")
+    target = add_target(state, "lhumerus:lhand")
     target.position = target.position + [0.5, 1.0, 0.0]
     state.ik_controls.bake_range = [1, 3]
     bake_selected(state)
@@ -341,7 +342,7 @@ def test_a_z_up_file_turned_upright_matches_the_y_up_one(tmp_path):
 
 def test_the_up_switch_keeps_targets_and_maps_them(tmp_path):
     state = opened(write_humanoid(tmp_path, "z.bvh", up="z"))
-    target = state.add_target(ARM)
+    target = add_target(state, ARM)
     state.ik_controls.bake_range = [1, 1]
     bake_selected(state)
     skeleton, loaded = state.scene.skeleton, state.motion()
@@ -423,9 +424,9 @@ def test_joint_limits_files_open_with_a_bvh_and_keep_the_targets(tmp_path):
     )
     state = initial_state([path])
     text = next(t for t in presets(state.scene.skeleton).values() if "LeftHand" in t)
-    target = state.add_target(text)
+    target = add_target(state, text)
     target.position = target.position + [0.0, 20.0, 0.0]
-    state.open(load_files([limits], state.scene), "opened limits.json")
+    switch_scene(state, load_files([limits], state.scene), "opened limits.json")
     assert state.ik.targets == [target], "the targets stay, on the limited skeleton"
     forearm = state.scene.skeleton.bone_index("mixamorig:LeftForeArm")
     assert np.degrees(state.scene.skeleton.limits[forearm, :, 1]).max() == pytest.approx(5.0)

@@ -11,6 +11,7 @@ import pytest
 from kinematics import IKOptions, forward_kinematics, read_amc, read_asf
 from kinematics.ik.reference import character_frame, from_character, to_character
 from viewer.app import build_parser, main
+from viewer.edit.commands import add_target, remove_target, switch_scene
 from viewer.edit.motion_edit import bake_selected, default_save_name, save_motion, save_selected
 from viewer.model.camera import OrbitCamera
 from viewer.model.ik_session import IKSession
@@ -25,7 +26,7 @@ from viewer.trace import frame_record
 @pytest.fixture
 def rest_state(assets) -> ViewerState:
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
     state.playback.playing = False
     return state
 
@@ -161,8 +162,8 @@ def test_same_inputs_are_not_solved_again(rest_state, monkeypatch):
 
 def test_several_chains_solve_together_and_remove(rest_state):
     ik = rest_state.ik
-    left = rest_state.add_target("lhumerus:lhand")
-    right = rest_state.add_target("rhumerus:rhand")
+    left = add_target(rest_state, "lhumerus:lhand")
+    right = add_target(rest_state, "rhumerus:rhand")
     assert rest_state.ik_controls.selected_target == 1
     left.position = left.position + [0.5, 1.0, 0.5]
     right.position = right.position + [-0.5, 1.0, 0.5]
@@ -172,10 +173,10 @@ def test_several_chains_solve_together_and_remove(rest_state):
     for index in range(2):
         error = np.linalg.norm(effector_of(rest_state, index) - ik.targets[index].position)
         assert error < ik.options.epsilon
-    rest_state.remove_target(0)
+    remove_target(rest_state, 0)
     assert [t.name for t in ik.targets] == ["rhumerus:rhand"]
     assert rest_state.ik_controls.selected_target == 0
-    rest_state.remove_target(0)
+    remove_target(rest_state, 0)
     assert not ik.active() and rest_state.shown_posture() is not None
 
 
@@ -226,7 +227,7 @@ def test_markers_and_chain_tint(rest_state):
 
 def walk_state(assets) -> ViewerState:
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf", assets / "walk.amc"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "walk.amc"], None), "opened")
     return state
 
 
@@ -251,11 +252,11 @@ def test_ik_over_playback_keeps_the_hand_fixed_in_the_world(assets):
 def test_a_hand_following_the_character_walks_along(assets):
     state = walk_state(assets)
     ik, skeleton = state.ik, state.scene.skeleton
-    target = state.add_target("lclavicle:lhand")
+    target = add_target(state, "lclavicle:lhand")
     assert target.reference == "character"
-    foot = state.add_target("rfemur:rfoot")
+    foot = add_target(state, "rfemur:rfoot")
     assert foot.reference == "world" and foot.orientation == "hold", "a planted foot stays flat"
-    state.remove_target(1)
+    remove_target(state, 1)
     raised = target.position + [0.0, 1.0, 0.0]
     target.position = raised.copy()
     update_ik(state)
@@ -330,9 +331,9 @@ def test_save_failure_is_reported_and_keeps_the_changes(assets, tmp_path):
 
 def test_opening_another_skeleton_drops_the_targets(assets, rest_state):
     rest_state.ik.add(rest_state.scene.skeleton, "lhumerus:lhand", rest_state.posture())
-    rest_state.open(load_files([assets / "wave.amc"], rest_state.scene), "opened")
+    switch_scene(rest_state, load_files([assets / "wave.amc"], rest_state.scene), "opened")
     assert len(rest_state.ik.targets) == 1
-    rest_state.open(load_files([assets / "skeleton.asf"], rest_state.scene), "opened")
+    switch_scene(rest_state, load_files([assets / "skeleton.asf"], rest_state.scene), "opened")
     assert not rest_state.ik.targets
 
 
@@ -404,7 +405,7 @@ def test_a_long_solve_goes_on_over_frames_and_ends_as_one_call(rest_state):
     from kinematics import solve_ik
 
     ik, skeleton = rest_state.ik, rest_state.scene.skeleton
-    target = rest_state.add_target("lowerback:rfingers@world")
+    target = add_target(rest_state, "lowerback:rfingers@world")
     target.position = target.position + [0.0, 40.0, 0.0]  # out of reach: 1000 iterations
     start = ik.start_posture(rest_state.posture())
     direct = solve_ik(skeleton, start, ik.pairs(), **ik.options.arguments())
@@ -435,7 +436,7 @@ def test_orientation_hold_and_free_reach_the_solver(rest_state):
     from kinematics import Target
 
     ik, skeleton = rest_state.ik, rest_state.scene.skeleton
-    target = rest_state.add_target("lhumerus:lhand@world")
+    target = add_target(rest_state, "lhumerus:lhand@world")
     assert target.orientation == "free" and target.goal() is target.position
     target.set_orientation("hold", skeleton, rest_state.shown_posture())
     hand = forward_kinematics(skeleton, rest_state.shown_posture()).rotation[
@@ -456,14 +457,14 @@ def test_orientation_hold_and_free_reach_the_solver(rest_state):
     assert target.rotation is None and target.orientation_error() is None
     with pytest.raises(ValueError, match="orientation"):
         target.set_orientation("upright", skeleton, rest_state.shown_posture())
-    foot = rest_state.add_target("rfemur:rfoot")
+    foot = add_target(rest_state, "rfemur:rfoot")
     assert foot.orientation == "hold" and foot.rotation is not None
 
 
 def test_a_held_orientation_turns_with_a_character_target(assets):
     state = walk_state(assets)
     skeleton = state.scene.skeleton
-    target = state.add_target("lclavicle:lhand")
+    target = add_target(state, "lclavicle:lhand")
     target.set_orientation("hold", skeleton, state.shown_posture())
     held = target.rotation.copy()
     start = character_frame(skeleton, state.posture())[0]

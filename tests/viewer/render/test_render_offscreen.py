@@ -15,6 +15,7 @@ import pytest
 from conftest import sample_file as sample
 from PIL import Image
 
+from viewer.edit.commands import switch_scene
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
 from viewer.render.frame import frame_camera
@@ -41,7 +42,7 @@ def view():
 def state() -> ViewerState:
     state = ViewerState()
     scene = load_files([sample("skeleton.asf"), sample("walk.amc")], None)
-    state.open(scene, "test")
+    switch_scene(state, scene, "test")
     state.playback.playing = False
     frame_camera(state)
     return state
@@ -217,7 +218,7 @@ def test_resize(view, state):
 
 def test_rest_posture_without_motion(view):
     state = ViewerState()
-    state.open(load_files([sample("01.asf")], None), "test")
+    switch_scene(state, load_files([sample("01.asf")], None), "test")
     frame_camera(state)
     assert state.num_frames() == 0
     assert warm(view.render(state)).mean() > 0.002

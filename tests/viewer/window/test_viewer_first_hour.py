@@ -26,6 +26,7 @@ from xwindow import (
 )
 
 from viewer.app import main
+from viewer.edit.commands import add_target, switch_scene
 from viewer.model.file_browser import FileBrowser
 from viewer.model.layout import MIN_WINDOW, dock
 from viewer.model.scene import load_files
@@ -91,7 +92,7 @@ def test_play_at_the_last_frame_without_loop_starts_again():
 
 def test_custom_chains_offer_only_bones_below_the_base(assets):
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf"], None), "opened")
     skeleton = state.scene.skeleton
     names = skeleton.bone_names
     base, effector = default_custom_chain(skeleton)
@@ -106,7 +107,7 @@ def test_custom_chains_offer_only_bones_below_the_base(assets):
 
 def test_messages_stay_at_their_place_until_resolved(assets):
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
     state.report("IK switched off: target must be finite", error=True, place="ik")
     state.report("added chain lhumerus:lhand", place="chains")
     assert state.messages["ik"].error and state.message == "added chain lhumerus:lhand"
@@ -120,13 +121,13 @@ def test_the_convergence_record_follows_a_new_chain(assets):
     from viewer.render.frame import update_ik
 
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
     state.playback.playing = False
-    target = state.add_target("lhumerus:lhand")
+    target = add_target(state, "lhumerus:lhand")
     target.position = target.position + [0.3, 0.3, 0.0]
     update_ik(state)
     assert state.ik.last_chains == ("lhumerus:lhand",) and state.ik.last.iterations > 0
-    state.add_target("rhumerus:rhand")
+    add_target(state, "rhumerus:rhand")
     update_ik(state)
     assert state.ik.last_chains == ("lhumerus:lhand", "rhumerus:rhand")
     assert state.ik.last.effectors.shape == (2, 3)

@@ -1,0 +1,100 @@
+"""The undoable commands on the viewer's session: opening files, adding and removing chains,
+changing targets. No GL.
+
+Each is one step of the viewer's undo history (:mod:`viewer.edit.undo`),
+named as the Edit section lists it ("Open walk.amc", "Add chain
+lhumerus:lhand"). The edits of a motion (keys, foot locks, bakes) are
+:mod:`viewer.edit.editing`'s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from ..model.ik_session import IKTarget
+from ..model.scene import Scene
+from ..model.state import ViewerState
+from .editing import restore_sidecar
+from .undo import capture, record, same_targets
+
+
+def switch_scene(state: ViewerState, scene: Scene, message: str) -> None:
+    """Switch to a newly loaded scene, selecting its last motion (not an undoable step).
+
+    IK targets are kept while the skeleton stays, and moved onto it when
+    only its joint limits changed (a limits file); another skeleton drops them.
+    A newly read motion with a sidecar beside it (:mod:`kinematics.edit.sidecar`)
+    gets its keys and locks back.
+    """
+    kept = {id(loaded.history) for loaded in state.scene.motions} if state.scene else set()
+    errors = [
+        error
+        for loaded in scene.motions
+        if id(loaded.history) not in kept
+        and (error := restore_sidecar(loaded, scene.skeleton)) is not None
+    ]
+    old = None if state.scene is None else state.scene.skeleton
+    if old is not None and scene.skeleton is not old and scene.limited_from is old:
+        state.ik.rebind(scene.skeleton)
+    elif old is None or scene.skeleton is not old:
+        state.ik.clear()
+        state.ik_controls.targets_changed(0)
+        state.ik_controls.custom = None
+    state.scene = scene
+    state.ik.up = scene.up
+    state.select(max(len(scene.motions) - 1, 0))
+    state.report(message)
+    if errors:
+        state.report("; ".join(errors), error=True, place="edit")
+
+
+def open_scene(state: ViewerState, scene: Scene, message: str, name: str) -> None:
+    """Show ``scene``, just loaded from files, as the undoable step ``name`` ("Open walk.amc").
+
+    Undone, the scene shown before comes back as it was: the motion list
+    without the motions opened (a motion opened beside the others), or the
+    skeleton and motions it replaced (another skeleton), with their keys,
+    locks and histories, the IK chains and targets, and the selected motion.
+    """
+    before = capture(state, opened=True)
+    switch_scene(state, scene, message)
+    record(state, name, before)
+
+
+def change_targets(state: ViewerState, name: str, change: Callable[[], object]) -> None:
+    """Do ``change`` to the IK targets as the undoable step ``name`` (none if nothing changed)."""
+    before = capture(state)
+    change()
+    if not same_targets(before.targets, state.ik.targets):
+        record(state, name, before)
+
+
+def add_target(state: ViewerState, text: str) -> IKTarget:
+    """Add the chain ``BASE:EFFECTOR`` with its target on its effector, and select it.
+
+    An undoable step, "Add chain BASE:EFFECTOR".
+
+    Raises
+    ------
+    ValueError
+        For a bad chain, or when no skeleton is loaded.
+    """
+    if state.scene is None:
+        raise ValueError("open a skeleton before adding a chain")
+    before = capture(state)
+    target = state.ik.add(state.scene.skeleton, text, state.posture())
+    state.ik_controls.selected_target = len(state.ik.targets) - 1
+    record(state, f"Add chain {target.name}", before)
+    return target
+
+
+def remove_target(state: ViewerState, index: int) -> None:
+    """Drop target ``index``, keeping the selection on a target that exists.
+
+    An undoable step, "Remove chain BASE:EFFECTOR": undone, the chain
+    comes back with its target as it was.
+    """
+    before, name = capture(state), state.ik.targets[index].name
+    state.ik.remove(index)
+    state.ik_controls.targets_changed(len(state.ik.targets))
+    record(state, f"Remove chain {name}", before)
