@@ -23,9 +23,9 @@ from kinematics.formats.atomic import check_writable
 from .edit.commands import add_target, switch_scene
 from .export.overlay import Overlays
 from .model.figure import UP_AXES
+from .model.paths import default_files
 from .model.scene import load_files
 from .model.state import ViewerState
-from .paths import default_files
 
 DEFAULT_SIZE = (1280, 720)
 MAX_SIZE = 16384

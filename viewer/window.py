@@ -30,10 +30,10 @@ from .edit.undo import redo, undo
 from .export.job import ExportRunner
 from .model.file_browser import FileBrowser
 from .model.ik_session import FRAME_BUDGET
+from .model.paths import shader_directory
 from .model.scene import BonePoints, load_files
 from .model.state import UnsavedPrompt, ViewerState
 from .pacing import IDLE_WAKE, FramePacer
-from .paths import shader_directory
 from .render.frame import current_points, frame_camera, update_ik, upload_points
 from .render.headless import save_png
 from .render.renderer import Renderer

@@ -37,7 +37,7 @@ def test_non_editable_install_finds_data(tmp_path):
         p.name for p in (data / "shaders").iterdir() if p.suffix in (".vert", ".frag")
     ) == sorted(p.name for p in (ROOT / "shaders").iterdir() if p.suffix in (".vert", ".frag"))
     code = (
-        "import viewer.paths as p, kinematics.cli.main as c; "
+        "import viewer.model.paths as p, kinematics.cli.main as c; "
         "print(p.data_directory('assets')); print(p.shader_directory()); "
         "raise SystemExit(c.main(['info', str(p.data_directory('assets') / 'skeleton.asf')]))"
     )

@@ -12,8 +12,8 @@ import moderngl
 import numpy as np
 from PIL import Image
 
+from ..model.paths import shader_directory
 from ..model.state import ViewerState
-from ..paths import shader_directory
 from .frame import current_points, frame_camera, update_ik, upload_points
 from .renderer import DEFAULT_SAMPLES, Renderer
 

@@ -1,7 +1,7 @@
 """Where the viewer finds its shaders and default assets.
 
 In a source checkout they are the top-level ``shaders/`` and ``assets/``
-directories next to the ``viewer`` package; after a regular install they are
+directories beside the ``viewer`` package; after a regular install they are
 package data of the ``kinematics_data`` package.
 """
 
@@ -33,7 +33,7 @@ def data_directory(name: str) -> Path:
         When neither the source tree nor an installed ``kinematics_data``
         package holds it.
     """
-    source = Path(__file__).resolve().parents[1] / name
+    source = Path(__file__).resolve().parents[2] / name
     if source.is_dir():
         return source
     spec = importlib.util.find_spec("kinematics_data")
