@@ -2,7 +2,7 @@
 
 Programs, buffers and vertex arrays are made once in the constructor. Per
 frame, :meth:`Renderer.update_pose` writes the instance buffers and
-:meth:`Renderer.render` runs a fixed list of passes (:meth:`Renderer.passes`):
+:meth:`Renderer.render` runs a fixed list of passes (:class:`FramePasses`):
 one instanced draw for all bones, one for all joints, one for the marker
 spheres (IK targets and effectors), the floor, the shadow as the bones and
 joints once more squashed along the light onto the floor, the sky where
@@ -270,125 +270,7 @@ class Renderer:
         the steps decides whether the backdrop comes from its cache
         (:class:`~viewer.render.backdrop.Backdrop`), so every step must then be run.
         """
-        ctx = self.ctx
-        width, height = self.size
-        view_projection = camera.view_projection(width / height)
-        matrix = gl_matrix(view_projection)
-        count = self.bone_count
-        light = tuple(float(v) for v in LIGHT_DIRECTION)
-        centre_x, centre_z, extent = self.floor_placement()
-        floor = {
-            "u_floor_center": (centre_x, centre_z),
-            "u_floor_extent": extent,
-            "u_floor_height": self.floor_height,
-            "u_grid_strength": 1.0 if options.grid else 0.0,
-            "u_viewport_height": float(height),
-        }
-        drawn_into = target if self.scene_fbo is None else self.scene_fbo
-        backdrop = self.backdrop
-        plan = backdrop.plan((matrix, tuple(floor.items()), visible, self.size))
-
-        def clear(framebuffer: moderngl.Framebuffer = drawn_into) -> None:
-            framebuffer.scissor = visible
-            framebuffer.color_mask = (False, False, False, False)
-            framebuffer.use()
-            framebuffer.clear(depth=1.0, viewport=visible)
-            framebuffer.color_mask = (True, True, True, True)
-            framebuffer.use()
-            ctx.viewport = (0, 0, width, height)
-            ctx.scissor = visible
-
-        def floor_uniforms(prog: moderngl.Program) -> None:
-            prog["u_view_projection"].write(matrix)
-            for name, value in floor.items():
-                uniform = prog.get(name, None)  # the depth-only program has fewer
-                if uniform is not None:
-                    uniform.value = value
-
-        def floor_pass() -> None:
-            ctx.enable_only(moderngl.DEPTH_TEST)
-            floor_uniforms(self.floor_program)
-            self.floor_program["u_light_direction"].value = light
-            self.floor_vao.render()
-
-        def sky() -> None:
-            ctx.enable_only(moderngl.DEPTH_TEST)
-            self.sky_vao.render(mode=moderngl.TRIANGLES, vertices=3)
-
-        def cache_backdrop() -> None:
-            clear(backdrop.framebuffer)
-            floor_pass()
-            sky()
-            clear(drawn_into)
-
-        def copy_backdrop() -> None:
-            ctx.enable_only(moderngl.NOTHING)
-            ctx.copy_framebuffer(drawn_into, backdrop.colors)
-            drawn_into.color_mask = (False, False, False, False)
-            drawn_into.use()
-            ctx.enable_only(moderngl.DEPTH_TEST)
-            floor_uniforms(self.floor_depth_program)
-            self.floor_depth_vao.render()
-            drawn_into.color_mask = (True, True, True, True)
-            drawn_into.use()
-
-        def lit(vao: moderngl.VertexArray, instances: int) -> Callable[[], None]:
-            def draw() -> None:
-                ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-                prog = vao.program
-                prog["u_view_projection"].write(matrix)
-                prog["u_light_direction"].value = light
-                prog["u_eye"].value = tuple(float(v) for v in camera.eye())
-                vao.render(instances=instances)
-
-            return draw
-
-        def shadow() -> None:
-            # Only the light-facing triangles: seen from above the floor they keep
-            # their counter-clockwise winding, so back-face culling drops the rest.
-            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-            ctx.blend_equation = moderngl.MIN
-            ctx.polygon_offset = SHADOW_DEPTH_OFFSET
-            drawn_into.depth_mask = False
-            vaos = [self.bone_shadow_vao] + ([self.joint_shadow_vao] if options.joints else [])
-            for vao in vaos:
-                floor_uniforms(vao.program)
-                vao.program["u_light_direction"].value = light
-                vao.render(instances=count)
-            drawn_into.depth_mask = True
-            ctx.polygon_offset = (0.0, 0.0)
-            ctx.blend_equation = moderngl.FUNC_ADD
-
-        def unscissor() -> None:
-            drawn_into.scissor = None
-            ctx.scissor = None
-
-        def resolve() -> None:
-            ctx.enable_only(moderngl.NOTHING)
-            ctx.copy_framebuffer(target, self.scene_fbo)
-            target.use()
-
-        steps = [("clear depth", clear)]
-        if plan == "cache":
-            steps.append(("sky and floor, cached", cache_backdrop))
-        if plan != "draw":
-            steps.append(("sky and floor from the cache", copy_backdrop))
-        if count:
-            steps.append(("bones", lit(self.bone_vao, count)))
-            if options.joints:
-                steps.append(("joints", lit(self.joint_vao, count)))
-        if self.marker_count:
-            steps.append(("markers", lit(self.marker_vao, self.marker_count)))
-        if plan == "draw":
-            steps.append(("floor", floor_pass))
-        if count and options.shadows:
-            steps.append(("shadow", shadow))
-        if plan == "draw":
-            steps.append(("sky", sky))
-        if self.scene_fbo is not None:
-            steps.append(("MSAA resolve", resolve))
-        steps.append(("scissor off", unscissor))
-        return steps
+        return FramePasses(self, camera, target, options, visible).steps()
 
     def render(
         self,
@@ -418,3 +300,171 @@ class Renderer:
         """
         for _name, draw in self.passes(camera, target, options, visible):
             draw()
+
+
+class FramePasses:
+    """One frame of a :class:`Renderer`: what every pass needs, and one method per pass.
+
+    Made by :meth:`Renderer.passes` for one camera, target and set of display
+    options; :meth:`steps` lists the passes to run, in order. Making it plans
+    the backdrop (drawn, cached now, or copied from the cache).
+    """
+
+    def __init__(
+        self,
+        renderer: Renderer,
+        camera: OrbitCamera,
+        target: moderngl.Framebuffer,
+        options: DisplayOptions,
+        visible: tuple[int, int, int, int] | None,
+    ):
+        self.renderer, self.ctx = renderer, renderer.ctx
+        self.camera, self.target, self.options, self.visible = camera, target, options, visible
+        self.width, self.height = renderer.size
+        self.matrix = gl_matrix(camera.view_projection(self.width / self.height))
+        self.count = renderer.bone_count
+        self.light = tuple(float(v) for v in LIGHT_DIRECTION)
+        centre_x, centre_z, extent = renderer.floor_placement()
+        self.floor_settings = {
+            "u_floor_center": (centre_x, centre_z),
+            "u_floor_extent": extent,
+            "u_floor_height": renderer.floor_height,
+            "u_grid_strength": 1.0 if options.grid else 0.0,
+            "u_viewport_height": float(self.height),
+        }
+        self.drawn_into = target if renderer.scene_fbo is None else renderer.scene_fbo
+        self.backdrop = renderer.backdrop
+        self.plan = self.backdrop.plan(
+            (self.matrix, tuple(self.floor_settings.items()), visible, renderer.size)
+        )
+
+    def steps(self) -> list[tuple[str, Callable[[], None]]]:
+        """The passes to run this frame, in order, as (name, draw) pairs."""
+        renderer, plan, count = self.renderer, self.plan, self.count
+        steps = [("clear depth", self.clear_depth)]
+        if plan == "cache":
+            steps.append(("sky and floor, cached", self.cache_backdrop))
+        if plan != "draw":
+            steps.append(("sky and floor from the cache", self.copy_backdrop))
+        if count:
+            steps.append(("bones", self.bones))
+            if self.options.joints:
+                steps.append(("joints", self.joints))
+        if renderer.marker_count:
+            steps.append(("markers", self.markers))
+        if plan == "draw":
+            steps.append(("floor", self.floor))
+        if count and self.options.shadows:
+            steps.append(("shadow", self.shadow))
+        if plan == "draw":
+            steps.append(("sky", self.sky))
+        if renderer.scene_fbo is not None:
+            steps.append(("MSAA resolve", self.resolve))
+        steps.append(("scissor off", self.unscissor))
+        return steps
+
+    def clear_depth(self, framebuffer: moderngl.Framebuffer | None = None) -> None:
+        """Clear the depth of the visible part (of the scene's framebuffer by default)."""
+        framebuffer = self.drawn_into if framebuffer is None else framebuffer
+        ctx, visible = self.ctx, self.visible
+        framebuffer.scissor = visible
+        framebuffer.color_mask = (False, False, False, False)
+        framebuffer.use()
+        framebuffer.clear(depth=1.0, viewport=visible)
+        framebuffer.color_mask = (True, True, True, True)
+        framebuffer.use()
+        ctx.viewport = (0, 0, self.width, self.height)
+        ctx.scissor = visible
+
+    def floor_uniforms(self, prog: moderngl.Program) -> None:
+        """The view projection and the floor's placement, for a program drawing on the floor."""
+        prog["u_view_projection"].write(self.matrix)
+        for name, value in self.floor_settings.items():
+            uniform = prog.get(name, None)  # the depth-only program has fewer
+            if uniform is not None:
+                uniform.value = value
+
+    def floor(self) -> None:
+        """The floor with its grid."""
+        renderer = self.renderer
+        self.ctx.enable_only(moderngl.DEPTH_TEST)
+        self.floor_uniforms(renderer.floor_program)
+        renderer.floor_program["u_light_direction"].value = self.light
+        renderer.floor_vao.render()
+
+    def sky(self) -> None:
+        """The sky, where nothing else was drawn."""
+        self.ctx.enable_only(moderngl.DEPTH_TEST)
+        self.renderer.sky_vao.render(mode=moderngl.TRIANGLES, vertices=3)
+
+    def cache_backdrop(self) -> None:
+        """Draw the sky and floor into the backdrop's cache."""
+        self.clear_depth(self.backdrop.framebuffer)
+        self.floor()
+        self.sky()
+        self.clear_depth(self.drawn_into)
+
+    def copy_backdrop(self) -> None:
+        """The sky and floor from the cache, and the floor's depth by a depth-only draw."""
+        ctx, drawn_into, renderer = self.ctx, self.drawn_into, self.renderer
+        ctx.enable_only(moderngl.NOTHING)
+        ctx.copy_framebuffer(drawn_into, self.backdrop.colors)
+        drawn_into.color_mask = (False, False, False, False)
+        drawn_into.use()
+        ctx.enable_only(moderngl.DEPTH_TEST)
+        self.floor_uniforms(renderer.floor_depth_program)
+        renderer.floor_depth_vao.render()
+        drawn_into.color_mask = (True, True, True, True)
+        drawn_into.use()
+
+    def lit(self, vao: moderngl.VertexArray, instances: int) -> None:
+        """Draw ``instances`` lit instances of ``vao``."""
+        self.ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        prog = vao.program
+        prog["u_view_projection"].write(self.matrix)
+        prog["u_light_direction"].value = self.light
+        prog["u_eye"].value = tuple(float(v) for v in self.camera.eye())
+        vao.render(instances=instances)
+
+    def bones(self) -> None:
+        """All bones, one instanced draw."""
+        self.lit(self.renderer.bone_vao, self.count)
+
+    def joints(self) -> None:
+        """All joint spheres, one instanced draw."""
+        self.lit(self.renderer.joint_vao, self.count)
+
+    def markers(self) -> None:
+        """The marker spheres (IK targets and effectors)."""
+        self.lit(self.renderer.marker_vao, self.renderer.marker_count)
+
+    def shadow(self) -> None:
+        """The bones and joints once more, squashed along the light onto the floor."""
+        ctx, renderer, drawn_into = self.ctx, self.renderer, self.drawn_into
+        # Only the light-facing triangles: seen from above the floor they keep
+        # their counter-clockwise winding, so back-face culling drops the rest.
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        ctx.blend_equation = moderngl.MIN
+        ctx.polygon_offset = SHADOW_DEPTH_OFFSET
+        drawn_into.depth_mask = False
+        vaos = [renderer.bone_shadow_vao]
+        if self.options.joints:
+            vaos.append(renderer.joint_shadow_vao)
+        for vao in vaos:
+            self.floor_uniforms(vao.program)
+            vao.program["u_light_direction"].value = self.light
+            vao.render(instances=self.count)
+        drawn_into.depth_mask = True
+        ctx.polygon_offset = (0.0, 0.0)
+        ctx.blend_equation = moderngl.FUNC_ADD
+
+    def resolve(self) -> None:
+        """The multisampled image into the target (with MSAA)."""
+        self.ctx.enable_only(moderngl.NOTHING)
+        self.ctx.copy_framebuffer(self.target, self.renderer.scene_fbo)
+        self.target.use()
+
+    def unscissor(self) -> None:
+        """Drawing reaches the whole target again (for the panels drawn on top)."""
+        self.drawn_into.scissor = None
+        self.ctx.scissor = None
