@@ -172,6 +172,67 @@ class Skeleton:
             for bone in range(self.num_bones)
         )
 
+    def descendants(self, bone: int) -> tuple[int, ...]:
+        """The bones below ``bone``, depth first, helpers left out.
+
+        Parameters
+        ----------
+        bone : int
+            Bone index.
+
+        Returns
+        -------
+        below : tuple of int
+            Bone indices, each before the bones below it, children in
+            index order; empty for a bone without children.
+        """
+        return self._descendants[bone]
+
+    @cached_property
+    def _descendants(self) -> tuple[tuple[int, ...], ...]:
+        """:meth:`descendants` of every bone, computed once (the viewer asks every frame)."""
+        lists = []
+        for bone in range(self.num_bones):
+            found, stack = [], list(reversed(self.children(bone)))
+            while stack:
+                below = stack.pop()
+                if not self.helper[below]:
+                    found.append(below)
+                stack.extend(reversed(self.children(below)))
+            lists.append(tuple(found))
+        return tuple(lists)
+
+    @cached_property
+    def chain_bases(self) -> tuple[int, ...]:
+        """Bones that can start a chain: those, helpers left out, with bones below them.
+
+        Returns
+        -------
+        bases : tuple of int
+            Bone indices in index order (the root first when it has children).
+        """
+        return tuple(b for b in self.visible_bones if self.descendants(b))
+
+    def limb_end(self, bone: int) -> int:
+        """The end of the limb from ``bone``: first children followed down, helpers skipped.
+
+        Parameters
+        ----------
+        bone : int
+            Bone index.
+
+        Returns
+        -------
+        end : int
+            The last bone that is not a helper on the path of first children
+            down from ``bone``; ``bone`` itself without children.
+        """
+        end = bone
+        while self.children(bone):
+            bone = self.children(bone)[0]
+            end = end if self.helper[bone] else bone
+        return end
+
     def ancestors(self, bone: int) -> list[int]:
         """Indices from ``bone`` up to the root, ``bone`` first."""
         path = [bone]

@@ -115,3 +115,18 @@ def _presets(skeleton: Skeleton) -> tuple[tuple[str, str], ...]:
         if text not in found.values():
             found[label] = text
     return tuple(found.items())
+
+
+def default_custom_chain(skeleton: Skeleton) -> list[int]:
+    """The base and effector bones the IK panel's custom chain shows first.
+
+    The preset arm from the shoulder when the skeleton has one, else the
+    second bone that can start a chain and the end of its limb.
+    """
+    arm = presets(skeleton).get("left arm from shoulder")
+    if arm is not None:
+        chain = Chain.parse(skeleton, arm.partition("@")[0])
+        return [skeleton.bone_index(chain.base), chain.effector_index]
+    bases = skeleton.chain_bases
+    base = bases[min(1, len(bases) - 1)]
+    return [base, skeleton.limb_end(base)]

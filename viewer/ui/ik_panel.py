@@ -9,12 +9,10 @@ click are reported in ``Requests.widgets`` (the trace records them).
 from __future__ import annotations
 
 from dataclasses import replace
-from functools import lru_cache
 
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from kinematics import Chain
 from kinematics.ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.ik.reference import REFERENCES
 
@@ -22,7 +20,7 @@ from ..edit.commands import add_target, change_targets, remove_target
 from ..edit.motion_edit import save_path
 from ..edit.undo import begin_gesture, finish_gesture
 from ..model.ik_session import ORIENTATIONS, IKTarget
-from ..model.presets import presets
+from ..model.presets import default_custom_chain, presets
 from ..model.state import ViewerState
 from .panels import (
     ERROR_COLOR,
@@ -97,10 +95,10 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
 def custom_chain_row(state: ViewerState, requests: Requests) -> None:
     """Any base bone and, to choose from, only the bones below it as effectors; "Add"."""
     controls, skeleton = state.ik_controls, state.scene.skeleton
-    bases = chain_bases(skeleton)
+    bases = skeleton.chain_bases
     if controls.custom is None or controls.custom[0] not in bases:
         controls.custom = default_custom_chain(skeleton)
-    effectors = descendants(skeleton, controls.custom[0])
+    effectors = skeleton.descendants(controls.custom[0])
     spacing = imgui.get_style().item_spacing.x
     room = imgui.get_content_region_avail().x - imgui.calc_text_size("to").x
     width = (room - button_width("Add") - 3 * spacing) / 2
@@ -109,9 +107,9 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
     chosen = imgui.combo("##base", bases.index(controls.custom[0]), [names[b] for b in bases])
     if requests.widget("custom_base", chosen)[0]:
         controls.custom[0] = bases[chosen[1]]
-        effectors = descendants(skeleton, controls.custom[0])
+        effectors = skeleton.descendants(controls.custom[0])
     if controls.custom[1] not in effectors:
-        controls.custom[1] = limb_end(skeleton, controls.custom[0])
+        controls.custom[1] = skeleton.limb_end(controls.custom[0])
     imgui.same_line()
     imgui.text("to")
     imgui.same_line()
@@ -124,52 +122,6 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
     imgui.same_line()
     if requests.widget("add_custom", imgui.button("Add##custom")):
         add_chain(state, f"{names[controls.custom[0]]}:{names[controls.custom[1]]}")
-
-
-@lru_cache(maxsize=4)  # the panel asks every frame; a skeleton never changes its bones
-def chain_bases(skeleton) -> tuple[int, ...]:
-    """Bones that can start a chain: those with bones below them (BVH helpers left out)."""
-    return tuple(b for b in skeleton.visible_bones if descendants(skeleton, b))
-
-
-def descendants(skeleton, bone: int) -> tuple[int, ...]:
-    """The bones below ``bone``, depth first (each before the bones below it), helpers left out."""
-    return _descendant_lists(skeleton)[bone]
-
-
-@lru_cache(maxsize=4)  # a few skeletons, not every one opened in a session
-def _descendant_lists(skeleton) -> tuple[tuple[int, ...], ...]:
-    """:func:`descendants` of every bone, by bone index."""
-    lists = []
-    for bone in range(skeleton.num_bones):
-        found, stack = [], list(reversed(skeleton.children(bone)))
-        while stack:
-            below = stack.pop()
-            if not skeleton.helper[below]:
-                found.append(below)
-            stack.extend(reversed(skeleton.children(below)))
-        lists.append(tuple(found))
-    return tuple(lists)
-
-
-def limb_end(skeleton, bone: int) -> int:
-    """The bone reached from ``bone`` by following first children down (the last not a helper)."""
-    end = bone
-    while skeleton.children(bone):
-        bone = skeleton.children(bone)[0]
-        end = end if skeleton.helper[bone] else bone
-    return end
-
-
-def default_custom_chain(skeleton) -> list[int]:
-    """The custom pair shown first: the preset arm from the shoulder when there is one."""
-    arm = presets(skeleton).get("left arm from shoulder")
-    if arm is not None:
-        chain = Chain.parse(skeleton, arm.partition("@")[0])
-        return [skeleton.bone_index(chain.base), chain.effector_index]
-    bases = chain_bases(skeleton)
-    base = bases[min(1, len(bases) - 1)]
-    return [base, limb_end(skeleton, base)]
 
 
 def add_chain(state: ViewerState, text: str) -> None:

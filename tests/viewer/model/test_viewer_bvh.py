@@ -20,12 +20,11 @@ from viewer.edit.commands import add_target, switch_scene
 from viewer.edit.motion_edit import bake_selected, default_save_name, save_selected
 from viewer.model.figure import HUMAN_HEIGHT, MAX_BONE_RADIUS, MIN_BONE_RADIUS
 from viewer.model.file_browser import FileBrowser
-from viewer.model.presets import presets
+from viewer.model.presets import default_custom_chain, presets
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
 from viewer.render.frame import frame_camera, markers, update_ik
 from viewer.render.picking import target_points
-from viewer.ui.ik_panel import chain_bases, default_custom_chain, descendants
 from viewer.window import open_files
 
 ARM = "mixamorig:LeftArm:mixamorig:LeftHand"
@@ -226,17 +225,17 @@ def test_no_presets_without_known_names_but_the_custom_chain_works(tmp_path):
     skeleton = state.scene.skeleton
     assert presets(skeleton) == {}
     base, effector = default_custom_chain(skeleton)
-    assert effector in descendants(skeleton, base)
+    assert effector in skeleton.descendants(base)
     add_target(state, f"{skeleton.bone_names[base]}:{skeleton.bone_names[effector]}")
 
 
 def test_the_custom_chain_lists_show_joints_only(mixamo):
     skeleton = opened(mixamo).scene.skeleton
     names = skeleton.bone_names
-    bases = chain_bases(skeleton)
+    bases = skeleton.chain_bases
     assert all(not skeleton.helper[b] for b in bases)
     assert names[bases[0]] == "mixamorig:Hips"
-    below = [names[b] for b in descendants(skeleton, skeleton.bone_index("mixamorig:Spine1"))]
+    below = [names[b] for b in skeleton.descendants(skeleton.bone_index("mixamorig:Spine1"))]
     assert below[:2] == ["mixamorig:Neck", "mixamorig:Head"] and not any(">" in n for n in below)
     base, effector = default_custom_chain(skeleton)
     assert (names[base], names[effector]) == ("mixamorig:LeftArm", "mixamorig:LeftHand")

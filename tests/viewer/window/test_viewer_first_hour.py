@@ -29,10 +29,10 @@ from viewer.app import main
 from viewer.edit.commands import add_target, switch_scene
 from viewer.model.file_browser import FileBrowser
 from viewer.model.layout import MIN_WINDOW, dock
+from viewer.model.presets import default_custom_chain
 from viewer.model.scene import load_files
 from viewer.model.state import Playback, ViewerState
 from viewer.trace import TraceWriter, finite
-from viewer.ui.ik_panel import chain_bases, default_custom_chain, descendants
 
 ASSETS = Path(__file__).resolve().parents[3] / "assets"
 
@@ -97,12 +97,12 @@ def test_custom_chains_offer_only_bones_below_the_base(assets):
     names = skeleton.bone_names
     base, effector = default_custom_chain(skeleton)
     assert (names[base], names[effector]) == ("lhumerus", "lhand")
-    for bone in chain_bases(skeleton):
-        below = descendants(skeleton, bone)
+    for bone in skeleton.chain_bases:
+        below = skeleton.descendants(bone)
         assert below and bone not in below
         assert all(bone in skeleton.ancestors(other) for other in below)
     leaves = [b for b in range(skeleton.num_bones) if not skeleton.children(b)]
-    assert not set(leaves) & set(chain_bases(skeleton)), "a leaf cannot start a chain"
+    assert not set(leaves) & set(skeleton.chain_bases), "a leaf cannot start a chain"
 
 
 def test_messages_stay_at_their_place_until_resolved(assets):
