@@ -403,7 +403,7 @@ class Soak:
 
     def bake(self) -> None:
         """Bake the targets into a range of frames and save the motion as AMC."""
-        from viewer.edit.motion_edit import bake_selected, save_selected
+        from viewer.edit.bake_save import bake_selected, save_selected
 
         state = self.state
         state.select(0)

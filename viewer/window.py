@@ -23,9 +23,9 @@ import glfw
 import moderngl
 import numpy as np
 
+from .edit.bake_save import bake_selected, output_folder, save_selected, save_unsaved
 from .edit.commands import open_scene
-from .edit.editing import finish_lock
-from .edit.motion_edit import bake_selected, output_folder, save_selected, save_unsaved
+from .edit.motion_document import finish_lock
 from .edit.undo import redo, undo
 from .export.job import ExportRunner
 from .model.file_browser import FileBrowser

@@ -9,8 +9,8 @@ from __future__ import annotations
 import json
 import sys
 
+from viewer.edit.bake_save import bake_selected
 from viewer.edit.commands import add_target, switch_scene
-from viewer.edit.motion_edit import bake_selected
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
 from viewer.window import ViewerWindow

@@ -4,7 +4,7 @@ changing targets. No GL.
 Each is one step of the viewer's undo history (:mod:`viewer.edit.undo`),
 named as the Edit section lists it ("Open walk.amc", "Add chain
 lhumerus:lhand"). The edits of a motion (keys, foot locks, bakes) are
-:mod:`viewer.edit.editing`'s.
+:mod:`viewer.edit.motion_document`'s.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from collections.abc import Callable
 from ..model.ik_session import IKTarget
 from ..model.scene import Scene
 from ..model.state import ViewerState
-from .editing import restore_sidecar
+from .motion_document import restore_sidecar
 from .undo import capture, record, same_targets
 
 

@@ -138,7 +138,7 @@ def record(state: ViewerState, name: str, before: Session) -> None:
 
 
 def record_motion(state: ViewerState, loaded: LoadedMotion) -> None:
-    """Note that ``loaded.history`` just recorded a step (``editing.commit``)."""
+    """Note that ``loaded.history`` just recorded a step (``motion_document.commit``)."""
     finish_gesture(state)
     history = loaded.history
     state.history.add(MotionEntry(history, history.undo_names[-1]))

@@ -1,7 +1,7 @@
 """What the side panel's Edit section holds between frames, and the running foot lock.
 
 Plain data, no GL and no ImGui: the panel (:mod:`viewer.ui.edit_panel`) edits
-it, and the operations on the selected motion (:mod:`viewer.edit.editing`)
+it, and the operations on the selected motion (:mod:`viewer.edit.motion_document`)
 detect contacts into it and run the foot lock it shows.
 """
 

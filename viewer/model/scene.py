@@ -83,7 +83,7 @@ class LoadedMotion:
         The file it was read from (saves go next to it by default).
     base : Motion
         The motion before its keys: ``motion`` is ``apply_keys(base, edits.keys)``
-        (:mod:`viewer.edit.editing`); ``motion`` itself by default.
+        (:mod:`viewer.edit.motion_document`); ``motion`` itself by default.
     edits : Edits
         Its displacement keys and foot locks.
     history : History

@@ -1,13 +1,13 @@
 """The Edit section of the side panel: undo and redo, the history, keys and feet.
 
-Plain ImGui functions over the state; the operations are in :mod:`viewer.edit.editing`.
+Plain ImGui functions over the state; the operations are in :mod:`viewer.edit.motion_document`.
 """
 
 from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from ..edit import editing
+from ..edit import motion_document
 from ..edit.undo import travel_to
 from ..model.edit_controls import MAX_FALLOFF
 from ..model.state import ViewerState
@@ -130,7 +130,7 @@ def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
     controls = state.edit
     imgui.separator_text("Keys")
     if requests.widget("key_pose", imgui.button("Key this pose")):
-        editing.key_pose(state)
+        motion_document.key_pose(state)
     imgui.same_line()
     imgui.set_next_item_width(-60)
     changed, falloff = imgui.slider_int("Falloff", controls.falloff, 0, MAX_FALLOFF)
@@ -155,10 +155,10 @@ def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
     )
     requests.widget("key_frame")
     if changed:
-        editing.move_key(state, selected, number)
+        motion_document.move_key(state, selected, number)
     imgui.same_line()
     if requests.widget("delete_key", imgui.button("Delete key")):
-        editing.delete_key(state, selected)
+        motion_document.delete_key(state, selected)
     imgui.text_colored(MUTED_COLOR, f"falloff {key.falloff} frames; re-key: pose, Key this pose")
 
 
@@ -175,10 +175,10 @@ def feet_part(state: ViewerState, requests: Requests) -> None:
             job.cancelled = True
         return
     if requests.widget("detect_contacts", imgui.button("Detect contacts")):
-        editing.detect(state)
+        motion_document.detect(state)
     imgui.same_line()
     if requests.widget("lock_feet", imgui.button("Lock feet")):
-        editing.start_lock(state)
+        motion_document.start_lock(state)
     if controls.height is None:
         return
     changed = False
@@ -194,4 +194,4 @@ def feet_part(state: ViewerState, requests: Requests) -> None:
     changed |= moved
     if changed:
         controls.height, controls.speed = float(height), float(speed)
-        editing.detect(state)  # a live preview of the bands on the timeline
+        motion_document.detect(state)  # a live preview of the bands on the timeline

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from imgui_bundle import imgui
 
-from ..edit.motion_edit import output_folder
+from ..edit.bake_save import output_folder
 from ..export.encoders import FORMATS
 from ..export.overlay import OVERLAYS
 from ..model.export_controls import ExportControls

@@ -16,8 +16,8 @@ from imgui_bundle import imgui, implot
 from kinematics.ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.ik.reference import REFERENCES
 
+from ..edit.bake_save import save_path
 from ..edit.commands import add_target, change_targets, remove_target
-from ..edit.motion_edit import save_path
 from ..edit.undo import begin_gesture, finish_gesture
 from ..model.ik_session import ORIENTATIONS, IKTarget
 from ..model.presets import default_custom_chain, presets

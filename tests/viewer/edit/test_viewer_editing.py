@@ -11,9 +11,9 @@ import pytest
 from kinematics import read_amc
 from kinematics.edit.sidecar import sidecar_path
 from kinematics.edit.warp import key_from_posture
-from viewer.edit import editing
+from viewer.edit import motion_document
+from viewer.edit.bake_save import bake_selected, default_save_name, save_motion
 from viewer.edit.commands import open_scene, switch_scene
-from viewer.edit.motion_edit import bake_selected, default_save_name, save_motion
 from viewer.edit.undo import redo, undo
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
@@ -56,20 +56,20 @@ def test_key_this_pose_warps_the_motion_and_moves_and_deletes(assets):
     raise_hand(state)
     wanted = state.shown_posture()
     state.edit.falloff = 5
-    assert editing.key_pose(state)
+    assert motion_document.key_pose(state)
     loaded = state.motion()
     assert loaded.edits.keys.frames == (19,) and loaded.modified
     np.testing.assert_allclose(loaded.motion.angles[19], wanted.angles, atol=1e-9)
     far = [f for f in range(original.num_frames) if abs(f - 19) > 5]
     assert np.array_equal(loaded.motion.angles[far], original.angles[far])
     assert loaded.history.undo_names == ["Key frame 20"]
-    assert editing.key_pose(state)
+    assert motion_document.key_pose(state)
     assert loaded.history.undo_names[-1] == "Re-key frame 20"
-    assert editing.move_key(state, 19, 31)
+    assert motion_document.move_key(state, 19, 31)
     assert loaded.edits.keys.frames == (30,) and state.edit.selected_key == 30
     assert loaded.history.undo_names[-1] == "Move key 20 to 31"
     assert frame_record(state)["edit"]["keys"] == [31]
-    assert editing.delete_key(state, 30)
+    assert motion_document.delete_key(state, 30)
     assert not len(loaded.edits.keys) and np.array_equal(loaded.motion.angles, original.angles)
     for _ in range(4):
         assert undo(state)
@@ -91,19 +91,21 @@ def test_undo_then_redo_of_random_edits_returns_exactly_the_arrays(assets):
             posture = loaded.base.posture(frame)
             posture.angles[:] += rng.normal(0.0, 5.0, posture.angles.shape)
             key = key_from_posture(loaded.base, frame, posture, int(rng.integers(0, 20)))
-            editing.commit(
+            motion_document.commit(
                 state, loaded, "key", loaded.base, replace(loaded.edits, keys=keys.with_key(key))
             )
         elif kind == 1:
             frame = int(rng.choice(keys.frames))
-            editing.move_key(state, frame, loaded.motion.first_frame + int(rng.integers(frames)))
+            motion_document.move_key(
+                state, frame, loaded.motion.first_frame + int(rng.integers(frames))
+            )
         elif kind == 2:
-            editing.delete_key(state, int(rng.choice(keys.frames)))
+            motion_document.delete_key(state, int(rng.choice(keys.frames)))
         else:
             baked = loaded.motion.copy()
             rows = rng.integers(frames, size=3)
             baked.angles[rows] += rng.normal(0.0, 1.0, baked.angles[rows].shape)
-            editing.commit_motion(state, loaded, "bake", baked)
+            motion_document.commit_motion(state, loaded, "bake", baked)
         if len(loaded.history.undo_names) == len(snapshots):
             snapshots.append(document(state))
     for expected in reversed(snapshots[:-1]):
@@ -119,7 +121,7 @@ def test_bake_is_an_undoable_step_and_keeps_the_keys(assets):
     before = document(state)
     state.seek_number(3)
     raise_hand(state)
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     state.ik_controls.bake_range = [1, 4]
     bake_selected(state)
     loaded = state.motion()
@@ -135,11 +137,11 @@ def test_bake_is_an_undoable_step_and_keeps_the_keys(assets):
 def test_lock_feet_runs_on_a_thread_as_one_undoable_step(assets):
     state = open_state(assets)
     before = document(state)
-    contacts = editing.detect(state)
+    contacts = motion_document.detect(state)
     assert contacts is not None and frame_record(state)["edit"]["contacts"] > 0
-    job = editing.start_lock(state)
+    job = motion_document.start_lock(state)
     assert job is not None and state.edit.lock is job
-    assert editing.finish_lock(state, wait=True) and state.edit.lock is None
+    assert motion_document.finish_lock(state, wait=True) and state.edit.lock is None
     loaded = state.motion()
     assert loaded.history.undo_names == ["Lock feet"] and loaded.edits.locks
     assert "locked" in state.messages["edit"].text
@@ -156,9 +158,9 @@ def test_a_lock_whose_scene_was_replaced_meanwhile_changes_nothing(assets):
     state = open_state(assets)
     hidden = state.motion()
     before = hidden.motion.angles.copy()
-    assert editing.start_lock(state) is not None
+    assert motion_document.start_lock(state) is not None
     open_scene(state, load_files([assets / "skeleton.asf"], None), "opened", "Open skeleton.asf")
-    assert editing.finish_lock(state, wait=True)
+    assert motion_document.finish_lock(state, wait=True)
     assert "closed while locking" in state.messages["edit"].text
     assert np.array_equal(hidden.motion.angles, before) and hidden.history.undo_names == []
     undo(state)  # the open undone: the motion is back, without a lock step
@@ -168,9 +170,9 @@ def test_a_lock_whose_scene_was_replaced_meanwhile_changes_nothing(assets):
 def test_a_cancelled_lock_changes_nothing(assets):
     state = open_state(assets)
     before = document(state)
-    job = editing.start_lock(state)
+    job = motion_document.start_lock(state)
     job.cancelled = True
-    assert editing.finish_lock(state, wait=True)
+    assert motion_document.finish_lock(state, wait=True)
     assert "cancelled" in state.messages["edit"].text
     assert_document(state, before)
     assert state.motion().history.undo_names == []
@@ -182,9 +184,9 @@ def test_save_writes_a_sidecar_and_reopening_restores_the_keys_and_locks(assets,
     state = open_state(tmp_path)
     state.seek_number(10)
     raise_hand(state)
-    editing.key_pose(state)
-    editing.start_lock(state)
-    editing.finish_lock(state, wait=True)
+    motion_document.key_pose(state)
+    motion_document.start_lock(state)
+    motion_document.finish_lock(state, wait=True)
     loaded = state.motion()
     assert save_motion(state, loaded)
     saved = tmp_path / default_save_name("walk.amc")
@@ -196,7 +198,7 @@ def test_save_writes_a_sidecar_and_reopening_restores_the_keys_and_locks(assets,
         reopened.motion.angles, read_amc(saved, again.scene.skeleton).angles
     )
     np.testing.assert_allclose(reopened.base.angles, loaded.base.angles, atol=1e-6)
-    assert editing.delete_key(again, 9)  # ready to edit further
+    assert motion_document.delete_key(again, 9)  # ready to edit further
     np.testing.assert_allclose(reopened.motion.angles[9], loaded.base.angles[9], atol=1e-6)
 
 
@@ -233,10 +235,12 @@ def test_a_hundred_edits_of_01_01_keep_the_history_under_50_mb(mocap):
             posture.angles[:] += rng.normal(0.0, 3.0, posture.angles.shape)
             key = key_from_posture(loaded.base, frame, posture, 60)
             keys = loaded.edits.keys.with_key(key)
-            editing.commit(state, loaded, "key", loaded.base, replace(loaded.edits, keys=keys))
+            motion_document.commit(
+                state, loaded, "key", loaded.base, replace(loaded.edits, keys=keys)
+            )
         else:  # a bake of 120 frames
             baked = loaded.motion.copy()
             baked.angles[frame : frame + 120] += rng.normal(0.0, 1.0, 3)
-            editing.commit_motion(state, loaded, "bake", baked)
+            motion_document.commit_motion(state, loaded, "bake", baked)
     assert len(loaded.history.undo_names) == 100
     assert loaded.history.nbytes < 50 * 2**20

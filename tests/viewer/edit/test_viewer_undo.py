@@ -7,9 +7,9 @@ import shutil
 import numpy as np
 
 from kinematics.ik.target import euler_rotation
-from viewer.edit import editing
+from viewer.edit import motion_document
+from viewer.edit.bake_save import bake_selected, save_selected
 from viewer.edit.commands import add_target, change_targets, open_scene, remove_target, switch_scene
-from viewer.edit.motion_edit import bake_selected, save_selected
 from viewer.edit.undo import begin_gesture, finish_gesture, redo, travel_to, undo
 from viewer.model.scene import load_files
 from viewer.model.state import ViewerState
@@ -191,7 +191,7 @@ def test_undo_during_a_drag_ends_it_first_and_undoes_it(assets):
 def test_opening_a_motion_beside_is_undone_by_taking_it_out(assets):
     state = open_state(assets)
     add_target(state, CHAIN)
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     before = session(state)
     open_beside(state, assets / "wave.amc")
     opened = session(state)
@@ -208,7 +208,7 @@ def test_opening_another_skeleton_is_undone_with_its_motions_edits_and_chains(as
     state = open_state(assets)
     add_target(state, CHAIN)
     drag(state, 0, (1.0, 2.0, 0.0))
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     bake_selected(state)
     before = session(state)
     walk = state.motion()
@@ -225,16 +225,16 @@ def test_opening_another_skeleton_is_undone_with_its_motions_edits_and_chains(as
 def test_undoing_an_edit_of_another_motion_selects_it(assets):
     state = open_state(assets)
     add_target(state, CHAIN)
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     open_beside(state, assets / "wave.amc")
     walk, wave = state.scene.motions
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     state.select(0)
     assert undo(state) and state.motion() is wave and not len(wave.edits.keys)
     assert state.messages["edit"].text == "Undo Key frame 1 (wave.amc)"
     assert undo(state) and state.scene.motions == [walk]
     state.seek_number(5)
-    editing.key_pose(state)  # a new edit: what was undone cannot be redone
+    motion_document.key_pose(state)  # a new edit: what was undone cannot be redone
     assert state.history.redo_names == [] and wave.history.redo_names == []
     assert state.history.undo_names[-2:] == ["Key frame 1", "Key frame 5"]
 
@@ -258,14 +258,14 @@ def test_undo_then_redo_of_random_mixed_edits_returns_exactly_each_state(assets)
         elif kind == 4:
             state.seek_number(state.first_frame() + int(rng.integers(state.num_frames())))
             update_ik(state)
-            editing.key_pose(state)
+            motion_document.key_pose(state)
         elif kind == 5 and state.motion().edits.keys.frames:
             loaded = state.motion()
             frame = int(rng.choice(loaded.edits.keys.frames))
             if rng.integers(2):
-                editing.delete_key(state, frame)
+                motion_document.delete_key(state, frame)
             else:
-                editing.move_key(state, frame, state.first_frame() + int(rng.integers(30)))
+                motion_document.move_key(state, frame, state.first_frame() + int(rng.integers(30)))
         elif kind == 6 and len(state.scene.motions) < 3:
             open_beside(state, assets / ["wave.amc", "rest.amc"][rng.integers(2)])
         else:
@@ -352,7 +352,7 @@ def test_session_steps_beyond_the_byte_limit_drop_the_oldest(assets):
 
 def test_steps_beyond_the_step_limit_drop_the_oldest(assets):
     state = dragged_often(assets, 12, steps=10)
-    editing.key_pose(state)  # a step of the motion's own history counts too
+    motion_document.key_pose(state)  # a step of the motion's own history counts too
     names = state.history.undo_names
     assert len(names) == 10 and names[0] == "Move target lhand" and names[-1] != names[0]
     assert len(state.motion().history.undo_names) == 1
@@ -365,7 +365,7 @@ def test_steps_beyond_the_step_limit_drop_the_oldest(assets):
 def test_undo_back_to_the_opened_or_saved_motion_leaves_nothing_unsaved(assets, tmp_path):
     state = open_state(assets)
     add_target(state, CHAIN)
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     assert state.unsaved() == ["walk.amc"]
     undo(state)
     assert state.unsaved() == [], "as it was opened"
@@ -374,7 +374,7 @@ def test_undo_back_to_the_opened_or_saved_motion_leaves_nothing_unsaved(assets, 
     state.ik_controls.save_path = str(tmp_path / "walk-ik.amc")
     assert save_selected(state) and state.unsaved() == []
     state.seek_number(30)
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     undo(state)
     assert state.unsaved() == [], "as it was saved"
     undo(state)
@@ -406,7 +406,7 @@ def test_travel_to_a_step_of_the_list_undoes_or_redoes_up_to_it(assets):
 def test_switching_the_up_axis_keeps_every_step_and_is_not_one(assets):
     state = open_state(assets)
     add_target(state, CHAIN)
-    editing.key_pose(state)
+    motion_document.key_pose(state)
     open_beside(state, assets / "wave.amc")
     state.select(0)
     state.scene = state.scene.with_up("z")  # what the View section's "Z up" does

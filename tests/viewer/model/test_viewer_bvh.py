@@ -16,8 +16,8 @@ from bvh_humanoid import HEIGHT, humanoid_bvh, joint_name, write_humanoid
 import kinematics as k
 from kinematics import FormatError
 from viewer.app import main
+from viewer.edit.bake_save import bake_selected, default_save_name, save_selected
 from viewer.edit.commands import add_target, switch_scene
-from viewer.edit.motion_edit import bake_selected, default_save_name, save_selected
 from viewer.model.figure import HUMAN_HEIGHT, MAX_BONE_RADIUS, MIN_BONE_RADIUS
 from viewer.model.file_browser import FileBrowser
 from viewer.model.presets import default_custom_chain, presets

@@ -11,8 +11,8 @@ import pytest
 from kinematics import IKOptions, forward_kinematics, read_amc, read_asf
 from kinematics.ik.reference import character_frame, from_character, to_character
 from viewer.app import build_parser, main
+from viewer.edit.bake_save import bake_selected, default_save_name, save_motion, save_selected
 from viewer.edit.commands import add_target, remove_target, switch_scene
-from viewer.edit.motion_edit import bake_selected, default_save_name, save_motion, save_selected
 from viewer.model.camera import OrbitCamera
 from viewer.model.ik_session import IKSession
 from viewer.model.presets import presets

@@ -313,7 +313,7 @@ def test_custom_chain_adds_the_default_pair_and_the_reference_switches(session, 
 
 def test_saves_of_the_bundled_walk_go_to_the_current_folder(tmp_path, monkeypatch):
     from viewer.app import initial_state
-    from viewer.edit.motion_edit import output_folder, save_path
+    from viewer.edit.bake_save import output_folder, save_path
 
     monkeypatch.chdir(tmp_path)
     state = initial_state([])

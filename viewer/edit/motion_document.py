@@ -1,11 +1,12 @@
-"""Editing the selected motion: keys, foot locks, bakes, and their undo and redo, no GL.
+"""The selected motion as a document: its keys, contacts and foot locks, and commits. No GL.
 
 Each :class:`~viewer.model.scene.LoadedMotion` is a document: its ``base`` motion
 (before its keys), its :class:`~kinematics.edit.edits.Edits` and its own
 :class:`~kinematics.edit.history.History`. What is shown, baked and saved is the
 warped motion ``apply_keys(base, edits.keys)``, kept in ``loaded.motion``.
-Every edit here is one undoable step, named for the Edit section
-("Key frame 120", "Bake frames 1-360", "Lock feet").
+Every edit here is one undoable step (:func:`commit`, recorded by
+:mod:`viewer.edit.undo`), named for the Edit section ("Key frame 120",
+"Lock feet"; :mod:`viewer.edit.bake_save` commits "Bake frames 1-360").
 
 An operation that rewrites the shown motion (a bake, locking the feet) takes
 the keys' displacement back out of its result, so the keys stay editable on

@@ -15,7 +15,7 @@ from kinematics.edit.sidecar import sidecar_path, write_sidecar
 
 from ..model.scene import LoadedMotion
 from ..model.state import ViewerState
-from .editing import commit_motion
+from .motion_document import commit_motion
 
 
 def bake_selected(state: ViewerState) -> None:
