@@ -24,9 +24,25 @@ import moderngl
 import numpy as np
 
 from .edit.bake_save import bake_selected, output_folder, save_selected, save_unsaved
-from .edit.commands import open_scene
-from .edit.motion_document import finish_lock
-from .edit.undo import redo, undo
+from .edit.commands import (
+    add_chain,
+    open_scene,
+    remove_target,
+    reset_posture,
+    set_orientation,
+    set_reference,
+    target_to_effector,
+)
+from .edit.motion_document import (
+    cancel_lock,
+    delete_key,
+    detect,
+    finish_lock,
+    key_pose,
+    move_key,
+    start_lock,
+)
+from .edit.undo import redo, travel_to, undo
 from .export.job import ExportRunner
 from .model.file_browser import FileBrowser
 from .model.ik_session import FRAME_BUDGET
@@ -269,7 +285,10 @@ class ViewerWindow:
         scale = height / max(window_size[1], 1)
         fill_panels(self.ctx.screen, panel_requests.panel_rects, scale, height)
         imgui.backends.opengl3_render_draw_data(imgui.get_draw_data())
-        self.exporter.advance(state)  # a few export frames, offscreen, after the window's
+        # a few export frames, offscreen, after the window's
+        self.exporter.advance(state, panel_requests.export_start, panel_requests.export_cancel)
+        if panel_requests.cancel_lock:
+            cancel_lock(state)
         finish_lock(state)
         self._carry_out(requests, points)
         self._carry_out(panel_requests, points)
@@ -281,6 +300,9 @@ class ViewerWindow:
         state.stats.waits, state.stats.waited = self.pacer.waits, self.pacer.waited
         if self.trace:
             self.trace.write(frame_record(state, window_size, panel_requests.widgets))
+        # After the trace line, so that its widgets are those of the state it records:
+        # the panels drawn next frame show what these edits did.
+        self._edit(panel_requests)
         glfw.swap_buffers(self.window)
 
     def _take_files(self) -> None:
@@ -365,6 +387,35 @@ class ViewerWindow:
             self.state.prompt = UnsavedPrompt("quit")
         elif requests.quit:
             glfw.set_window_should_close(self.window, True)
+
+    def _edit(self, requests: Requests) -> None:
+        """Carry out the edits the panels asked for: history steps, keys, feet, chains, targets."""
+        state = self.state
+        if requests.history_step is not None:
+            travel_to(state, requests.history_step)
+        if requests.key_pose:
+            key_pose(state)
+        if requests.move_key is not None:
+            move_key(state, *requests.move_key)
+        if requests.delete_key is not None:
+            delete_key(state, requests.delete_key)
+        if requests.detect_contacts:
+            detect(state)
+        if requests.lock_feet:
+            start_lock(state)
+        if requests.add_chain is not None:
+            add_chain(state, requests.add_chain)
+        if requests.reset_posture:
+            reset_posture(state)
+        targets = len(state.ik.targets)  # a target asked for by its row is still there
+        if requests.reference is not None and requests.reference[0] < targets:
+            set_reference(state, *requests.reference)
+        if requests.orientation is not None and requests.orientation[0] < targets:
+            set_orientation(state, *requests.orientation)
+        if requests.to_effector is not None and requests.to_effector < targets:
+            target_to_effector(state, requests.to_effector)
+        if requests.remove_target is not None and requests.remove_target < targets:
+            remove_target(state, requests.remove_target)
 
     def _sizes(self) -> tuple[tuple[int, int], tuple[int, int]]:
         """This frame's window size in points and framebuffer size in pixels.

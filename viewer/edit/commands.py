@@ -98,3 +98,51 @@ def remove_target(state: ViewerState, index: int) -> None:
     state.ik.remove(index)
     state.ik_controls.targets_changed(len(state.ik.targets))
     record(state, f"Remove chain {name}", before)
+
+
+def add_chain(state: ViewerState, text: str) -> None:
+    """Add a chain with its target on its effector, or say next to the chain rows why not."""
+    try:
+        target = add_target(state, text)
+    except ValueError as error:
+        state.report(str(error), error=True, place="chains")
+        return
+    state.report(f"added chain {target.name} ({target.reference})", place="chains")
+
+
+def reset_posture(state: ViewerState) -> None:
+    """ "Reset posture": the IK posture back to the shown frame's, as a step."""
+    change_targets(
+        state,
+        "Reset posture",
+        lambda: state.ik.reset_posture(state.scene.skeleton, state.posture()),
+    )
+
+
+def set_reference(state: ViewerState, index: int, reference: str) -> None:
+    """Keep target ``index`` in the world or with the character (``reference``), as a step."""
+    target = state.ik.targets[index]
+    place = "in the world" if reference == "world" else "with the character"
+    change_targets(
+        state, f"Keep {target.chain.effector} {place}", lambda: target.set_reference(reference)
+    )
+
+
+def set_orientation(state: ViewerState, index: int, orientation: str) -> None:
+    """Give target ``index`` the orientation ``orientation``, as a step."""
+    target = state.ik.targets[index]
+    change_targets(
+        state,
+        f"Orientation of {target.chain.effector} {orientation}",
+        lambda: target.set_orientation(orientation, state.scene.skeleton, state.shown_posture()),
+    )
+
+
+def target_to_effector(state: ViewerState, index: int) -> None:
+    """ "Target to effector": move target ``index`` onto its effector, as a step."""
+    target = state.ik.targets[index]
+    change_targets(
+        state,
+        f"Target {target.chain.effector} to effector",
+        lambda: state.ik.target_to_effector(index),
+    )

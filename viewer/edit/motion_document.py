@@ -204,6 +204,12 @@ def start_lock(state: ViewerState) -> LockJob | None:
     return job
 
 
+def cancel_lock(state: ViewerState) -> None:
+    """Cancel the running foot lock: its solver stops at the next frame."""
+    if state.edit.lock is not None:
+        state.edit.lock.cancelled = True
+
+
 def finish_lock(state: ViewerState, wait: bool = False) -> bool:
     """Take the finished lock job's result as the step "Lock feet" (``wait``: join it first).
 

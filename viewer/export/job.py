@@ -374,15 +374,22 @@ class ExportRunner:
         """Whether an export is under way (the window keeps drawing meanwhile)."""
         return self.job is not None
 
-    def advance(self, state: ViewerState, budget: float = FRAME_BUDGET) -> None:
-        """Start, step, finish or cancel the export as the panel asked, for about ``budget`` s."""
+    def advance(
+        self,
+        state: ViewerState,
+        start: bool = False,
+        cancel: bool = False,
+        budget: float = FRAME_BUDGET,
+    ) -> None:
+        """Start, step, finish or cancel the export, for about ``budget`` seconds.
+
+        ``start`` and ``cancel``: the panel asked for them this frame.
+        """
         controls = state.export
-        if controls.cancel and self.job is not None:
+        if cancel and self.job is not None:
             self._stop(state, f"export cancelled; {self.job.settings.path} was not written")
-        controls.cancel = False
-        if controls.start and self.job is None:
+        if start and self.job is None:
             self._start(state)
-        controls.start = False
         if self.job is None:
             return
         began = time.perf_counter()

@@ -2,7 +2,7 @@
 
 Plain data, no GL and no ImGui: the panel (:mod:`viewer.ui.export_panel`)
 edits it, and the window's :class:`viewer.export.job.ExportRunner` starts,
-steps and cancels the export it asks for.
+steps and cancels the export it asks for (``Requests.export_start``, ``export_cancel``).
 """
 
 from __future__ import annotations
@@ -61,8 +61,6 @@ class ExportControls:
         a GIF's at most 25).
     overlays : dict of str to bool
         Which overlays to draw (:data:`viewer.export.overlay.OVERLAYS`).
-    start, cancel : bool
-        Asked for by the panel this frame, carried out by the window.
     progress : Progress or None
         How far the running export has come; ``None`` when none runs.
     """
@@ -76,6 +74,4 @@ class ExportControls:
     overlays: dict[str, bool] = field(
         default_factory=lambda: {"frame": False, "error": False, "plot": False}
     )
-    start: bool = False
-    cancel: bool = False
     progress: Progress | None = None

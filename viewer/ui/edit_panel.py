@@ -1,14 +1,13 @@
 """The Edit section of the side panel: undo and redo, the history, keys and feet.
 
-Plain ImGui functions over the state; the operations are in :mod:`viewer.edit.motion_document`.
+Plain ImGui functions over the state; the operations they ask for (:class:`Requests`)
+are in :mod:`viewer.edit.motion_document` and :mod:`viewer.edit.undo`.
 """
 
 from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from ..edit import motion_document
-from ..edit.undo import travel_to
 from ..model.edit_controls import MAX_FALLOFF
 from ..model.state import ViewerState
 from .requests import Requests
@@ -88,7 +87,7 @@ def edit_menu(state: ViewerState, requests: Requests) -> None:
             chosen = row + 1
     imgui.end_menu()
     if chosen is not None:
-        travel_to(state, chosen)
+        requests.history_step = chosen
 
 
 def history_list(state: ViewerState, requests: Requests) -> None:
@@ -122,7 +121,7 @@ def history_list(state: ViewerState, requests: Requests) -> None:
             imgui.set_scroll_here_y(1.0)  # the latest step in view
         imgui.end_list_box()
     if chosen is not None:
-        travel_to(state, chosen)
+        requests.history_step = chosen
 
 
 def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
@@ -130,7 +129,7 @@ def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
     controls = state.edit
     imgui.separator_text("Keys")
     if requests.widget("key_pose", imgui.button("Key this pose")):
-        motion_document.key_pose(state)
+        requests.key_pose = True
     imgui.same_line()
     imgui.set_next_item_width(-60)
     changed, falloff = imgui.slider_int("Falloff", controls.falloff, 0, MAX_FALLOFF)
@@ -155,10 +154,10 @@ def keys_part(state: ViewerState, requests: Requests, loaded) -> None:
     )
     requests.widget("key_frame")
     if changed:
-        motion_document.move_key(state, selected, number)
+        requests.move_key = (selected, number)
     imgui.same_line()
     if requests.widget("delete_key", imgui.button("Delete key")):
-        motion_document.delete_key(state, selected)
+        requests.delete_key = selected
     imgui.text_colored(MUTED_COLOR, f"falloff {key.falloff} frames; re-key: pose, Key this pose")
 
 
@@ -172,13 +171,13 @@ def feet_part(state: ViewerState, requests: Requests) -> None:
         requests.widget("lock_progress")
         imgui.same_line()
         if requests.widget("cancel_lock", imgui.button("Cancel")):
-            job.cancelled = True
+            requests.cancel_lock = True
         return
     if requests.widget("detect_contacts", imgui.button("Detect contacts")):
-        motion_document.detect(state)
+        requests.detect_contacts = True
     imgui.same_line()
     if requests.widget("lock_feet", imgui.button("Lock feet")):
-        motion_document.start_lock(state)
+        requests.lock_feet = True
     if controls.height is None:
         return
     changed = False
@@ -194,4 +193,4 @@ def feet_part(state: ViewerState, requests: Requests) -> None:
     changed |= moved
     if changed:
         controls.height, controls.speed = float(height), float(speed)
-        motion_document.detect(state)  # a live preview of the bands on the timeline
+        requests.detect_contacts = True  # a live preview of the bands on the timeline

@@ -1,7 +1,8 @@
 """The Files panel's "Export video..." form: format, file, range, size, rate, overlays, progress.
 
-Edits :class:`viewer.model.export_controls.ExportControls`; the window's
-:class:`viewer.export.job.ExportRunner` carries out Export and Cancel.
+Edits :class:`viewer.model.export_controls.ExportControls`; Export and Cancel
+it asks for (:class:`Requests`), and the window's
+:class:`viewer.export.job.ExportRunner` carries them out.
 """
 
 from __future__ import annotations
@@ -63,7 +64,7 @@ def progress_rows(controls: ExportControls, requests: Requests) -> None:
     imgui.progress_bar(progress.fraction, imgui.ImVec2(-1, 0), overlay)
     requests.widget("export_progress")
     if requests.widget("export_cancel", imgui.button("Cancel export")):
-        controls.cancel = True
+        requests.export_cancel = True
 
 
 def form_rows(state: ViewerState, controls: ExportControls, requests: Requests) -> None:
@@ -97,4 +98,4 @@ def form_rows(state: ViewerState, controls: ExportControls, requests: Requests) 
         checked = imgui.checkbox(OVERLAY_LABELS[name], controls.overlays[name])
         controls.overlays[name] = requests.widget(f"export_overlay_{name}", checked)[1]
     if requests.widget("export_start", imgui.button("Export")):
-        controls.start = True
+        requests.export_start = True

@@ -17,7 +17,6 @@ from kinematics.ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.ik.reference import REFERENCES
 
 from ..edit.bake_save import save_path
-from ..edit.commands import add_target, change_targets, remove_target
 from ..edit.undo import begin_gesture, finish_gesture
 from ..model.ik_session import ORIENTATIONS, IKTarget
 from ..model.presets import default_custom_chain, presets
@@ -79,7 +78,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         controls.preset = requests.widget("preset", chosen)[1]
         imgui.same_line()
         if requests.widget("add_preset", imgui.button("Add##preset")):
-            add_chain(state, chains[names[controls.preset]])
+            requests.add_chain = chains[names[controls.preset]]
     custom_chain_row(state, requests)
     show_message(state, "chains")
     if not ik.targets:
@@ -89,7 +88,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         target_row(state, index, target, requests)
         imgui.pop_id()
     if ik.targets and requests.widget("reset_posture", imgui.button("Reset posture")):
-        change_targets(state, "Reset posture", lambda: ik.reset_posture(skeleton, state.posture()))
+        requests.reset_posture = True
 
 
 def custom_chain_row(state: ViewerState, requests: Requests) -> None:
@@ -121,17 +120,7 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
         controls.custom[1] = effectors[picked[1]]
     imgui.same_line()
     if requests.widget("add_custom", imgui.button("Add##custom")):
-        add_chain(state, f"{names[controls.custom[0]]}:{names[controls.custom[1]]}")
-
-
-def add_chain(state: ViewerState, text: str) -> None:
-    """Add a chain with its target on its effector, or say next to the chain rows why not."""
-    try:
-        target = add_target(state, text)
-    except ValueError as error:
-        state.report(str(error), error=True, place="chains")
-        return
-    state.report(f"added chain {target.name} ({target.reference})", place="chains")
+        requests.add_chain = f"{names[controls.custom[0]]}:{names[controls.custom[1]]}"
 
 
 def target_row(state: ViewerState, index: int, target: IKTarget, requests: Requests) -> None:
@@ -149,24 +138,16 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
     picked = choice(requests, f"reference_{index}", target.reference, REFERENCES)
     if picked is not None:
-        place = "in the world" if picked == "world" else "with the character"
-        change_targets(
-            state, f"Keep {target.chain.effector} {place}", lambda: target.set_reference(picked)
-        )
+        requests.reference = (index, picked)
     imgui.same_line()
     if imgui.small_button("Remove"):
-        remove_target(state, index)
-        return
+        requests.remove_target = index
     imgui.text("orientation")
     imgui.same_line()
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
     picked = choice(requests, f"orientation_{index}", target.orientation, ORIENTATIONS)
     if picked is not None:
-        change_targets(
-            state,
-            f"Orientation of {target.chain.effector} {picked}",
-            lambda: target.set_orientation(picked, state.scene.skeleton, state.shown_posture()),
-        )
+        requests.orientation = (index, picked)
     if target.orientation != "free":
         imgui.same_line()
         imgui.text_colored(MUTED_COLOR, "W move, E rotate")
@@ -196,11 +177,7 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     if history.dragging(field) and imgui.is_item_deactivated():
         finish_gesture(state, field)  # typed or dragged: one step once let go
     if requests.widget(f"to_effector_{index}", imgui.small_button("Target to effector")):
-        change_targets(
-            state,
-            f"Target {target.chain.effector} to effector",
-            lambda: ik.target_to_effector(index),
-        )
+        requests.to_effector = index
 
 
 def choice(requests: Requests, name: str, current: str, choices) -> str | None:

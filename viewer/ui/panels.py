@@ -1,8 +1,9 @@
 """Dear ImGui panels: plain functions drawing from and writing to the state.
 
-No widget objects live between frames. What a panel cannot do by editing the
-state (open a dialog, save a screenshot, aim the camera) it asks for through
-the :class:`viewer.ui.requests.Requests` it returns.
+No widget objects live between frames. A panel edits the state's data
+directly; every action (an undoable command, a file, the camera, a dialog)
+it asks for through the :class:`viewer.ui.requests.Requests` it returns, and
+the window carries it out (the rule in :mod:`viewer.ui.requests`).
 """
 
 from __future__ import annotations

@@ -1,4 +1,13 @@
-"""What the panels and shortcut keys ask the window to do in a frame."""
+"""What the panels and shortcut keys ask the window to do in a frame.
+
+One rule for the UI modules (panels, shortcut keys, mouse): they write the
+state's own data directly (a field, a selection, the playback clock, a
+target's position while it is dragged, with the drag's gesture on the
+history so that it becomes one undoable step); every action (an undoable
+command, opening or saving files, baking, locking the feet, exporting,
+anything of the window or the camera) they ask for here, and the window
+(:mod:`viewer.window`) carries it out after the panels are drawn.
+"""
 
 from __future__ import annotations
 
@@ -37,7 +46,30 @@ class Requests:
     open_paths : list of Path
         Files picked in the in-window browser, to open.
     undo, redo : bool
-        Undo the selected motion's latest edit, or redo the latest undone one.
+        Undo the latest edit, or redo the latest undone one.
+    history_step : int or None
+        Undo or redo until this many steps are done (a step of the history clicked).
+    key_pose : bool
+        Key the shown posture at the shown frame.
+    move_key : tuple of int or None
+        ``(frame, number)``: move the key at ``frame`` (0-based) to the file's frame ``number``.
+    delete_key : int or None
+        Delete the key at this frame (0-based).
+    detect_contacts, lock_feet, cancel_lock : bool
+        Detect the feet's contacts; lock the feet on them; cancel the running lock.
+    add_chain : str or None
+        ``BASE:EFFECTOR`` (optionally ``@REFERENCE``): add the chain with its target.
+    remove_target : int or None
+        Remove the target with this index and its chain.
+    reset_posture : bool
+        Put the IK posture back to the shown frame's.
+    reference, orientation : tuple of (int, str) or None
+        ``(index, choice)``: keep target ``index`` in the world or with the
+        character; give it this orientation.
+    to_effector : int or None
+        Move target ``index`` onto its effector.
+    export_start, export_cancel : bool
+        Start the export the form describes; cancel the running export.
     answer : {"save", "discard", "cancel"} or None
         The reply to the unsaved-changes prompt.
     widgets : dict of str to list of float
@@ -63,6 +95,21 @@ class Requests:
     open_paths: list = field(default_factory=list)
     undo: bool = False
     redo: bool = False
+    history_step: int | None = None
+    key_pose: bool = False
+    move_key: tuple[int, int] | None = None
+    delete_key: int | None = None
+    detect_contacts: bool = False
+    lock_feet: bool = False
+    cancel_lock: bool = False
+    add_chain: str | None = None
+    remove_target: int | None = None
+    reset_posture: bool = False
+    reference: tuple[int, str] | None = None
+    orientation: tuple[int, str] | None = None
+    to_effector: int | None = None
+    export_start: bool = False
+    export_cancel: bool = False
     answer: str | None = None
     widgets: dict[str, list[float]] = field(default_factory=dict)
     panel_rects: list = field(default_factory=list)
