@@ -114,12 +114,14 @@ def window_gif_export(size: tuple[int, int] = (1280, 720)) -> None:
         controls = state.export
         controls.path = str(Path(folder) / "out.gif")
         controls.frames = [state.first_frame(), state.last_frame()]
-        controls.size, controls.fps, controls.start = list(size), 0.0, True
+        controls.size, controls.fps = list(size), 0.0
+        start = True  # the panel's Export, carried out in the first frame
         before = resident_mb()
         most, writing, finishing, frames = before, 0.0, 0.0, 0
         while True:
             began = time.perf_counter()
-            runner.advance(state)
+            runner.advance(state, start=start)
+            start = False
             seconds = time.perf_counter() - began
             most = max(most, resident_mb())
             if not runner.running:

@@ -9,19 +9,17 @@ click are reported in ``Requests.widgets`` (the trace records them).
 from __future__ import annotations
 
 from dataclasses import replace
-from functools import lru_cache
 
 import numpy as np
 from imgui_bundle import imgui, implot
 
-from kinematics import Chain
 from kinematics.ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES
 from kinematics.ik.reference import REFERENCES
 
-from ..edit.motion_edit import save_path
-from ..edit.undo import change_targets
+from ..edit.bake_save import save_path
+from ..edit.undo import begin_gesture, finish_gesture
 from ..model.ik_session import ORIENTATIONS, IKTarget
-from ..model.presets import presets
+from ..model.presets import default_custom_chain, presets
 from ..model.state import ViewerState
 from .panels import (
     ERROR_COLOR,
@@ -80,7 +78,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         controls.preset = requests.widget("preset", chosen)[1]
         imgui.same_line()
         if requests.widget("add_preset", imgui.button("Add##preset")):
-            add_chain(state, chains[names[controls.preset]])
+            requests.add_chain = chains[names[controls.preset]]
     custom_chain_row(state, requests)
     show_message(state, "chains")
     if not ik.targets:
@@ -90,16 +88,16 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
         target_row(state, index, target, requests)
         imgui.pop_id()
     if ik.targets and requests.widget("reset_posture", imgui.button("Reset posture")):
-        change_targets(state, "Reset posture", lambda: ik.reset_posture(skeleton, state.posture()))
+        requests.reset_posture = True
 
 
 def custom_chain_row(state: ViewerState, requests: Requests) -> None:
     """Any base bone and, to choose from, only the bones below it as effectors; "Add"."""
     controls, skeleton = state.ik_controls, state.scene.skeleton
-    bases = chain_bases(skeleton)
+    bases = skeleton.chain_bases
     if controls.custom is None or controls.custom[0] not in bases:
         controls.custom = default_custom_chain(skeleton)
-    effectors = descendants(skeleton, controls.custom[0])
+    effectors = skeleton.descendants(controls.custom[0])
     spacing = imgui.get_style().item_spacing.x
     room = imgui.get_content_region_avail().x - imgui.calc_text_size("to").x
     width = (room - button_width("Add") - 3 * spacing) / 2
@@ -108,9 +106,9 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
     chosen = imgui.combo("##base", bases.index(controls.custom[0]), [names[b] for b in bases])
     if requests.widget("custom_base", chosen)[0]:
         controls.custom[0] = bases[chosen[1]]
-        effectors = descendants(skeleton, controls.custom[0])
+        effectors = skeleton.descendants(controls.custom[0])
     if controls.custom[1] not in effectors:
-        controls.custom[1] = limb_end(skeleton, controls.custom[0])
+        controls.custom[1] = skeleton.limb_end(controls.custom[0])
     imgui.same_line()
     imgui.text("to")
     imgui.same_line()
@@ -122,63 +120,7 @@ def custom_chain_row(state: ViewerState, requests: Requests) -> None:
         controls.custom[1] = effectors[picked[1]]
     imgui.same_line()
     if requests.widget("add_custom", imgui.button("Add##custom")):
-        add_chain(state, f"{names[controls.custom[0]]}:{names[controls.custom[1]]}")
-
-
-@lru_cache(maxsize=4)  # the panel asks every frame; a skeleton never changes its bones
-def chain_bases(skeleton) -> tuple[int, ...]:
-    """Bones that can start a chain: those with bones below them (BVH helpers left out)."""
-    return tuple(b for b in skeleton.visible_bones if descendants(skeleton, b))
-
-
-def descendants(skeleton, bone: int) -> tuple[int, ...]:
-    """The bones below ``bone``, depth first (each before the bones below it), helpers left out."""
-    return _descendant_lists(skeleton)[bone]
-
-
-@lru_cache(maxsize=4)  # a few skeletons, not every one opened in a session
-def _descendant_lists(skeleton) -> tuple[tuple[int, ...], ...]:
-    """:func:`descendants` of every bone, by bone index."""
-    lists = []
-    for bone in range(skeleton.num_bones):
-        found, stack = [], list(reversed(skeleton.children(bone)))
-        while stack:
-            below = stack.pop()
-            if not skeleton.helper[below]:
-                found.append(below)
-            stack.extend(reversed(skeleton.children(below)))
-        lists.append(tuple(found))
-    return tuple(lists)
-
-
-def limb_end(skeleton, bone: int) -> int:
-    """The bone reached from ``bone`` by following first children down (the last not a helper)."""
-    end = bone
-    while skeleton.children(bone):
-        bone = skeleton.children(bone)[0]
-        end = end if skeleton.helper[bone] else bone
-    return end
-
-
-def default_custom_chain(skeleton) -> list[int]:
-    """The custom pair shown first: the preset arm from the shoulder when there is one."""
-    arm = presets(skeleton).get("left arm from shoulder")
-    if arm is not None:
-        chain = Chain.parse(skeleton, arm.partition("@")[0])
-        return [skeleton.bone_index(chain.base), chain.effector_index]
-    bases = chain_bases(skeleton)
-    base = bases[min(1, len(bases) - 1)]
-    return [base, limb_end(skeleton, base)]
-
-
-def add_chain(state: ViewerState, text: str) -> None:
-    """Add a chain with its target on its effector, or say next to the chain rows why not."""
-    try:
-        target = state.add_target(text)
-    except ValueError as error:
-        state.report(str(error), error=True, place="chains")
-        return
-    state.report(f"added chain {target.name} ({target.reference})", place="chains")
+        requests.add_chain = f"{names[controls.custom[0]]}:{names[controls.custom[1]]}"
 
 
 def target_row(state: ViewerState, index: int, target: IKTarget, requests: Requests) -> None:
@@ -196,24 +138,16 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
     picked = choice(requests, f"reference_{index}", target.reference, REFERENCES)
     if picked is not None:
-        place = "in the world" if picked == "world" else "with the character"
-        change_targets(
-            state, f"Keep {target.chain.effector} {place}", lambda: target.set_reference(picked)
-        )
+        requests.reference = (index, picked)
     imgui.same_line()
     if imgui.small_button("Remove"):
-        state.remove_target(index)
-        return
+        requests.remove_target = index
     imgui.text("orientation")
     imgui.same_line()
     imgui.set_next_item_width(REFERENCE_WIDTH - imgui.get_style().item_spacing.x * 2)
     picked = choice(requests, f"orientation_{index}", target.orientation, ORIENTATIONS)
     if picked is not None:
-        change_targets(
-            state,
-            f"Orientation of {target.chain.effector} {picked}",
-            lambda: target.set_orientation(picked, state.scene.skeleton, state.shown_posture()),
-        )
+        requests.orientation = (index, picked)
     if target.orientation != "free":
         imgui.same_line()
         imgui.text_colored(MUTED_COLOR, "W move, E rotate")
@@ -238,16 +172,12 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     changed, position = requests.widget(f"target_{index}", dragged)
     history, field = state.history, f"field_{index}"
     if changed and np.isfinite(position).all():
-        history.begin(state, field, f"Move target {target.chain.effector}")
+        begin_gesture(state, field, f"Move target {target.chain.effector}")
         target.position = np.array(position, dtype=float)
     if history.dragging(field) and imgui.is_item_deactivated():
-        history.finish(state, field)  # typed or dragged: one step once let go
+        finish_gesture(state, field)  # typed or dragged: one step once let go
     if requests.widget(f"to_effector_{index}", imgui.small_button("Target to effector")):
-        change_targets(
-            state,
-            f"Target {target.chain.effector} to effector",
-            lambda: ik.target_to_effector(index),
-        )
+        requests.to_effector = index
 
 
 def choice(requests: Requests, name: str, current: str, choices) -> str | None:

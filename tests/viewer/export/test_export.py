@@ -18,6 +18,7 @@ from PIL import Image
 
 from kinematics.cli.main import FrameRange
 from viewer.app import initial_state, main
+from viewer.edit.commands import add_target
 from viewer.export import job as export_module
 from viewer.export.encoders import GifWriter
 from viewer.export.job import (
@@ -277,7 +278,7 @@ def test_a_failed_export_leaves_nothing(tmp_path, monkeypatch, name):
 
 def test_a_target_is_dragged_to_its_end_over_the_export(tmp_path):
     state = job_state()
-    state.add_target("lhumerus:lhand@world")
+    add_target(state, "lhumerus:lhand@world")
     start = state.ik.targets[0].position.copy()
     end = start + np.array([3.0, 4.0, 2.0])
     settings = settings_for(
@@ -389,8 +390,10 @@ def window_export(tmp_path):
     state = job_state()
     controls = state.export
     controls.path, controls.frames = str(tmp_path / "out.gif"), [1, 20]
-    controls.size, controls.start = [64, 48], True
-    return view, state, ExportRunner(WindowContext(view.ctx))
+    controls.size = [64, 48]
+    runner = ExportRunner(WindowContext(view.ctx))
+    runner.advance(state, start=True)  # the panel's Export, as the window carries it out
+    return view, state, runner
 
 
 def advance_until(runner, state, done, most=2000) -> int:
@@ -432,8 +435,7 @@ def test_cancel_while_finishing_writes_nothing(tmp_path, held_finish):
     view, state, runner = window_export(tmp_path)
     try:
         advance_until(runner, state, lambda: bool(threads))
-        state.export.cancel = True
-        runner.advance(state)
+        runner.advance(state, cancel=True)
         release.set()
         advance_until(runner, state, lambda: not runner.running)
     finally:

@@ -26,12 +26,13 @@ from xwindow import (
 )
 
 from viewer.app import main
+from viewer.edit.commands import add_target, switch_scene
 from viewer.model.file_browser import FileBrowser
 from viewer.model.layout import MIN_WINDOW, dock
+from viewer.model.presets import default_custom_chain
 from viewer.model.scene import load_files
 from viewer.model.state import Playback, ViewerState
 from viewer.trace import TraceWriter, finite
-from viewer.ui.ik_panel import chain_bases, default_custom_chain, descendants
 
 ASSETS = Path(__file__).resolve().parents[3] / "assets"
 
@@ -91,22 +92,22 @@ def test_play_at_the_last_frame_without_loop_starts_again():
 
 def test_custom_chains_offer_only_bones_below_the_base(assets):
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf"], None), "opened")
     skeleton = state.scene.skeleton
     names = skeleton.bone_names
     base, effector = default_custom_chain(skeleton)
     assert (names[base], names[effector]) == ("lhumerus", "lhand")
-    for bone in chain_bases(skeleton):
-        below = descendants(skeleton, bone)
+    for bone in skeleton.chain_bases:
+        below = skeleton.descendants(bone)
         assert below and bone not in below
         assert all(bone in skeleton.ancestors(other) for other in below)
     leaves = [b for b in range(skeleton.num_bones) if not skeleton.children(b)]
-    assert not set(leaves) & set(chain_bases(skeleton)), "a leaf cannot start a chain"
+    assert not set(leaves) & set(skeleton.chain_bases), "a leaf cannot start a chain"
 
 
 def test_messages_stay_at_their_place_until_resolved(assets):
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
     state.report("IK switched off: target must be finite", error=True, place="ik")
     state.report("added chain lhumerus:lhand", place="chains")
     assert state.messages["ik"].error and state.message == "added chain lhumerus:lhand"
@@ -120,13 +121,13 @@ def test_the_convergence_record_follows_a_new_chain(assets):
     from viewer.render.frame import update_ik
 
     state = ViewerState()
-    state.open(load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "rest.amc"], None), "opened")
     state.playback.playing = False
-    target = state.add_target("lhumerus:lhand")
+    target = add_target(state, "lhumerus:lhand")
     target.position = target.position + [0.3, 0.3, 0.0]
     update_ik(state)
     assert state.ik.last_chains == ("lhumerus:lhand",) and state.ik.last.iterations > 0
-    state.add_target("rhumerus:rhand")
+    add_target(state, "rhumerus:rhand")
     update_ik(state)
     assert state.ik.last_chains == ("lhumerus:lhand", "rhumerus:rhand")
     assert state.ik.last.effectors.shape == (2, 3)
@@ -312,7 +313,7 @@ def test_custom_chain_adds_the_default_pair_and_the_reference_switches(session, 
 
 def test_saves_of_the_bundled_walk_go_to_the_current_folder(tmp_path, monkeypatch):
     from viewer.app import initial_state
-    from viewer.edit.motion_edit import output_folder, save_path
+    from viewer.edit.bake_save import output_folder, save_path
 
     monkeypatch.chdir(tmp_path)
     state = initial_state([])
