@@ -1,8 +1,8 @@
-"""The ``convert`` subcommand, and reading the motion files any command is given.
+"""The ``convert`` subcommand, and the motion files the commands are given and write.
 
-Formats are chosen by extension: ``IN.bvh`` or ``IN.asf [IN.amc]`` in,
-``OUT.bvh``, ``OUT.amc`` (also writing ``OUT.asf`` beside it) or ``OUT.asf``
-(the skeleton only) out.
+Formats are chosen by extension (:mod:`kinematics.formats.dispatch`):
+``IN.bvh`` or ``IN.asf [IN.amc]`` in, ``OUT.bvh``, ``OUT.amc`` (also writing
+``OUT.asf`` beside it) or ``OUT.asf`` (the skeleton only) out.
 """
 
 from __future__ import annotations
@@ -12,11 +12,16 @@ from pathlib import Path
 
 from ..core.motion import CMU_FRAME_RATE, Motion
 from ..core.skeleton import Skeleton
-from ..formats.amc import read_amc, write_amc
-from ..formats.asf import read_asf
-from ..formats.asf_write import asf_skeleton, write_asf
-from ..formats.bvh import read_bvh
-from ..formats.bvh_write import write_bvh
+from ..formats.asf_write import write_asf
+from ..formats.dispatch import (
+    AMC_SUFFIX,
+    ASF_SUFFIX,
+    BVH_SUFFIX,
+    MOTION_SUFFIXES,
+    is_bvh,
+    read_motion_files,
+    write_motion,
+)
 from .options import plural
 
 
@@ -38,19 +43,10 @@ def register(subparsers) -> None:
     convert.set_defaults(run=run_convert)
 
 
-def is_bvh(path: Path) -> bool:
-    """Whether ``path`` names a BVH file (by extension)."""
-    return path.suffix.lower() == ".bvh"
-
-
-MOTION_FORMATS = (".bvh", ".amc")
-"""Extensions of the motion files commands write."""
-
-
 def motion_output(text: str) -> Path:
     """An argparse type for a motion file to write: a path ending in .bvh or .amc."""
     path = Path(text)
-    if path.suffix.lower() not in MOTION_FORMATS:
+    if path.suffix.lower() not in MOTION_SUFFIXES:
         raise argparse.ArgumentTypeError(
             f"{text}: the motion is written as BVH (.bvh) or AMC (.amc); "
             "give a file name ending in one of them"
@@ -67,20 +63,6 @@ def read_motion(
     return read_motion_files(skeleton_path, motion_path, frame_rate)
 
 
-def read_motion_files(
-    skeleton_path: Path, motion_path: Path | None, frame_rate: float
-) -> tuple[Skeleton, Motion | None]:
-    """A BVH file, or an ASF with an optional AMC, as a skeleton and its motion."""
-    if is_bvh(skeleton_path):
-        if motion_path is not None:
-            raise ValueError(f"a BVH file holds its motion; unexpected {motion_path}")
-        return read_bvh(skeleton_path)
-    skeleton = read_asf(skeleton_path)
-    if motion_path is None:
-        return skeleton, None
-    return skeleton, read_amc(motion_path, skeleton, frame_rate=frame_rate)
-
-
 def run_convert(args: argparse.Namespace) -> int:
     """Read the inputs and write the output the extension asks for."""
     *inputs, output = args.files
@@ -90,23 +72,23 @@ def run_convert(args: argparse.Namespace) -> int:
         inputs[0], inputs[1] if len(inputs) > 1 else None, args.frame_rate
     )
     kind = output.suffix.lower()
-    if kind in (".bvh", ".amc") and motion is None:
+    if kind in MOTION_SUFFIXES and motion is None:
         raise ValueError(f"{output.name} needs a motion: give the AMC after the ASF")
-    if kind in MOTION_FORMATS:
+    if kind in MOTION_SUFFIXES:
         asf = write_motion(output, skeleton, motion, asf_beside=True)
-    if kind == ".bvh":
+    if kind == BVH_SUFFIX:
         print(
             f"wrote {plural(motion.num_frames, 'frame')} of "
             f"{plural(len(skeleton.visible_bones), 'joint')} "
             f"at {motion.frame_rate:g} Hz to {output}"
         )
-    elif kind == ".amc":
+    elif kind == AMC_SUFFIX:
         print(
             f"wrote {asf} ({plural(skeleton.num_bones, 'bone')}) and {output} "
             f"({plural(motion.num_frames, 'frame')}; AMC keeps no frame rate: read it with "
             f"--frame-rate {motion.frame_rate:g})"
         )
-    elif kind == ".asf":
+    elif kind == ASF_SUFFIX:
         write_asf(output, skeleton)
         print(f"wrote {output} ({plural(skeleton.num_bones, 'bone')})")
     else:
@@ -114,33 +96,3 @@ def run_convert(args: argparse.Namespace) -> int:
             f"unknown output format {output.suffix or output.name!r} (expected .bvh, .amc or .asf)"
         )
     return 0
-
-
-def write_motion(output: Path, skeleton: Skeleton, motion: Motion, asf_beside: bool) -> Path | None:
-    """Write ``motion`` as BVH or AMC, as the extension of ``output`` asks.
-
-    Parameters
-    ----------
-    output : Path
-        Ending in ``.bvh`` or ``.amc``.
-    skeleton : Skeleton
-    motion : Motion
-    asf_beside : bool
-        For AMC, also write the skeleton as ``output`` with the extension
-        ``.asf`` (an AMC file needs its ASF; a BVH skeleton has none).
-
-    Returns
-    -------
-    asf : Path or None
-        The ASF written beside the AMC, if any.
-    """
-    if output.suffix.lower() == ".bvh":
-        write_bvh(output, skeleton, motion)
-        return None
-    if not asf_beside:
-        write_amc(output, motion, skeleton)
-        return None
-    asf = output.with_suffix(".asf")
-    write_asf(asf, skeleton)
-    write_amc(output, motion, asf_skeleton(skeleton))
-    return asf

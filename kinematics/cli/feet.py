@@ -13,7 +13,8 @@ from ..edit.edits import Edits
 from ..edit.feet import lock_feet, plan_locks
 from ..edit.sidecar import sidecar_path, write_sidecar
 from ..formats.atomic import check_writable
-from .convert import is_bvh, motion_output, read_motion, write_motion
+from ..formats.dispatch import is_bvh, write_motion
+from .convert import motion_output, read_motion
 
 
 def register(subparsers) -> None:

@@ -13,6 +13,7 @@ from ..core.motion import Motion, Posture
 from ..core.skeleton import Skeleton
 from ..edit.warp import DisplacementKeys, apply_keys, key_from_posture
 from ..formats.atomic import check_writable
+from ..formats.dispatch import is_bvh, write_motion
 from ..formats.joint_limits import read_joint_limits
 from ..ik.chain import Chain
 from ..ik.options import SOLVER_NAMES, IKOptions
@@ -26,7 +27,7 @@ from ..study.sweep import (
     run_study,
     study_targets,
 )
-from .convert import is_bvh, motion_output, read_motion, write_motion
+from .convert import motion_output, read_motion
 from .options import (
     KEEP_ROTATION,
     add_rotation_options,

@@ -20,8 +20,9 @@ from ..core.joints import joint_positions
 from ..core.motion import CMU_FRAME_RATE, Motion
 from ..core.skeleton import Skeleton
 from ..formats.atomic import atomic_write, check_writable
+from ..formats.dispatch import is_bvh, read_motion_files
 from ..formats.errors import FormatError
-from .convert import is_bvh, read_motion, read_motion_files
+from .convert import read_motion
 from .convert import register as register_convert
 from .feet import register as register_feet
 from .ik import register as register_ik

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from kinematics.cli.convert import MOTION_FORMATS, write_motion
 from kinematics.edit.sidecar import sidecar_path, write_sidecar
+from kinematics.formats.dispatch import MOTION_SUFFIXES, write_motion
 
 from ..model.scene import LoadedMotion
 from ..model.state import ViewerState
@@ -49,7 +49,7 @@ def default_save_name(motion_name: str) -> str:
     A name without either extension gets ``-ik.amc``.
     """
     path = Path(motion_name)
-    suffix = path.suffix if path.suffix.lower() in MOTION_FORMATS else ""
+    suffix = path.suffix if path.suffix.lower() in MOTION_SUFFIXES else ""
     return f"{motion_name[: len(motion_name) - len(suffix)]}-ik{suffix or '.amc'}"
 
 
@@ -77,7 +77,7 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     saved : bool
     """
     path = save_path(state, loaded)
-    if path.suffix.lower() not in MOTION_FORMATS:
+    if path.suffix.lower() not in MOTION_SUFFIXES:
         state.report(
             f"cannot save {path}: the motion is saved as AMC (.amc) or BVH (.bvh); "
             "end the file name with one of them",

@@ -10,9 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from kinematics.formats.dispatch import AMC_SUFFIX, ASF_SUFFIX, BVH_SUFFIX, JOINT_LIMITS_SUFFIXES
+
 FILTERS = {
-    "Motion capture (.asf, .amc, .bvh)": (".asf", ".amc", ".bvh"),
-    "Joint limits (.json, .toml)": (".json", ".toml"),
+    "Motion capture (.asf, .amc, .bvh)": (ASF_SUFFIX, AMC_SUFFIX, BVH_SUFFIX),
+    "Joint limits (.json, .toml)": JOINT_LIMITS_SUFFIXES,
     "All files": (),
 }
 """The file-type choices, by label: the extensions shown (none: every file)."""
@@ -120,7 +122,7 @@ class FileBrowser:
     def chosen(self) -> list[Path]:
         """The picked files, full paths (a skeleton first, so its motions can be read)."""
         paths = [self.folder / name for name in self.selected]
-        return sorted(paths, key=lambda p: p.suffix.lower() != ".asf")
+        return sorted(paths, key=lambda p: p.suffix.lower() != ASF_SUFFIX)
 
     def _remember(self, folder: Path) -> None:
         self.recent = [folder] + [p for p in self.recent if p != folder][: MAX_RECENT - 1]

@@ -34,6 +34,13 @@ from kinematics import (
 )
 from kinematics.edit.edits import Edits
 from kinematics.edit.history import History
+from kinematics.formats.dispatch import (
+    AMC_SUFFIX,
+    ASF_SUFFIX,
+    BVH_SUFFIX,
+    JOINT_LIMITS_SUFFIXES,
+    SUFFIXES,
+)
 
 from . import figure
 
@@ -43,13 +50,6 @@ HISTORY_BYTES = 50 * 2**20
 HISTORY_STEPS = 1000
 """Most steps the viewer's undo history keeps: a small step (a drag) holds about 5 KiB
 of Python objects beside the arrays its bytes count."""
-
-SKELETON_SUFFIX = ".asf"
-MOTION_SUFFIX = ".amc"
-BVH_SUFFIX = ".bvh"
-LIMITS_SUFFIXES = (".json", ".toml")
-"""Joint-limit files (:func:`kinematics.read_joint_limits`), applied to the scene's skeleton."""
-SUFFIXES = (SKELETON_SUFFIX, MOTION_SUFFIX, BVH_SUFFIX, *LIMITS_SUFFIXES)
 
 
 class BonePoints(NamedTuple):
@@ -297,7 +297,7 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
             raise FormatError(
                 path, None, "not an ASF skeleton, AMC motion, BVH or joint-limits file"
             )
-    limits = [p for p in paths if p.suffix.lower() in LIMITS_SUFFIXES]
+    limits = [p for p in paths if p.suffix.lower() in JOINT_LIMITS_SUFFIXES]
     paths = [p for p in paths if p not in limits]
     if limits and not paths and scene is None:
         raise FormatError(limits[0], None, "open a skeleton before its joint limits")
@@ -313,11 +313,11 @@ def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) ->
     bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
     if bvh:
         return load_bvh(bvh, scene, up, others=[p for p in paths if p not in bvh])
-    skeletons = [p for p in paths if p.suffix.lower() == SKELETON_SUFFIX]
+    skeletons = [p for p in paths if p.suffix.lower() == ASF_SUFFIX]
     for path in skeletons:
         scene = Scene.from_skeleton(read_asf(path), path.name, up)
     for path in paths:
-        if path.suffix.lower() == MOTION_SUFFIX:
+        if path.suffix.lower() == AMC_SUFFIX:
             if scene is None:
                 raise FormatError(path, None, "open a skeleton (ASF) before its motions")
             if scene.source == "bvh":
