@@ -27,7 +27,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from kinematics.cli.main import FrameRange  # noqa: E402
+from kinematics.core.frame_range import FrameRange  # noqa: E402
 from viewer.app import initial_state  # noqa: E402
 from viewer.export.job import Export, settings_for  # noqa: E402
 from viewer.render.frame import frame_camera  # noqa: E402

@@ -8,12 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
-from kinematics.cli.main import frame_range
 from kinematics.cli.options import (
     ArgumentParser,
     add_solver_options,
     add_target_option,
     add_version,
+    frame_range,
     parse_point,
     solver_options,
     target_arguments,

@@ -10,14 +10,14 @@ import argparse
 import io
 import os
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..core.fk import forward_kinematics
+from ..core.frame_range import FrameRange
 from ..core.joints import joint_positions
-from ..core.motion import CMU_FRAME_RATE, Motion
+from ..core.motion import CMU_FRAME_RATE
 from ..core.skeleton import Skeleton
 from ..formats.atomic import atomic_write, check_writable
 from ..formats.dispatch import is_bvh, read_motion_files
@@ -26,7 +26,7 @@ from .convert import read_motion
 from .convert import register as register_convert
 from .feet import register as register_feet
 from .ik import register as register_ik
-from .options import ArgumentParser, add_version, plural, target_arguments
+from .options import ArgumentParser, add_version, frame_range, plural, target_arguments
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -99,61 +99,6 @@ def add_frame_rate(parser: argparse.ArgumentParser) -> None:
         default=CMU_FRAME_RATE,
         help=f"frames per second of the motion (default {CMU_FRAME_RATE:g}, CMU)",
     )
-
-
-@dataclass(frozen=True)
-class FrameRange:
-    """Frames ``first`` to ``last`` (AMC frame numbers, ``last`` included) every ``step``.
-
-    ``None`` for ``first`` or ``last`` means the motion's first or last frame.
-    """
-
-    first: int | None = None
-    last: int | None = None
-    step: int = 1
-
-    def indices(self, motion: Motion, name: str) -> np.ndarray:
-        """The 0-based frame indices into ``motion`` (read from ``name``).
-
-        Raises
-        ------
-        ValueError
-            When a frame number is not in the motion, naming the motion's frames.
-        """
-        low = motion.first_frame
-        high = motion.first_frame + motion.num_frames - 1
-        first = low if self.first is None else self.first
-        last = high if self.last is None else self.last
-        for number in (first, last):
-            if not low <= number <= high:
-                raise ValueError(
-                    f"--frames: frame {number} is not in {name}, which holds frames {low}..{high}"
-                )
-        if first > last:
-            raise ValueError(f"--frames: the first frame {first} comes after the last {last}")
-        return np.arange(first - low, last - low + 1, self.step)
-
-
-def frame_range(text: str) -> FrameRange:
-    """Parse ``FIRST:LAST[:STEP]`` or ``FRAME`` (AMC frame numbers) into a :class:`FrameRange`."""
-    parts = [part.strip() for part in text.split(":")]
-    if len(parts) > 3:
-        raise argparse.ArgumentTypeError(f"frames are written FIRST:LAST[:STEP], got {text!r}")
-    try:
-        numbers = [int(part) if part else None for part in parts]
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"frame numbers must be integers (FIRST:LAST[:STEP]), got {text!r}"
-        ) from None
-    if len(numbers) == 1:
-        if numbers[0] is None:
-            raise argparse.ArgumentTypeError("--frames needs a frame number or FIRST:LAST[:STEP]")
-        numbers = [numbers[0], numbers[0]]
-    first, last, *rest = numbers
-    step = rest[0] if rest and rest[0] is not None else 1
-    if step < 1:
-        raise argparse.ArgumentTypeError(f"the frame step must be 1 or more, got {step}")
-    return FrameRange(first, last, step)
 
 
 def run_info(args: argparse.Namespace) -> int:

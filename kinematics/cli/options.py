@@ -2,7 +2,7 @@
 
 Each solver option's name, default, choices and help are written once here
 from :class:`kinematics.IKOptions`, so both programs spell and document
-them alike; so are ``--target``, ``--version``, the one-line error of a bad
+them alike; so are ``--target``, ``--frames``, ``--version``, the one-line error of a bad
 argument and the plural of a count.
 """
 
@@ -14,6 +14,7 @@ import re
 from importlib import metadata
 from pathlib import Path
 
+from ..core.frame_range import FrameRange
 from ..ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES, IKOptions
 
 DEFAULTS = IKOptions()
@@ -242,6 +243,22 @@ def parse_angles(text: str) -> list[float]:
         For anything else, saying how a rotation is written.
     """
     return _three_numbers(text, "a rotation", "RX,RY,RZ or RX RY RZ, e.g. 0,-90,0", "angles")
+
+
+def frame_range(text: str) -> FrameRange:
+    """Parse ``FIRST:LAST[:STEP]`` or ``FRAME`` (AMC frame numbers) into a :class:`FrameRange`.
+
+    The argparse type of ``--frames``: :meth:`FrameRange.parse`.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else, saying how a range is written.
+    """
+    try:
+        return FrameRange.parse(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _three_numbers(text: str, what: str, written: str, parts: str) -> list[float]:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kinematics.cli.main import FrameRange
+from kinematics.core.frame_range import FrameRange
 from kinematics.formats.atomic import check_writable
 
 from ..model.export_controls import Progress
@@ -273,7 +273,7 @@ def settings_for(
     state : ViewerState
     path : Path
     size : tuple of int
-    frames : kinematics.cli.main.FrameRange, optional
+    frames : kinematics.core.frame_range.FrameRange, optional
         The range (the motion file's frame numbers; a step sets the rate to
         the motion's divided by it); the whole motion by default.
     fps : float, optional

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from kinematics.cli.main import FrameRange
+from kinematics.core.frame_range import FrameRange
 from viewer.app import initial_state, main
 from viewer.export import job as export_module
 from viewer.export.job import GROUND, Export, run_export, sample_indices, settings_for
