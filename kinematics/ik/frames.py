@@ -23,8 +23,9 @@ import numpy as np
 
 from ..core.motion import Motion, Posture
 from ..core.skeleton import Skeleton
-from ..core.validation import TARGET_RANGE, check_motion, check_targets
+from ..core.validation import check_motion
 from .chain import Chain
+from .checks import TARGET_RANGE, check_targets
 from .options import IKOptions
 from .reference import (
     character_frame,

@@ -29,8 +29,9 @@ from ..core.fk import forward_kinematics
 from ..core.fk_kernel import parent_frame, rotate_columns
 from ..core.motion import Posture
 from ..core.skeleton import Skeleton
-from ..core.validation import check_chain, check_posture
+from ..core.validation import check_posture
 from .chain import Chain
+from .checks import check_chain
 from .target import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
 
 

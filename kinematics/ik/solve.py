@@ -79,8 +79,9 @@ import numpy as np
 from ..core.fk_kernel import pose_bones
 from ..core.motion import Posture
 from ..core.skeleton import ROTATION_DOFS, Skeleton
-from ..core.validation import DofArrays, check_posture, check_target_range
+from ..core.validation import DofArrays, check_posture
 from .chain import Chain, stack_chains
+from .checks import check_target_range
 from .kernel import (
     BEST,
     ERROR,
@@ -184,7 +185,7 @@ def solve_ik(
         Chains with the world point (file length units) each effector's end
         should reach, or a :class:`kinematics.Target` that may also give the
         effector bone's global rotation. All pairs are solved together. A target may lie at
-        most :data:`kinematics.core.validation.TARGET_RANGE` (1e6) times the
+        most :data:`kinematics.ik.checks.TARGET_RANGE` (1e6) times the
         skeleton's size from the posture's root position, the size being the
         total length of the bones plus the absolute values of the posture's
         stretches and translations, at least one unit: no pose gets nearer a

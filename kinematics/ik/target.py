@@ -32,8 +32,9 @@ from ..core.fk import forward_kinematics
 from ..core.motion import Posture
 from ..core.rotations import euler_to_matrix
 from ..core.skeleton import Skeleton
-from ..core.validation import check_positive, check_targets
+from ..core.validation import check_positive
 from .chain import Chain
+from .checks import check_targets
 
 KEEP_MODES = {
     "rotation": "the whole rotation",
@@ -402,7 +403,7 @@ def check_target_pairs(skeleton: Skeleton, targets) -> tuple[list[Chain], list[T
     """The chains and :class:`Target` objects of ``[(chain, xyz or Target), ...]``.
 
     A plain point becomes a target without rotation. Besides the checks of
-    :func:`kinematics.core.validation.check_targets`, a target keeping only a
+    :func:`kinematics.ik.checks.check_targets`, a target keeping only a
     direction or a twist needs an effector bone with a direction.
 
     Raises

@@ -24,8 +24,9 @@ from kinematics import (
 from kinematics.cli.ik import summary_json
 from kinematics.cli.main import main
 from kinematics.core.fk import forward_kinematics_arrays
-from kinematics.core.validation import TARGET_RANGE, check_posture, skeleton_size
+from kinematics.core.validation import check_posture, skeleton_size
 from kinematics.ik.chain import Chain
+from kinematics.ik.checks import TARGET_RANGE
 from kinematics.ik.jacobian import chain_jacobian
 from kinematics.ik.options import LIMIT_MODES, MAX_ITERATIONS
 from kinematics.ik.solve import IKResult
