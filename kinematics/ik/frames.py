@@ -17,7 +17,7 @@ of :func:`kinematics.solve_ik` on each frame with the same warm start, bit for b
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -111,6 +111,7 @@ def solve_frames(
     first: int = 0,
     last: int | None = None,
     options: IKOptions | None = None,
+    *,
     start: Posture | None = None,
     references=None,
     placed_at: int | None = None,
@@ -127,6 +128,7 @@ def solve_frames(
     (``warm``). A frame that does not converge is left as it was under
     ``on_failure="revert"`` (and the next frame starts from the last solution
     that was kept); with ``"keep"`` it takes the closest pose found.
+    ``start`` and the parameters after it are keyword-only.
 
     Parameters
     ----------
@@ -182,101 +184,294 @@ def solve_frames(
     values = check_motion(skeleton, motion)
     if warm not in WARM_STARTS:
         raise ValueError(f"warm must be one of {', '.join(WARM_STARTS)}; got {warm!r}")
-    last = motion.num_frames - 1 if last is None else last
-    first, last = max(min(first, last), 0), min(max(first, last), motion.num_frames - 1)
+    first, last = _clamped(motion, first, last)
     frames = np.arange(first, last + 1)
-    chains, paths, given, goals = _target_paths(skeleton, targets, len(frames))
-    references = ["world"] * len(chains) if references is None else list(references)
-    if len(references) != len(chains):
-        raise ValueError(f"got {len(references)} references for {len(chains)} targets")
-    following = [check_reference(r) == "character" for r in references]
-    for t in np.flatnonzero(following):
-        if given[t]:
-            raise ValueError(f"target {t}: a path is given in the world, not the character frame")
-    if any(following):
-        placed = character_frame(
-            skeleton, motion.posture(first if placed_at is None else placed_at), up
-        )
+    goals = _RangeTargets.of(skeleton, motion, targets, first, last, references, placed_at, up)
+    active = _active(active, len(frames), len(goals.chains))
+    solver = _RangeSolver(skeleton, motion, values, goals, options, first, last)
+    starts = _WarmStarts(start, motion, warm, goals.dofs(motion.angles.shape[1:]))
+    solved, tally = motion.copy(), _Tally.zeros(len(frames))
+    for row, frame in enumerate(frames):
+        on = np.flatnonzero(active[row])
+        if len(on) == 0:
+            tally.converged[row] = True
+            starts.forget()
+        else:
+            angles = starts.angles(motion.angles[frame])
+            solve = solver.solve(row, frame, on, angles)
+            tally.record(row, solve)
+            if solve.converged or options.on_failure == "keep":
+                result = solver.solution(solve, angles)
+                solved.angles[frame] = starts.keep(frame, result, motion.angles[frame])
+        if progress is not None and progress(row + 1, len(frames)) is False:
+            frames, tally = frames[: row + 1], tally.head(row + 1)
+            break
+    solution = starts.last_solution(solver.checks)
+    return FramesResult(solved, frames, tally.converged, tally.iterations, tally.errors, solution)
+
+
+def _clamped(motion: Motion, first: int, last: int | None) -> tuple[int, int]:
+    """``first`` and ``last`` (0-based, inclusive; ``None``: the final frame) in order, clamped."""
+    last = motion.num_frames - 1 if last is None else last
+    return max(min(first, last), 0), min(max(first, last), motion.num_frames - 1)
+
+
+@dataclass(eq=False)
+class _RangeTargets:
+    """The targets of a range of N frames, set up once: where each is on every frame.
+
+    Attributes
+    ----------
+    chains : list of Chain, length T
+    paths : ndarray, shape (N, T, 3)
+        Each target's point on each frame, file length units: in the world,
+        or in the character frame for a target that follows the character.
+    goals : list of Target or None, length T
+        The target of each pair (None for a plain point or path); the
+        rotation of one that follows the character is in the character frame.
+    following : list of bool, length T
+        Which targets follow the character.
+    headings : tuple of ndarray, shapes (N, 3, 3) and (N, 3), or None
+        The character frame (heading, origin) of each frame; None when no
+        target follows it.
+    turning : list of bool, length T
+        Which targets turn with the character's heading (oriented and following it).
+    """
+
+    chains: list[Chain]
+    paths: np.ndarray
+    goals: list[Target | None]
+    following: list[bool]
+    headings: tuple[np.ndarray, np.ndarray] | None
+    turning: list[bool] = field(init=False)
+
+    def __post_init__(self):
+        self.turning = [
+            follows and goal is not None and goal.rotation is not None
+            for follows, goal in zip(self.following, self.goals, strict=True)
+        ]
+
+    @classmethod
+    def of(
+        cls,
+        skeleton: Skeleton,
+        motion: Motion,
+        targets,
+        first: int,
+        last: int,
+        references,
+        placed_at: int | None,
+        up: str,
+    ) -> _RangeTargets:
+        """The targets of :func:`solve_frames` on frames ``first`` to ``last``, checked."""
+        chains, paths, given, goals = _target_paths(skeleton, targets, last - first + 1)
+        following = _following(references, given)
+        if not any(following):
+            return cls(chains, paths, goals, following, None)
+        placed_posture = motion.posture(first if placed_at is None else placed_at)
+        placed = character_frame(skeleton, placed_posture, up)
         for t in np.flatnonzero(following):
             paths[:, t] = to_character(paths[0, t], placed)
             if goals[t] is not None and goals[t].rotation is not None:
                 goals[t] = replace(goals[t], rotation=placed[0].T @ goals[t].rotation)
-    active = _active(active, len(frames), len(chains))
-    converged = np.zeros(len(frames), dtype=bool)
-    iterations = np.zeros(len(frames), dtype=np.int64)
-    errors = np.zeros(len(frames))
-    solved = motion.copy()
-    frame_range = _FrameRange(skeleton, motion, values, first, last)
-    headings = character_frames(skeleton, motion, first, last, up) if any(following) else None
-    turning = [
-        following[t] and goals[t] is not None and goals[t].rotation is not None
-        for t in range(len(chains))
-    ]
-    dofs = np.zeros(motion.angles.shape[1:], dtype=bool)
-    for chain in chains:
-        dofs[chain.dof_bone, chain.dof_axis] = True
-    scale = math.pi / 180.0 if motion.degrees else 1.0
-    prepared: dict[bytes, PreparedSolve] = {}
-    solution, original = _warm_source(start, motion), None
-    last_solution, kept_frame = start, None
-    for row, frame in enumerate(frames):
-        on = np.flatnonzero(active[row])
-        if len(on) == 0:
-            converged[row], solution, original = True, None, None
-            last_solution, kept_frame = None, None
-        else:
-            here = None if headings is None else (headings[0][row], headings[1][row])
-            points = paths[row, on]
-            for i, t in enumerate(on):
-                if following[t]:
-                    points[i] = from_character(points[i], here)
-            angles = _start_angles(motion.angles[frame], solution, original, dofs, warm)
+        headings = character_frames(skeleton, motion, first, last, up)
+        return cls(chains, paths, goals, following, headings)
 
-            if not frame_range.passes(row, angles, points):
-                # Something the checks of solve_ik may refuse: they say what.
-                check_solve(
-                    skeleton,
-                    frame_range.start_posture(frame, angles),
-                    _pairs(chains, goals, following, on, points, here),
-                )
-            key = on.tobytes()
-            if key not in prepared:
-                prepared[key] = PreparedSolve(
-                    skeleton,
-                    *check_target_pairs(
-                        skeleton, _pairs(chains, goals, following, on, points, here)
-                    ),
-                    options,
-                )
-            solve = prepared[key]
-            solve.aim(points)
-            for i, t in enumerate(on):
-                if turning[t]:
-                    solve.goal.rotations[i] = rotation_matrix(here[0] @ goals[t].rotation)
-            solve.begin(angles, values.translation[frame], values.stretch[frame], scale)
-            solve.advance(options.max_iterations + 1)
-            converged[row], iterations[row], errors[row] = (
-                solve.converged,
-                solve.iterations,
-                solve.error,
+    def dofs(self, shape: tuple[int, int]) -> np.ndarray:
+        """Which dofs the chains move: booleans of ``shape`` (B, 3)."""
+        dofs = np.zeros(shape, dtype=bool)
+        for chain in self.chains:
+            dofs[chain.dof_bone, chain.dof_axis] = True
+        return dofs
+
+    def heading(self, row: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """The character frame (heading (3, 3), origin (3,)) of frame ``row`` of the range."""
+        return None if self.headings is None else (self.headings[0][row], self.headings[1][row])
+
+    def points(self, row: int, on: np.ndarray, here) -> np.ndarray:
+        """The world points (len(on), 3) of the targets ``on`` on frame ``row``, a new array."""
+        points = self.paths[row, on]
+        for i, t in enumerate(on):
+            if self.following[t]:
+                points[i] = from_character(points[i], here)
+        return points
+
+    def pairs(self, on: np.ndarray, points: np.ndarray, here) -> list:
+        """The (chain, target) pairs of the targets ``on`` at ``points`` (:func:`_pairs`)."""
+        return _pairs(self.chains, self.goals, self.following, on, points, here)
+
+    def turn(self, solve: PreparedSolve, on: np.ndarray, here) -> None:
+        """Turn the rotations of ``solve``'s targets that follow the heading ``here``."""
+        for i, t in enumerate(on):
+            if self.turning[t]:
+                solve.goal.rotations[i] = rotation_matrix(here[0] @ self.goals[t].rotation)
+
+
+def _following(references, given: np.ndarray) -> list[bool]:
+    """Which of the T targets follow the character, by their ``references`` (None: the world).
+
+    ``given`` (T,) marks the targets given as paths, which are in the world.
+    """
+    count = len(given)
+    references = ["world"] * count if references is None else list(references)
+    if len(references) != count:
+        raise ValueError(f"got {len(references)} references for {count} targets")
+    following = [check_reference(r) == "character" for r in references]
+    for t in np.flatnonzero(following):
+        if given[t]:
+            raise ValueError(f"target {t}: a path is given in the world, not the character frame")
+    return following
+
+
+class _RangeSolver:
+    """The solves of a range's frames, one :class:`PreparedSolve` per set of active targets.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    motion : Motion
+    values : DofArrays
+        The motion's arrays, checked.
+    targets : _RangeTargets
+    options : IKOptions
+    first, last : int
+        The range, 0-based indices, inclusive.
+
+    Attributes
+    ----------
+    checks : _FrameRange
+        The range's checks at once.
+    """
+
+    def __init__(
+        self,
+        skeleton: Skeleton,
+        motion: Motion,
+        values,
+        targets: _RangeTargets,
+        options: IKOptions,
+        first: int,
+        last: int,
+    ):
+        self._skeleton, self._values, self._targets = skeleton, values, targets
+        self._options, self._degrees = options, motion.degrees
+        self._scale = math.pi / 180.0 if motion.degrees else 1.0
+        self._prepared: dict[bytes, PreparedSolve] = {}
+        self.checks = _FrameRange(skeleton, motion, values, first, last)
+
+    def solve(self, row: int, frame: int, on: np.ndarray, angles: np.ndarray) -> PreparedSolve:
+        """Solve ``frame`` (row ``row`` of the range) for the targets ``on`` from ``angles`` (B, 3).
+
+        Returns
+        -------
+        solve : PreparedSolve
+            Solved to its end: converged or out of iterations.
+        """
+        here = self._targets.heading(row)
+        points = self._targets.points(row, on, here)
+        if not self.checks.passes(row, angles, points):
+            # Something the checks of solve_ik may refuse: they say what.
+            start = self.checks.start_posture(frame, angles)
+            check_solve(self._skeleton, start, self._targets.pairs(on, points, here))
+        solve = self._prepared_for(on, points, here)
+        solve.aim(points)
+        self._targets.turn(solve, on, here)
+        solve.begin(
+            angles, self._values.translation[frame], self._values.stretch[frame], self._scale
+        )
+        solve.advance(self._options.max_iterations + 1)
+        return solve
+
+    def solution(self, solve: PreparedSolve, angles: np.ndarray) -> np.ndarray:
+        """The solved angles (B, 3), the motion's unit: the start ``angles`` with the chains'."""
+        result = np.array(angles, dtype=np.float64)
+        solve.write_solution(result, self._degrees)
+        return result
+
+    def _prepared_for(self, on: np.ndarray, points: np.ndarray, here) -> PreparedSolve:
+        """The solve of the targets ``on``, made on the first frame that has just them."""
+        key = on.tobytes()
+        if key not in self._prepared:
+            pairs = self._targets.pairs(on, points, here)
+            self._prepared[key] = PreparedSolve(
+                self._skeleton, *check_target_pairs(self._skeleton, pairs), self._options
             )
-            if converged[row] or options.on_failure == "keep":
-                result = np.array(angles, dtype=np.float64)
-                solve.write_solution(result, motion.degrees)
-                solved.angles[frame] = result
-                solution, original, kept_frame = result, motion.angles[frame], frame
-        if progress is not None and progress(row + 1, len(frames)) is False:
-            keep = slice(0, row + 1)
-            frames, converged, iterations, errors = (
-                frames[keep],
-                converged[keep],
-                iterations[keep],
-                errors[keep],
-            )
-            break
-    if kept_frame is not None:
-        last_solution = frame_range.start_posture(kept_frame, solution)
-    return FramesResult(solved, frames, converged, iterations, errors, last_solution)
+        return self._prepared[key]
+
+
+class _WarmStarts:
+    """Where each frame's solve starts (``warm`` of :func:`solve_frames`), and the last solution.
+
+    Parameters
+    ----------
+    start : Posture or None
+        The solution the first frame is warm-started from.
+    motion : Motion
+    warm : {"solution", "change", "frame"}
+    dofs : ndarray of bool, shape (B, 3)
+        The chains' dofs.
+    """
+
+    def __init__(self, start: Posture | None, motion: Motion, warm: str, dofs: np.ndarray):
+        self._warm, self._dofs = warm, dofs
+        self._solution, self._original = _warm_source(start, motion), None
+        self._kept_frame: int | None = None
+        self._given = start
+
+    def angles(self, frame_angles: np.ndarray) -> np.ndarray:
+        """The start angles (B, 3) of the next frame's solve, of its angles ``frame_angles``."""
+        return _start_angles(frame_angles, self._solution, self._original, self._dofs, self._warm)
+
+    def keep(self, frame: int, solution: np.ndarray, original: np.ndarray) -> np.ndarray:
+        """Start the next frames from ``solution`` (B, 3), kept for ``frame``; returns it.
+
+        ``original`` (B, 3) holds the frame's own angles, whose change
+        ``warm="change"`` carries on.
+        """
+        self._solution, self._original, self._kept_frame = solution, original, frame
+        return solution
+
+    def forget(self) -> None:
+        """Start the next frame afresh (after a frame with no active target)."""
+        self._solution = self._original = self._kept_frame = self._given = None
+
+    def last_solution(self, checks: _FrameRange) -> Posture | None:
+        """The posture of the last solution kept (or the given start, if none is)."""
+        if self._kept_frame is None:
+            return self._given
+        return checks.start_posture(self._kept_frame, self._solution)
+
+
+@dataclass(eq=False)
+class _Tally:
+    """What each frame's solve came to, one row per frame of the range.
+
+    Attributes
+    ----------
+    converged : ndarray of bool, shape (N,)
+    iterations : ndarray of int, shape (N,)
+    errors : ndarray, shape (N,)
+        Worst target distance of the closest pose, file length units.
+    """
+
+    converged: np.ndarray
+    iterations: np.ndarray
+    errors: np.ndarray
+
+    @classmethod
+    def zeros(cls, count: int) -> _Tally:
+        """A tally of ``count`` frames, none converged yet."""
+        return cls(np.zeros(count, dtype=bool), np.zeros(count, dtype=np.int64), np.zeros(count))
+
+    def record(self, row: int, solve: PreparedSolve) -> None:
+        """Note the outcome of ``solve`` on frame ``row``."""
+        self.converged[row] = solve.converged
+        self.iterations[row] = solve.iterations
+        self.errors[row] = solve.error
+
+    def head(self, count: int) -> _Tally:
+        """The tally of the first ``count`` frames (views)."""
+        return _Tally(self.converged[:count], self.iterations[:count], self.errors[:count])
 
 
 class _FrameRange:
