@@ -38,7 +38,7 @@ sys.path.insert(0, str(ROOT))
 
 from timing import SAMPLE_DATA  # noqa: E402
 
-from kinematics.cli.main import FrameRange  # noqa: E402
+from kinematics.core.frame_range import FrameRange  # noqa: E402
 from viewer.app import initial_state  # noqa: E402
 from viewer.export.job import Export, ExportRunner, settings_for  # noqa: E402
 from viewer.render.frame import frame_camera  # noqa: E402

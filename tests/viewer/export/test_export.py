@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from kinematics.cli.main import FrameRange
+from kinematics.core.frame_range import FrameRange
 from viewer.app import initial_state, main
 from viewer.edit.commands import add_target
 from viewer.export import job as export_module
