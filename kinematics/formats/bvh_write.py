@@ -30,13 +30,13 @@ from ..core.motion import Motion
 from ..core.rotations import AXIS_LETTERS, euler_to_matrix
 from ..core.skeleton import ROTATION_DOFS, TRANSLATION_DOFS, Skeleton
 from .atomic import atomic_write_text
-from .bvh import span_geometry
+from .bvh_hierarchy import span_geometry
 
 
 def dofs_to_channels(dofs: tuple[str, ...]) -> list[str]:
     """BVH channel names of a bone's dofs: rotations reversed in their slots.
 
-    The inverse of :func:`kinematics.formats.bvh.channels_to_dofs`: ``("tx", "ty",
+    The inverse of :func:`kinematics.formats.bvh_hierarchy.channels_to_dofs`: ``("tx", "ty",
     "tz", "rx", "ry", "rz")`` gives ``Xposition Yposition Zposition Zrotation
     Yrotation Xrotation``. ``l`` dofs have no channel.
     """
