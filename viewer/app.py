@@ -21,6 +21,7 @@ from kinematics.cli.options import (
 from kinematics.formats.atomic import check_writable
 
 from .edit.commands import add_target, switch_scene
+from .edit.recovery import start_autosave
 from .export.overlay import Overlays
 from .model.figure import UP_AXES
 from .model.paths import default_files
@@ -331,6 +332,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from .window import ViewerWindow
 
+    start_autosave(state, args.files + args.joint_limits or default_files())
     try:
         window = ViewerWindow(state, args.size, args.trace, args.screenshot, args.msaa)
     except RuntimeError as error:  # no display or no OpenGL 3.3

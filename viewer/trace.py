@@ -57,7 +57,8 @@ def frame_record(
         (target indices or None), ``ik`` (``enabled``, the solver parameters
         passed to the latest solve and the last iterating solve's ``errors``), ``targets``
         (see :func:`target_record`), ``unsaved`` (motion names), ``prompt``
-        (the pending unsaved-changes question or None), ``panels`` (which are
+        (the pending unsaved-changes question, ``"quit"`` or ``"open"``; else
+        the text of the recovery prompt shown at start; else None), ``panels`` (which are
         open, and the in-window browser's folder or None), ``edit`` (see
         :func:`edit_record`) and ``widgets``.
     """
@@ -110,7 +111,7 @@ def frame_record(
         ],
         "unsaved": state.unsaved(),
         "edit": edit_record(state),
-        "prompt": None if state.prompt is None else state.prompt.action,
+        "prompt": prompt_text(state),
         "panels": {
             "left_open": state.panels.left_open,
             "right_open": state.panels.right_open,
@@ -119,6 +120,14 @@ def frame_record(
         },
         "widgets": widgets or {},
     }
+
+
+def prompt_text(state: ViewerState) -> str | None:
+    """The question shown: the unsaved-changes prompt's action, the recovery prompt's text."""
+    if state.prompt is not None:
+        return state.prompt.action
+    offer = state.autosave.offer
+    return None if offer is None else offer.text
 
 
 def edit_record(state: ViewerState) -> dict:

@@ -44,6 +44,7 @@ from .edit.motion_document import (
     move_key,
     start_lock,
 )
+from .edit.recovery import answer_recovery, end_autosave, poll_autosave
 from .edit.undo import redo, travel_to, undo
 from .export.job import ExportRunner
 from .model.file_browser import FileBrowser
@@ -58,7 +59,7 @@ from .render.renderer import Renderer
 from .trace import TraceWriter, frame_record
 from .ui.browser_panel import draw_browser
 from .ui.gizmo import draw_triads, gizmo, target_gizmo
-from .ui.ik_panel import draw_ik_panel, unsaved_prompt
+from .ui.ik_panel import draw_ik_panel, recovery_prompt, unsaved_prompt
 from .ui.input import KeyPresses, handle_keyboard, handle_mouse, hover_target
 from .ui.panels import draw_panels, fill_panels, help_window
 from .ui.requests import Requests
@@ -228,6 +229,7 @@ class ViewerWindow:
         previous = None  # the first frame, and the first after a wait, have no duration
         try:
             while not glfw.window_should_close(self.window):
+                poll_autosave(self.state)  # a write, if any, goes on a worker thread
                 busy = self.busy()
                 if not self.pacer.must_draw(busy):
                     started = glfw.get_time()
@@ -241,6 +243,7 @@ class ViewerWindow:
                 self.frame(seconds)
                 self.pacer.drew(busy)
                 previous = now
+            end_autosave(self.state)  # a clean quit; a crash leaves the autosave
         finally:
             self.close()
         return 0
@@ -297,6 +300,7 @@ class ViewerWindow:
         help_window(state, panel_requests)
         draw_browser(state, panel_requests)
         unsaved_prompt(state, panel_requests)
+        recovery_prompt(state, panel_requests)
         imgui.render()
         scale = height / max(window_size[1], 1)
         fill_panels(self.ctx.screen, panel_requests.panel_rects, scale, height)
@@ -399,6 +403,8 @@ class ViewerWindow:
             save_selected(self.state)
         if requests.answer:
             self._answer(requests.answer)
+        if requests.recovery:
+            answer_recovery(self.state, requests.recovery)
         if requests.quit and self.state.unsaved():
             self.state.prompt = UnsavedPrompt("quit")
         elif requests.quit:

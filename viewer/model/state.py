@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from kinematics import Posture
 from kinematics.core.motion import CMU_FRAME_RATE
 
+from .autosave import AutosaveControls
 from .camera import OrbitCamera
 from .edit_controls import EditControls
 from .edit_history import EditHistory
@@ -221,6 +222,9 @@ class ViewerState:
         The Edit section's fields, detected contacts and the running foot lock.
     history : EditHistory
         Undo and redo of every edit, in the order they were made.
+    autosave : AutosaveControls
+        The autosave of the session's edits and, at start, the offer of one
+        a killed viewer left (:mod:`viewer.edit.recovery`).
     """
 
     scene: Scene | None = None
@@ -240,6 +244,7 @@ class ViewerState:
     export: ExportControls = field(default_factory=ExportControls)
     edit: EditControls = field(default_factory=EditControls)
     history: EditHistory = field(default_factory=EditHistory)
+    autosave: AutosaveControls = field(default_factory=AutosaveControls)
 
     def motion(self) -> LoadedMotion | None:
         """The selected motion, or ``None`` without any."""

@@ -1,4 +1,5 @@
-"""The inverse kinematics panel and the unsaved-changes prompt: plain functions of the state.
+"""The inverse kinematics panel, the unsaved-changes and recovery prompts: plain functions of the
+state.
 
 The panel adds and removes chains, shows each target's status and position,
 edits the solver's options live, plots the last solve's convergence, and
@@ -37,6 +38,7 @@ MAX_RESTARTS = 20  # the slider's range; the library accepts more
 OK_COLOR = imgui.ImVec4(0.5, 0.9, 0.5, 1.0)
 MIN_PLOTTED_ERROR = 1e-9  # the log axis cannot show 0
 UNSAVED_TITLE = "Unsaved changes"
+RECOVERY_TITLE = "Recover edits"
 
 
 def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
@@ -331,6 +333,27 @@ def unsaved_prompt(state: ViewerState, requests: Requests) -> None:
     for answer in ("Save", "Discard", "Cancel"):
         if requests.widget(f"prompt_{answer.lower()}", imgui.button(answer, imgui.ImVec2(90, 0))):
             requests.answer = answer.lower()
+            imgui.close_current_popup()
+        imgui.same_line()
+    imgui.new_line()
+    imgui.end_popup()
+
+
+def recovery_prompt(state: ViewerState, requests: Requests) -> None:
+    """The modal offer, at start, of the edits a killed viewer left in its autosave."""
+    offer = state.autosave.offer
+    if offer is None or state.prompt is not None:
+        return
+    if not imgui.is_popup_open(RECOVERY_TITLE):
+        imgui.open_popup(RECOVERY_TITLE)
+    flags = imgui.WindowFlags_.always_auto_resize
+    opened, _ = imgui.begin_popup_modal(RECOVERY_TITLE, None, flags)
+    if not opened:
+        return
+    imgui.text_unformatted(offer.text)
+    for answer, name in (("Recover", "recover"), ("Discard", "discard_recovery")):
+        if requests.widget(name, imgui.button(answer, imgui.ImVec2(90, 0))):
+            requests.recovery = answer.lower()
             imgui.close_current_popup()
         imgui.same_line()
     imgui.new_line()

@@ -72,6 +72,8 @@ class Requests:
         Start the export the form describes; cancel the running export.
     answer : {"save", "discard", "cancel"} or None
         The reply to the unsaved-changes prompt.
+    recovery : {"recover", "discard"} or None
+        The reply to the recovery prompt (the edits a killed viewer left).
     widgets : dict of str to list of float
         Rectangles ``[x, y, width, height]`` of named widgets, window points
         (for the trace, so scripts can click them).
@@ -111,6 +113,7 @@ class Requests:
     export_start: bool = False
     export_cancel: bool = False
     answer: str | None = None
+    recovery: str | None = None
     widgets: dict[str, list[float]] = field(default_factory=dict)
     panel_rects: list = field(default_factory=list)
 
