@@ -33,6 +33,15 @@ def mocap() -> Path:
     return sample_file("01.asf").parent
 
 
+@pytest.fixture(autouse=True)
+def state_folder(tmp_path_factory, monkeypatch) -> Path:
+    """The user's state folder (``XDG_STATE_HOME``), a new one per test: the viewers a test
+    starts keep their autosaves there, never in the real home, and find none of another test's."""
+    folder = tmp_path_factory.mktemp("state")
+    monkeypatch.setenv("XDG_STATE_HOME", str(folder))
+    return folder
+
+
 @pytest.fixture(scope="session")
 def display():
     """A private Xvfb server for the window tests; yields its DISPLAY string."""
