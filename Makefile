@@ -53,7 +53,7 @@ bench: install
 	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 # numba checks only the defining file's timestamp: after editing a kernel that
-# others inline (core/fk_kernel.py, ik/jacobian.py, ik/solvers.py), drop the compiled cache.
+# others inline (core/fk_kernel.py, ik/jacobian.py, ik/linalg.py, ik/rules.py, ik/ccd.py), drop the compiled cache.
 clean-cache:
 	find kinematics -name '*.nbi' -delete -o -name '*.nbc' -delete
 

@@ -15,19 +15,10 @@ import numba
 import numpy as np
 
 from ..core.fk_kernel import pose_bones
+from .ccd import ccd_sweep
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
-from .solvers import (
-    CCD,
-    DLS,
-    HELD_LIMIT,
-    PINV,
-    ccd_sweep,
-    cholesky_factor,
-    gram_matrix,
-    held_update,
-    jacobian_update,
-    workspace,
-)
+from .linalg import cholesky_factor, gram_matrix, workspace
+from .rules import CCD, DLS, HELD_LIMIT, PINV, held_update, jacobian_update
 from .target import FREE, orientation_error
 
 LIMITS_OFF = 0
@@ -551,14 +542,14 @@ def _clamp_and_resolve(
     limit is put on it and taken out; what the taken-out dofs achieve is
     subtracted from the displacement and the rest is solved again, until no
     free dof crosses (at most D + 1 solves). ``work`` is the rules'
-    :class:`kinematics.ik.solvers.Workspace`; ``held`` (D,) holds the dofs the
+    :class:`kinematics.ik.linalg.Workspace`; ``held`` (D,) holds the dofs the
     last call took out, and gets this call's.
 
     A dof on its limit that the step keeps pushing out costs a solve every
-    iteration. So when up to :data:`kinematics.ik.solvers.HELD_LIMIT` dofs were
+    iteration. So when up to :data:`kinematics.ik.rules.HELD_LIMIT` dofs were
     held, ``pinv`` and ``dls`` (with more than three rows) factor the
     matrix of the others once and solve every pass that leaves them all
-    free from that factor (:func:`kinematics.ik.solvers.held_update`): the
+    free from that factor (:func:`kinematics.ik.rules.held_update`): the
     same passes and result to rounding, and the very same result when the
     last pass frees exactly the dofs not held.
     """

@@ -6,7 +6,7 @@ pseudoinverse and damped least squares methods")::
 
     V      = target - p              (stacked, shape (3 T,))   stop when max_t |V_t| < epsilon
     J      = exact stacked Jacobian  (kinematics.ik.jacobian)
-    dtheta = rule(J, step · V)       (kinematics.ik.solvers: pinv, dls, transpose, sdls)
+    dtheta = rule(J, step · V)       (kinematics.ik.rules: pinv, dls, transpose, sdls)
     theta += dtheta                   radians; then the joint limits
 
 or, for ``ccd``, one sweep of cyclic coordinate descent (Wang and Chen 1991).
@@ -50,7 +50,7 @@ Joint limits, ``limits=`` (the modes of :data:`kinematics.ik.options.LIMIT_MODES
   clamping loop). A dof on its limit that every step pushes out costs a
   solve each iteration; ``pinv`` and ``dls`` solve all of an iteration's
   passes from one factor when the last iteration took out the same few dofs
-  (:func:`kinematics.ik.solvers.held_update`).
+  (:func:`kinematics.ik.rules.held_update`).
 - ``"clamp"``: the course method's plain clamp of every angle after the update.
 - ``"off"`` (or ``False``): limits ignored.
 
@@ -94,7 +94,7 @@ from .kernel import (
     solve_state,
 )
 from .options import IKOptions
-from .solvers import SOLVERS
+from .rules import SOLVERS
 from .target import KEEP_CODES, Target, check_target_pairs, orientation_angles, rotation_weight
 
 _DEFAULTS = IKOptions()
@@ -194,7 +194,7 @@ def solve_ik(
     solver : {"pinv", "dls", "transpose", "ccd", "sdls"}
         Pseudo-inverse by SVD (the course method), damped least squares,
         Jacobian transpose, cyclic coordinate descent, or selectively damped
-        least squares (see :mod:`kinematics.ik.solvers`).
+        least squares (see :mod:`kinematics.ik.rules`, :mod:`kinematics.ik.ccd`).
     step : float
         Fraction of the solver's update applied per iteration, > 0: the
         Jacobian rules solve for ``step`` times the error; CCD turns each dof

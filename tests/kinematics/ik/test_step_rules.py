@@ -13,8 +13,15 @@ import pytest
 from kinematics import Target, forward_kinematics, solve_ik
 from kinematics.ik.chain import Chain
 from kinematics.ik.kernel import _clamp_and_resolve
-from kinematics.ik.solvers import (
+from kinematics.ik.linalg import (
     CHOLESKY_CONDITION,
+    cholesky_factor,
+    decompose,
+    gram_matrix,
+    tridiagonal_eigen,
+    workspace,
+)
+from kinematics.ik.rules import (
     DLS,
     HELD_CONDITION,
     HELD_LIMIT,
@@ -23,13 +30,8 @@ from kinematics.ik.solvers import (
     SDLS,
     SDLS_MAX_ANGLE,
     TRANSPOSE,
-    cholesky_factor,
-    decompose,
-    gram_matrix,
     held_update,
     jacobian_update,
-    tridiagonal_eigen,
-    workspace,
 )
 
 DAMPING = 0.25

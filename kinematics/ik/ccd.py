@@ -1,0 +1,217 @@
+"""Cyclic coordinate descent: one dof at a time, turned to best face the targets.
+
+From the effectors towards the base, each dof takes the angle that best
+turns the effectors towards their targets about that dof's axis (Wang and
+Chen 1991, "A combined optimization method for solving the inverse
+kinematics problem of mechanical manipulators"), positions and orientations
+weighted as the Jacobian rows are (:func:`ccd_sweep`).
+
+The kernels are compiled with numba (cached on disk) and never divide by zero.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .target import FREE, KEEP_DIRECTION, KEEP_TWIST, exp_map, swing
+
+
+@numba.njit(cache=True)
+def _offset(points, t, pivots, k):
+    """``points[t] - pivots[k]`` as three floats."""
+    return (
+        points[t, 0] - pivots[k, 0],
+        points[t, 1] - pivots[k, 1],
+        points[t, 2] - pivots[k, 2],
+    )
+
+
+@numba.njit(cache=True)
+def _turn_sums(ax, ay, az, u, w, factor):
+    """``factor`` times the sine and cosine terms of turning vector ``u`` towards ``w`` about a."""
+    ux, uy, uz = u
+    wx, wy, wz = w
+    sine = ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
+    cosine = (
+        ux * wx + uy * wy + uz * wz - (ax * ux + ay * uy + az * uz) * (ax * wx + ay * wy + az * wz)
+    )
+    return factor * sine, factor * cosine
+
+
+@numba.njit(cache=True)
+def _rotate(ax, ay, az, c, s, x, y, z):
+    """Vector (x, y, z) turned by the angle of cosine c and sine s about unit axis a."""
+    along = (ax * x + ay * y + az * z) * (1.0 - c)
+    return (
+        x * c + (ay * z - az * y) * s + ax * along,
+        y * c + (az * x - ax * z) * s + ay * along,
+        z * c + (ax * y - ay * x) * s + az * along,
+    )
+
+
+@numba.njit(cache=True)
+def ccd_sweep(
+    axes,
+    pivots,
+    reach,
+    sweep_order,
+    points,
+    targets,
+    weights,
+    keeps,
+    currents,
+    goals,
+    directions,
+    row_weights,
+    theta,
+    lower,
+    upper,
+    step,
+) -> None:
+    """One sweep of cyclic coordinate descent over all dofs, in place.
+
+    Each dof k turns by a fraction of the angle ``phi`` about its axis a_k
+    through its pivot r_k that minimises the weighted sum of squares
+
+        sum_t w_t^2 |p_t - target_t|^2 + sum_t (w_t c_t)^2 D_t
+
+    over the targets it moves, ``c_t`` the target's ``rotation_weight`` and
+    ``D_t`` its orientation error: for ``keep="rotation"`` half the squared
+    chordal distance ``|R - R_target|_F^2 / 2`` of the rotations, for
+    ``"direction"`` ``|u - u_target|^2`` of the bone's directions (both
+    ``angle^2`` for small angles, so the weights mean what they mean for the
+    Jacobian rules); for ``"twist"`` the chordal term of ``"rotation"``
+    against ``S · R_target``, the target turned onto the bone's direction
+    of the moment by the shortest turn S (so CCD also holds that direction;
+    the Jacobian rules leave it free). Each term is a sum of vectors ``u``
+    turned about a_k towards ``w`` (a point about the pivot, or a column of
+    a rotation), so the minimum is exact:
+    ``phi = atan2(sum f a.(u x w), sum f u_perp . w_perp)``. The fraction
+    is ``step`` for the position terms and 1 for the orientation terms,
+    blended by their pulls on the dof (the lengths ``P`` and ``O`` of the
+    (sine, cosine) sums of each kind): ``step + (1 - step) O / (P + O)``.
+    So position-only targets turn by ``step · phi``, and a dof that mostly
+    turns an oriented effector (its own bones, short lever arms) takes
+    nearly its whole best angle: at a small step a fixed fraction of a
+    compromise between position and orientation crawls (CCD reached 9 of
+    40 oriented targets in 1000 iterations at step 0.1 that way, all 40
+    with the blend). The new angle is clamped to ``[lower, upper]`` and the
+    moved points and rotations are turned by the angle actually applied
+    (Rodrigues' formula).
+
+    Parameters
+    ----------
+    axes, pivots : ndarray, shape (D, 3)
+        Dof axes and pivots at the start of the sweep; they stay exact during
+        it when ``sweep_order`` goes from the leaves towards the root and,
+        within a bone, from the first-applied rotation to the last.
+    reach : ndarray of bool, shape (T, D)
+    sweep_order : ndarray of int, shape (D,)
+    points : ndarray, shape (T, 3)
+        Effector points, updated.
+    targets : ndarray, shape (T, 3)
+    weights : ndarray, shape (T,)
+        The targets' weights w_t.
+    keeps : ndarray of int, shape (T,)
+        :data:`kinematics.ik.target.KEEP_CODES` codes, or ``FREE``.
+    currents : ndarray, shape (T, 3, 3)
+        The effector bones' global rotations, updated (rows of ``FREE``
+        targets are ignored).
+    goals : ndarray, shape (T, 3, 3)
+        The targets' rotations.
+    directions : ndarray, shape (T, 3)
+        The effector bones' rest directions.
+    row_weights : ndarray, shape (T,)
+        ``w_t c_t``, length units per radian.
+    theta : ndarray, shape (D,)
+        Dof angles in radians, updated.
+    lower, upper : ndarray, shape (D,)
+        Limits in radians (-inf/inf for none).
+    step : float
+        Fraction of the best angle taken for the position terms (above).
+    """
+    count = points.shape[0]
+    u = np.empty(3)
+    w = np.empty(3)
+    turn = np.empty(3)
+    for k in sweep_order:
+        ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
+        sine = 0.0
+        cosine = 0.0
+        turn_sine = 0.0
+        turn_cosine = 0.0
+        for t in range(count):
+            if not reach[t, k]:
+                continue
+            ux, uy, uz = _offset(points, t, pivots, k)
+            wx, wy, wz = _offset(targets, t, pivots, k)
+            factor = weights[t] * weights[t]
+            sine += factor * (
+                ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
+            )
+            cosine += factor * (
+                ux * wx
+                + uy * wy
+                + uz * wz
+                - (ax * ux + ay * uy + az * uz) * (ax * wx + ay * wy + az * wz)
+            )
+            keep = keeps[t]
+            if keep == FREE:
+                continue
+            factor = row_weights[t] * row_weights[t]
+            current, goal, direction = currents[t], goals[t], directions[t]
+            if keep == KEEP_DIRECTION:
+                for i in range(3):
+                    u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
+                    u[i] += current[i, 2] * direction[2]
+                    w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
+                    w[i] += goal[i, 2] * direction[2]
+                more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, factor)
+                turn_sine += more_sine
+                turn_cosine += more_cosine
+                continue
+            shortest = np.eye(3)
+            if keep == KEEP_TWIST:
+                for i in range(3):
+                    u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
+                    u[i] += current[i, 2] * direction[2]
+                    w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
+                    w[i] += goal[i, 2] * direction[2]
+                swing(w, u, turn)
+                shortest = exp_map(turn)
+            for j in range(3):
+                for i in range(3):
+                    u[i] = current[i, j]
+                    w[i] = shortest[i, 0] * goal[0, j] + shortest[i, 1] * goal[1, j]
+                    w[i] += shortest[i, 2] * goal[2, j]
+                more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, 0.5 * factor)
+                turn_sine += more_sine
+                turn_cosine += more_cosine
+        # the orientation terms' share of the pull on this dof is taken whole
+        position_pull = np.sqrt(sine * sine + cosine * cosine)
+        turn_pull = np.sqrt(turn_sine * turn_sine + turn_cosine * turn_cosine)
+        sine += turn_sine
+        cosine += turn_cosine
+        if sine == 0.0 and cosine == 0.0:
+            continue
+        fraction = step
+        if turn_pull > 0.0:
+            fraction += (1.0 - step) * turn_pull / (position_pull + turn_pull)
+        new = min(max(theta[k] + fraction * np.arctan2(sine, cosine), lower[k]), upper[k])
+        angle = new - theta[k]
+        theta[k] = new
+        c, s = np.cos(angle), np.sin(angle)
+        for t in range(count):
+            if not reach[t, k]:
+                continue
+            ux, uy, uz = _offset(points, t, pivots, k)
+            along = (ax * ux + ay * uy + az * uz) * (1.0 - c)
+            points[t, 0] = pivots[k, 0] + ux * c + (ay * uz - az * uy) * s + ax * along
+            points[t, 1] = pivots[k, 1] + uy * c + (az * ux - ax * uz) * s + ay * along
+            points[t, 2] = pivots[k, 2] + uz * c + (ax * uy - ay * ux) * s + az * along
+            if keeps[t] != FREE:
+                current = currents[t]
+                for j in range(3):
+                    x, y, z = _rotate(ax, ay, az, c, s, current[0, j], current[1, j], current[2, j])
+                    current[0, j], current[1, j], current[2, j] = x, y, z
