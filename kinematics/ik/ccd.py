@@ -16,6 +16,9 @@ import numpy as np
 
 from .target import FREE, KEEP_DIRECTION, KEEP_TWIST, exp_map, swing
 
+_NO_ORIGIN = (-0.0, -0.0, -0.0)
+"""The origin of :func:`_rotate` that turns a direction: -0.0 is the exact additive identity."""
+
 
 @numba.njit(cache=True)
 def _offset(points, t, pivots, k):
@@ -40,14 +43,52 @@ def _turn_sums(ax, ay, az, u, w, factor):
 
 
 @numba.njit(cache=True)
-def _rotate(ax, ay, az, c, s, x, y, z):
-    """Vector (x, y, z) turned by the angle of cosine c and sine s about unit axis a."""
+def _rotate(ax, ay, az, c, s, x, y, z, origin):
+    """``origin`` plus (x, y, z) turned by the angle of cosine c and sine s about unit axis a.
+
+    ``origin`` (three floats) is added first, term by term; :data:`_NO_ORIGIN`
+    turns a direction (-0.0 leaves every float as it is, +0.0 would not).
+    """
     along = (ax * x + ay * y + az * z) * (1.0 - c)
     return (
-        x * c + (ay * z - az * y) * s + ax * along,
-        y * c + (az * x - ax * z) * s + ay * along,
-        z * c + (ax * y - ay * x) * s + az * along,
+        origin[0] + x * c + (ay * z - az * y) * s + ax * along,
+        origin[1] + y * c + (az * x - ax * z) * s + ay * along,
+        origin[2] + z * c + (ax * y - ay * x) * s + az * along,
     )
+
+
+@numba.njit(cache=True)
+def _orientation_sums(ax, ay, az, keep, current, goal, direction, factor, u, w, turn, sums):
+    """``sums`` (sine, cosine) plus one oriented target's terms for a dof of unit axis a.
+
+    ``current`` and ``goal`` (3, 3) are the effector's and the target's
+    rotations, ``direction`` (3,) the bone's rest direction, ``factor`` the
+    squared row weight; ``u``, ``w`` and ``turn`` (3,) are work space. See
+    :func:`ccd_sweep`.
+    """
+    sine, cosine = sums
+    if keep == KEEP_DIRECTION or keep == KEEP_TWIST:
+        for i in range(3):
+            u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
+            u[i] += current[i, 2] * direction[2]
+            w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
+            w[i] += goal[i, 2] * direction[2]
+    if keep == KEEP_DIRECTION:
+        more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, factor)
+        return sine + more_sine, cosine + more_cosine
+    shortest = np.eye(3)
+    if keep == KEEP_TWIST:
+        swing(w, u, turn)
+        shortest = exp_map(turn)
+    for j in range(3):
+        for i in range(3):
+            u[i] = current[i, j]
+            w[i] = shortest[i, 0] * goal[0, j] + shortest[i, 1] * goal[1, j]
+            w[i] += shortest[i, 2] * goal[2, j]
+        more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, 0.5 * factor)
+        sine += more_sine
+        cosine += more_cosine
+    return sine, cosine
 
 
 @numba.njit(cache=True)
@@ -144,50 +185,31 @@ def ccd_sweep(
         for t in range(count):
             if not reach[t, k]:
                 continue
-            ux, uy, uz = _offset(points, t, pivots, k)
-            wx, wy, wz = _offset(targets, t, pivots, k)
-            factor = weights[t] * weights[t]
-            sine += factor * (
-                ax * (uy * wz - uz * wy) + ay * (uz * wx - ux * wz) + az * (ux * wy - uy * wx)
+            more_sine, more_cosine = _turn_sums(
+                ax,
+                ay,
+                az,
+                _offset(points, t, pivots, k),
+                _offset(targets, t, pivots, k),
+                weights[t] * weights[t],
             )
-            cosine += factor * (
-                ux * wx
-                + uy * wy
-                + uz * wz
-                - (ax * ux + ay * uy + az * uz) * (ax * wx + ay * wy + az * wz)
-            )
-            keep = keeps[t]
-            if keep == FREE:
-                continue
-            factor = row_weights[t] * row_weights[t]
-            current, goal, direction = currents[t], goals[t], directions[t]
-            if keep == KEEP_DIRECTION:
-                for i in range(3):
-                    u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
-                    u[i] += current[i, 2] * direction[2]
-                    w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
-                    w[i] += goal[i, 2] * direction[2]
-                more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, factor)
-                turn_sine += more_sine
-                turn_cosine += more_cosine
-                continue
-            shortest = np.eye(3)
-            if keep == KEEP_TWIST:
-                for i in range(3):
-                    u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
-                    u[i] += current[i, 2] * direction[2]
-                    w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
-                    w[i] += goal[i, 2] * direction[2]
-                swing(w, u, turn)
-                shortest = exp_map(turn)
-            for j in range(3):
-                for i in range(3):
-                    u[i] = current[i, j]
-                    w[i] = shortest[i, 0] * goal[0, j] + shortest[i, 1] * goal[1, j]
-                    w[i] += shortest[i, 2] * goal[2, j]
-                more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, 0.5 * factor)
-                turn_sine += more_sine
-                turn_cosine += more_cosine
+            sine += more_sine
+            cosine += more_cosine
+            if keeps[t] != FREE:
+                turn_sine, turn_cosine = _orientation_sums(
+                    ax,
+                    ay,
+                    az,
+                    keeps[t],
+                    currents[t],
+                    goals[t],
+                    directions[t],
+                    row_weights[t] * row_weights[t],
+                    u,
+                    w,
+                    turn,
+                    (turn_sine, turn_cosine),
+                )
         # the orientation terms' share of the pull on this dof is taken whole
         position_pull = np.sqrt(sine * sine + cosine * cosine)
         turn_pull = np.sqrt(turn_sine * turn_sine + turn_cosine * turn_cosine)
@@ -202,16 +224,15 @@ def ccd_sweep(
         angle = new - theta[k]
         theta[k] = new
         c, s = np.cos(angle), np.sin(angle)
+        pivot = (pivots[k, 0], pivots[k, 1], pivots[k, 2])
         for t in range(count):
             if not reach[t, k]:
                 continue
             ux, uy, uz = _offset(points, t, pivots, k)
-            along = (ax * ux + ay * uy + az * uz) * (1.0 - c)
-            points[t, 0] = pivots[k, 0] + ux * c + (ay * uz - az * uy) * s + ax * along
-            points[t, 1] = pivots[k, 1] + uy * c + (az * ux - ax * uz) * s + ay * along
-            points[t, 2] = pivots[k, 2] + uz * c + (ax * uy - ay * ux) * s + az * along
+            points[t, 0], points[t, 1], points[t, 2] = _rotate(ax, ay, az, c, s, ux, uy, uz, pivot)
             if keeps[t] != FREE:
                 current = currents[t]
                 for j in range(3):
-                    x, y, z = _rotate(ax, ay, az, c, s, current[0, j], current[1, j], current[2, j])
+                    x, y, z = current[0, j], current[1, j], current[2, j]
+                    x, y, z = _rotate(ax, ay, az, c, s, x, y, z, _NO_ORIGIN)
                     current[0, j], current[1, j], current[2, j] = x, y, z
