@@ -12,6 +12,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .rotation_kernel import multiply, multiply_transposed, transform
+
 
 @numba.njit(cache=True, fastmath=False, inline="always")
 def rotate_columns(frame: np.ndarray, axis: int, angle: float) -> None:
@@ -27,16 +29,10 @@ def rotate_columns(frame: np.ndarray, axis: int, angle: float) -> None:
 @numba.njit(cache=True, inline="always")
 def parent_frame(rotation, axis, b, p, frame) -> None:
     """``frame = G_p · C_b`` for bone ``b`` with parent ``p`` (``C_b`` for the root)."""
-    for i in range(3):
-        for j in range(3):
-            if p < 0:
-                frame[i, j] = axis[b, i, j]
-            else:
-                frame[i, j] = (
-                    rotation[p, i, 0] * axis[b, 0, j]
-                    + rotation[p, i, 1] * axis[b, 1, j]
-                    + rotation[p, i, 2] * axis[b, 2, j]
-                )
+    if p < 0:
+        frame[:] = axis[b]
+    else:
+        multiply(rotation[p], axis[b], frame)
 
 
 @numba.njit(cache=True, inline="always")
@@ -98,39 +94,28 @@ def pose_bones(
         Output world rotations G_b.
     """
     frame = np.empty((3, 3))
+    placed = np.empty((3, 3))
     for b in bones:
         p = parent[b]
         bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame)
-        for i in range(3):
-            for j in range(3):
-                rotation[b, i, j] = (
-                    frame[i, 0] * axis[b, j, 0]
-                    + frame[i, 1] * axis[b, j, 1]
-                    + frame[i, 2] * axis[b, j, 2]
-                )
+        multiply_transposed(frame, axis[b], rotation[b])
         if p < 0:
             for i in range(3):
                 start[b, i] = translation[b, i]
                 end[b, i] = translation[b, i]
             continue
         bone_length = length[b] + stretch[b]
-        tx, ty, tz = translation[b, 0], translation[b, 1], translation[b, 2]
+        moved = translation[b, 0] != 0.0 or translation[b, 1] != 0.0 or translation[b, 2] != 0.0
+        if moved:
+            multiply(rotation[p], axis[b], placed)  # G_p · C_b, to place t_b
+        pointing = transform(rotation[b], direction[b])
         for i in range(3):
             shift = 0.0
-            if tx != 0.0 or ty != 0.0 or tz != 0.0:
-                # G_p · C_b · t_b
+            if moved:
                 for j in range(3):
-                    shift += (
-                        rotation[p, i, 0] * axis[b, 0, j]
-                        + rotation[p, i, 1] * axis[b, 1, j]
-                        + rotation[p, i, 2] * axis[b, 2, j]
-                    ) * translation[b, j]
+                    shift += placed[i, j] * translation[b, j]
             start[b, i] = end[p, i] + shift
-            end[b, i] = start[b, i] + bone_length * (
-                rotation[b, i, 0] * direction[b, 0]
-                + rotation[b, i, 1] * direction[b, 1]
-                + rotation[b, i, 2] * direction[b, 2]
-            )
+            end[b, i] = start[b, i] + bone_length * pointing[i]
 
 
 @numba.njit(cache=True, parallel=True)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..core.rotation_kernel import multiply, transform
 from .target import FREE, KEEP_DIRECTION, KEEP_TWIST, exp_map, swing
 
 _NO_ORIGIN = (-0.0, -0.0, -0.0)
@@ -58,33 +59,28 @@ def _rotate(ax, ay, az, c, s, x, y, z, origin):
 
 
 @numba.njit(cache=True)
-def _orientation_sums(ax, ay, az, keep, current, goal, direction, factor, u, w, turn, sums):
+def _orientation_sums(ax, ay, az, keep, current, goal, direction, factor, turn, turned, sums):
     """``sums`` (sine, cosine) plus one oriented target's terms for a dof of unit axis a.
 
     ``current`` and ``goal`` (3, 3) are the effector's and the target's
     rotations, ``direction`` (3,) the bone's rest direction, ``factor`` the
-    squared row weight; ``u``, ``w`` and ``turn`` (3,) are work space. See
-    :func:`ccd_sweep`.
+    squared row weight; ``turn`` (3,) and ``turned`` (3, 3) are work space.
+    See :func:`ccd_sweep`.
     """
     sine, cosine = sums
-    if keep == KEEP_DIRECTION or keep == KEEP_TWIST:
-        for i in range(3):
-            u[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
-            u[i] += current[i, 2] * direction[2]
-            w[i] = goal[i, 0] * direction[0] + goal[i, 1] * direction[1]
-            w[i] += goal[i, 2] * direction[2]
-    if keep == KEEP_DIRECTION:
-        more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, factor)
-        return sine + more_sine, cosine + more_cosine
     shortest = np.eye(3)
-    if keep == KEEP_TWIST:
-        swing(w, u, turn)
+    if keep == KEEP_DIRECTION or keep == KEEP_TWIST:
+        now = transform(current, direction)
+        wanted = transform(goal, direction)
+        if keep == KEEP_DIRECTION:
+            more_sine, more_cosine = _turn_sums(ax, ay, az, now, wanted, factor)
+            return sine + more_sine, cosine + more_cosine
+        swing(wanted, now, turn)
         shortest = exp_map(turn)
+    multiply(shortest, goal, turned)
     for j in range(3):
-        for i in range(3):
-            u[i] = current[i, j]
-            w[i] = shortest[i, 0] * goal[0, j] + shortest[i, 1] * goal[1, j]
-            w[i] += shortest[i, 2] * goal[2, j]
+        u = (current[0, j], current[1, j], current[2, j])
+        w = (turned[0, j], turned[1, j], turned[2, j])
         more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, 0.5 * factor)
         sine += more_sine
         cosine += more_cosine
@@ -173,9 +169,8 @@ def ccd_sweep(
         Fraction of the best angle taken for the position terms (above).
     """
     count = points.shape[0]
-    u = np.empty(3)
-    w = np.empty(3)
     turn = np.empty(3)
+    turned = np.empty((3, 3))
     for k in sweep_order:
         ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
         sine = 0.0
@@ -205,9 +200,8 @@ def ccd_sweep(
                     goals[t],
                     directions[t],
                     row_weights[t] * row_weights[t],
-                    u,
-                    w,
                     turn,
+                    turned,
                     (turn_sine, turn_cosine),
                 )
         # the orientation terms' share of the pull on this dof is taken whole

@@ -15,6 +15,7 @@ import numba
 import numpy as np
 
 from ..core.fk_kernel import pose_bones
+from ..core.rotation_kernel import transform
 from .ccd import ccd_sweep
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .linalg import cholesky_factor, gram_matrix, workspace
@@ -340,12 +341,9 @@ def solve_kernel(
                         if keeps[t] == FREE:
                             continue
                         bone = effectors[t]
+                        x, y, z = transform(rotation[bone], directions[t])
+                        pointing[t, 0], pointing[t, 1], pointing[t, 2] = x, y, z
                         for i in range(3):
-                            pointing[t, i] = (
-                                rotation[bone, i, 0] * directions[t, 0]
-                                + rotation[bone, i, 1] * directions[t, 1]
-                                + rotation[bone, i, 2] * directions[t, 2]
-                            )
                             displacement[row + i] = step * row_weights[t] * turns[t, i]
                         row += 3
                     orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian)

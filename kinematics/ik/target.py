@@ -30,6 +30,7 @@ import numpy as np
 
 from ..core.fk import forward_kinematics
 from ..core.motion import Posture
+from ..core.rotation_kernel import multiply, multiply_transposed, transform
 from ..core.rotations import euler_to_matrix
 from ..core.skeleton import Skeleton
 from ..core.validation import check_positive, check_targets
@@ -292,41 +293,18 @@ def orientation_error(keep, target, current, direction, scratch, out) -> float:
         ``|out|``, radians, in ``[0, pi]``.
     """
     if keep == KEEP_ROTATION:
-        for i in range(3):
-            for j in range(3):
-                scratch[i, j] = (
-                    target[i, 0] * current[j, 0]
-                    + target[i, 1] * current[j, 1]
-                    + target[i, 2] * current[j, 2]
-                )
+        multiply_transposed(target, current, scratch)
         return log_map(scratch, out)
-    now = np.empty(3)
-    wanted = np.empty(3)
-    for i in range(3):
-        now[i] = current[i, 0] * direction[0] + current[i, 1] * direction[1]
-        now[i] += current[i, 2] * direction[2]
-        wanted[i] = target[i, 0] * direction[0] + target[i, 1] * direction[1]
-        wanted[i] += target[i, 2] * direction[2]
+    now = transform(current, direction)
+    wanted = transform(target, direction)
     if keep == KEEP_DIRECTION:
         return swing(now, wanted, out)
     # twist: S turns wanted onto now, and S · target = exp(tau [u]x) · current
     swing(wanted, now, out)
     turned = exp_map(out)
-    for i in range(3):
-        for j in range(3):
-            scratch[i, j] = (
-                turned[i, 0] * target[0, j]
-                + turned[i, 1] * target[1, j]
-                + turned[i, 2] * target[2, j]
-            )
+    multiply(turned, target, scratch)
     relative = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            relative[i, j] = (
-                scratch[i, 0] * current[j, 0]
-                + scratch[i, 1] * current[j, 1]
-                + scratch[i, 2] * current[j, 2]
-            )
+    multiply_transposed(scratch, current, relative)
     log_map(relative, out)
     tau = out[0] * now[0] + out[1] * now[1] + out[2] * now[2]
     for i in range(3):
