@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fk_kernel import pose_bones, pose_frames
+from .fk_kernel import PoseArrays, SkeletonArrays, pose_bones, pose_frames
 from .motion import Motion, Posture
 from .skeleton import Skeleton
 from .validation import DofArrays, check_dof_arrays, check_dof_values
@@ -118,8 +118,8 @@ def _pose(skeleton: Skeleton, values: DofArrays, scale: float) -> Pose:
     frames = values.angles.reshape(-1, count, 3)
     moves = values.translation.reshape(-1, count, 3)
     stretches = values.stretch.reshape(-1, count)
-    bones = skeleton.bone_arrays
-    outputs = (
+    arrays = SkeletonArrays(*skeleton.bone_arrays)
+    outputs = PoseArrays(
         start.reshape(-1, count, 3),
         end.reshape(-1, count, 3),
         rotation.reshape(-1, count, 3, 3),
@@ -127,9 +127,8 @@ def _pose(skeleton: Skeleton, values: DofArrays, scale: float) -> Pose:
     if frames.shape[0] == 1:
         # One frame runs serially: waking the worker threads costs more than it saves.
         every = np.arange(count)
-        pose_bones(
-            frames[0], scale, moves[0], stretches[0], *bones, every, *(o[0] for o in outputs)
-        )
+        first = PoseArrays(*(o[0] for o in outputs))
+        pose_bones(frames[0], scale, moves[0], stretches[0], arrays, every, first)
     else:
-        pose_frames(frames, scale, moves, stretches, *bones, *outputs)
+        pose_frames(frames, scale, moves, stretches, arrays, outputs)
     return Pose(start, end, rotation)

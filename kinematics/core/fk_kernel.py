@@ -3,16 +3,64 @@
 The module :mod:`kinematics.core.fk` states the maths. These kernels compute
 ``G_b = G_p · C_b · M_b · C_b^T`` with scalar loops: ``T = G_p · C_b`` is
 formed once, each elementary rotation of ``M_b`` is applied to two of its
-columns, and axes that are not dofs of the bone are skipped. Compiled code is
-cached on disk next to this module.
+columns, and axes that are not dofs of the bone are skipped. They take the
+skeleton's arrays as one :class:`SkeletonArrays` and the posed bones as one
+:class:`PoseArrays`. Compiled code is cached on disk next to this module.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from .rotation_kernel import multiply, multiply_transposed, transform
+
+
+class SkeletonArrays(NamedTuple):
+    """The bone arrays of a skeleton as the kernels take them (B bones).
+
+    ``SkeletonArrays(*skeleton.bone_arrays)``.
+
+    Attributes
+    ----------
+    axis : ndarray, shape (B, 3, 3)
+        Local frames C.
+    order : ndarray of int, shape (B, 3)
+        Rotation application order per bone.
+    dof_mask : ndarray of bool, shape (B, 3)
+        Which axes are rotational dofs (others are skipped).
+    parent : ndarray of int, shape (B,)
+        Parent indices (-1 for the root), parents before children.
+    direction : ndarray, shape (B, 3)
+        Rest directions, global, unit (or zero).
+    length : ndarray, shape (B,)
+        File length units.
+    """
+
+    axis: np.ndarray
+    order: np.ndarray
+    dof_mask: np.ndarray
+    parent: np.ndarray
+    direction: np.ndarray
+    length: np.ndarray
+
+
+class PoseArrays(NamedTuple):
+    """Posed bones as the kernels write them, file length units.
+
+    Attributes
+    ----------
+    start, end : ndarray, shape (..., B, 3)
+        Where each bone starts and ends.
+    rotation : ndarray, shape (..., B, 3, 3)
+        World rotations G_b.
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    rotation: np.ndarray
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
@@ -28,16 +76,32 @@ def rotate_columns(frame: np.ndarray, axis: int, angle: float) -> None:
 
 @numba.njit(cache=True, inline="always")
 def parent_frame(rotation, axis, b, p, frame) -> None:
-    """``frame = G_p · C_b`` for bone ``b`` with parent ``p`` (``C_b`` for the root)."""
-    if p < 0:
-        frame[:] = axis[b]
-    else:
-        multiply(rotation[p], axis[b], frame)
+    """``frame = G_p · C_b`` for bone ``b`` with parent ``p`` (``C_b`` for the root).
+
+    ``rotation`` (B, 3, 3) holds the world rotations posed so far, ``axis``
+    (B, 3, 3) the local frames C; ``frame`` (3, 3) is the output.
+    """
+    # Indexed in place: the same product by :func:`multiply` of the views
+    # rotation[p] and axis[b] took twice the time of the whole FK.
+    for i in range(3):
+        for j in range(3):
+            if p < 0:
+                frame[i, j] = axis[b, i, j]
+            else:
+                frame[i, j] = (
+                    rotation[p, i, 0] * axis[b, 0, j]
+                    + rotation[p, i, 1] * axis[b, 1, j]
+                    + rotation[p, i, 2] * axis[b, 2, j]
+                )
 
 
 @numba.njit(cache=True, inline="always")
 def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame) -> None:
-    """``frame = G_p · C_b · M_b`` (the bone's dof frame) for bone ``b``, parent ``p``."""
+    """``frame = G_p · C_b · M_b`` (the bone's dof frame) for bone ``b``, parent ``p``.
+
+    The arrays are those of :class:`SkeletonArrays`, ``angles`` (B, 3) times
+    ``angle_scale`` radians.
+    """
     parent_frame(rotation, axis, b, p, frame)
     # M = R[o2] R[o1] R[o0]: multiply on the right, last applied first.
     for k in range(2, -1, -1):
@@ -47,23 +111,8 @@ def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame
 
 
 @numba.njit(cache=True)
-def pose_bones(
-    angles,
-    angle_scale,
-    translation,
-    stretch,
-    axis,
-    order,
-    dof_mask,
-    parent,
-    direction,
-    length,
-    bones,
-    start,
-    end,
-    rotation,
-) -> None:
-    """Forward kinematics of one frame, written into ``start``, ``end``, ``rotation``.
+def pose_bones(angles, angle_scale, translation, stretch, skeleton, bones, pose) -> None:
+    """Forward kinematics of one frame, written into ``pose``.
 
     Parameters
     ----------
@@ -75,24 +124,16 @@ def pose_bones(
         Translational dofs; row 0 is the root position.
     stretch : ndarray, shape (B,)
         ``l`` dofs added to the lengths.
-    axis : ndarray, shape (B, 3, 3)
-        Local frames C.
-    order : ndarray of int, shape (B, 3)
-        Rotation application order per bone.
-    dof_mask : ndarray of bool, shape (B, 3)
-        Which axes are rotational dofs (others are skipped).
-    parent : ndarray of int, shape (B,)
-        Parent indices (-1 for the root), parents before children.
-    direction : ndarray, shape (B, 3)
-    length : ndarray, shape (B,)
+    skeleton : SkeletonArrays
     bones : ndarray of int, shape (K,)
         The bones to pose, ascending and closed under taking parents (all
         bones for a whole skeleton; a chain and its ancestors for IK).
-    start, end : ndarray, shape (B, 3)
-        Outputs, file length units; rows of other bones are left as they are.
-    rotation : ndarray, shape (B, 3, 3)
-        Output world rotations G_b.
+    pose : PoseArrays
+        Output, arrays of shape (B, ...), file length units; rows of other
+        bones are left as they are.
     """
+    start, end, rotation = pose
+    axis, order, dof_mask, parent, direction, length = skeleton
     frame = np.empty((3, 3))
     placed = np.empty((3, 3))
     for b in bones:
@@ -119,40 +160,13 @@ def pose_bones(
 
 
 @numba.njit(cache=True, parallel=True)
-def pose_frames(
-    angles,
-    angle_scale,
-    translation,
-    stretch,
-    axis,
-    order,
-    dof_mask,
-    parent,
-    direction,
-    length,
-    start,
-    end,
-    rotation,
-) -> None:
+def pose_frames(angles, angle_scale, translation, stretch, skeleton, poses) -> None:
     """:func:`pose_bones` of all bones for every frame, frames split over the cores.
 
-    Arrays gain a leading frame axis (F, ...) except the skeleton's.
+    ``angles``, ``translation``, ``stretch`` and the arrays of ``poses`` (a
+    :class:`PoseArrays`) gain a leading frame axis (F, ...).
     """
     bones = np.arange(angles.shape[1])
     for f in numba.prange(angles.shape[0]):
-        pose_bones(
-            angles[f],
-            angle_scale,
-            translation[f],
-            stretch[f],
-            axis,
-            order,
-            dof_mask,
-            parent,
-            direction,
-            length,
-            bones,
-            start[f],
-            end[f],
-            rotation[f],
-        )
+        pose = PoseArrays(poses.start[f], poses.end[f], poses.rotation[f])
+        pose_bones(angles[f], angle_scale, translation[f], stretch[f], skeleton, bones, pose)

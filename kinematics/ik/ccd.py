@@ -94,13 +94,8 @@ def ccd_sweep(
     reach,
     sweep_order,
     points,
-    targets,
-    weights,
-    keeps,
+    goal,
     currents,
-    goals,
-    directions,
-    row_weights,
     theta,
     lower,
     upper,
@@ -147,20 +142,13 @@ def ccd_sweep(
     sweep_order : ndarray of int, shape (D,)
     points : ndarray, shape (T, 3)
         Effector points, updated.
-    targets : ndarray, shape (T, 3)
-    weights : ndarray, shape (T,)
-        The targets' weights w_t.
-    keeps : ndarray of int, shape (T,)
-        :data:`kinematics.ik.target.KEEP_CODES` codes, or ``FREE``.
+    goal : kinematics.ik.kernel.TargetArrays
+        The targets: their points, weights w_t, keep codes, rotations, row
+        weights ``w_t c_t`` (length units per radian) and the effector bones'
+        rest directions.
     currents : ndarray, shape (T, 3, 3)
         The effector bones' global rotations, updated (rows of ``FREE``
         targets are ignored).
-    goals : ndarray, shape (T, 3, 3)
-        The targets' rotations.
-    directions : ndarray, shape (T, 3)
-        The effector bones' rest directions.
-    row_weights : ndarray, shape (T,)
-        ``w_t c_t``, length units per radian.
     theta : ndarray, shape (D,)
         Dof angles in radians, updated.
     lower, upper : ndarray, shape (D,)
@@ -168,6 +156,7 @@ def ccd_sweep(
     step : float
         Fraction of the best angle taken for the position terms (above).
     """
+    targets, weights, keeps, goals, row_weights, directions, _ = goal
     count = points.shape[0]
     turn = np.empty(3)
     turned = np.empty((3, 3))

@@ -26,7 +26,7 @@ import numba
 import numpy as np
 
 from ..core.fk import forward_kinematics
-from ..core.fk_kernel import parent_frame, rotate_columns
+from ..core.fk_kernel import PoseArrays, SkeletonArrays, parent_frame, rotate_columns
 from ..core.motion import Posture
 from ..core.skeleton import Skeleton
 from ..core.validation import check_chain, check_posture
@@ -35,21 +35,16 @@ from .target import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
 
 
 @numba.njit(cache=True)
-def dof_axes(
-    angles, axis, order, dof_mask, parent, rotation, start, dof_bone, dof_axis, axes, pivots
-) -> None:
+def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
     """World axis and pivot of every dof, from a posed skeleton.
 
     Parameters
     ----------
     angles : ndarray, shape (B, 3)
         Radians, by axis.
-    axis, order, dof_mask, parent
-        The skeleton's arrays.
-    rotation : ndarray, shape (B, 3, 3)
-        World rotations G from forward kinematics of ``angles``.
-    start : ndarray, shape (B, 3)
-        Bone start points from the same forward kinematics.
+    skeleton : kinematics.core.fk_kernel.SkeletonArrays
+    pose : kinematics.core.fk_kernel.PoseArrays
+        Forward kinematics of ``angles`` (its rotations and start points are read).
     dof_bone, dof_axis : ndarray of int, shape (D,)
         The dofs; the dofs of one bone must be adjacent.
     axes : ndarray, shape (D, 3)
@@ -57,15 +52,21 @@ def dof_axes(
     pivots : ndarray, shape (D, 3)
         Output pivots ``r_b`` (start of the dof's bone).
     """
+    axis, order, dof_mask, parent = (
+        skeleton.axis,
+        skeleton.order,
+        skeleton.dof_mask,
+        skeleton.parent,
+    )
+    start, rotation = pose.start, pose.rotation
     frame = np.empty((3, 3))
     k = 0
     count = dof_bone.shape[0]
     while k < count:
         b = dof_bone[k]
-        p = parent[b]
         # frame = G_p · C_b, then the elementary rotations last-applied first:
         # the axis of each is a column of the frame just before it is applied.
-        parent_frame(rotation, axis, b, p, frame)
+        parent_frame(rotation, axis, b, parent[b], frame)
         last = k
         while last < count and dof_bone[last] == b:
             last += 1
@@ -191,9 +192,8 @@ def chain_jacobian(
     axes, pivots = np.empty((count, 3)), np.empty((count, 3))
     dof_axes(
         np.radians(angles) if posture.degrees else angles,
-        *skeleton.bone_arrays[:4],
-        pose.rotation,
-        pose.start,
+        SkeletonArrays(*skeleton.bone_arrays),
+        PoseArrays(pose.start, pose.end, pose.rotation),
         chain.dof_bone,
         chain.dof_axis,
         axes,

@@ -14,11 +14,11 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..core.fk_kernel import pose_bones
+from ..core.fk_kernel import PoseArrays, pose_bones
 from ..core.rotation_kernel import transform
 from .ccd import ccd_sweep
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
-from .linalg import cholesky_factor, gram_matrix, workspace
+from .linalg import Workspace, cholesky_factor, gram_matrix, workspace
 from .rules import CCD, DLS, HELD_LIMIT, PINV, held_update, jacobian_update
 from .target import FREE, orientation_error
 
@@ -94,9 +94,8 @@ class SolveState(NamedTuple):
         See :data:`ITERATIONS`.
     scores : ndarray, shape (2,)
         See :data:`ERROR`.
-    start, end : ndarray, shape (B, 3)
-    rotation : ndarray, shape (B, 3, 3)
-        The posed bones of the current pose.
+    pose : kinematics.core.fk_kernel.PoseArrays
+        The posed bones of the current pose, arrays of shape (B, ...).
     points : ndarray, shape (T, 3)
         Its effector points.
     turns : ndarray, shape (T, 3)
@@ -113,9 +112,7 @@ class SolveState(NamedTuple):
     errors: np.ndarray
     counters: np.ndarray
     scores: np.ndarray
-    start: np.ndarray
-    end: np.ndarray
-    rotation: np.ndarray
+    pose: PoseArrays
     points: np.ndarray
     turns: np.ndarray
     held: np.ndarray
@@ -130,59 +127,127 @@ def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> Sol
         np.zeros(max_iterations + 1),
         np.zeros(6, dtype=np.int64),
         np.zeros(2),
-        np.zeros((bones, 3)),
-        np.zeros((bones, 3)),
-        np.zeros((bones, 3, 3)),
+        PoseArrays(np.zeros((bones, 3)), np.zeros((bones, 3)), np.zeros((bones, 3, 3))),
         np.zeros((targets, 3)),
         np.zeros((targets, 3)),
         np.zeros(dofs, dtype=np.bool_),
     )
 
 
+class SolveSettings(NamedTuple):
+    """The options of a solve as the kernel takes them.
+
+    Attributes
+    ----------
+    solver : int
+        :data:`kinematics.ik.rules.SOLVERS` code.
+    limit_mode : int
+        :data:`LIMIT_CODES` code.
+    step, epsilon : float
+        As :func:`kinematics.solve_ik` takes them (epsilon in file length units).
+    max_iterations, restarts : int
+    damping : float
+        Damped least squares lambda, file length units.
+    keep_best : bool
+        Return the closest pose when not converged (``on_failure="keep"``).
+    """
+
+    solver: int
+    limit_mode: int
+    step: float
+    epsilon: float
+    max_iterations: int
+    restarts: int
+    damping: float
+    keep_best: bool
+
+
+class _Scratch(NamedTuple):
+    """Work arrays of one :func:`solve_kernel` call (:func:`_scratch`), D dofs, T targets, M rows.
+
+    ``axes``, ``pivots`` (D, 3) of the dofs; ``jacobian`` (M, D),
+    ``displacement`` and ``residual`` (M,); ``change``, ``delta`` (D,) angle
+    changes, radians; ``free`` (D,) bool; ``pointing`` (T, 3) the effector
+    bones' directions; ``effector_rotations`` (T, 3, 3) for CCD; ``work`` a
+    :class:`kinematics.ik.linalg.Workspace`; ``spacing`` (D,) of the restarts
+    (:func:`roberts_spacing`); ``rotation`` (3, 3) for the orientation error.
+    """
+
+    axes: np.ndarray
+    pivots: np.ndarray
+    jacobian: np.ndarray
+    displacement: np.ndarray
+    residual: np.ndarray
+    change: np.ndarray
+    delta: np.ndarray
+    free: np.ndarray
+    pointing: np.ndarray
+    effector_rotations: np.ndarray
+    work: Workspace
+    spacing: np.ndarray
+    rotation: np.ndarray
+
+
+@numba.njit(cache=True)
+def _scratch(dofs, keeps):
+    """The :class:`_Scratch` of a solve of ``dofs`` dofs and targets of ``keeps`` codes (T,)."""
+    targets = keeps.shape[0]
+    oriented = 0
+    for t in range(targets):
+        if keeps[t] != FREE:
+            oriented += 1
+    rows = 3 * (targets + oriented)
+    return _Scratch(
+        np.empty((dofs, 3)),
+        np.empty((dofs, 3)),
+        np.empty((rows, dofs)),
+        np.empty(rows),
+        np.empty(rows),
+        np.empty(dofs),
+        np.empty(dofs),
+        np.empty(dofs, dtype=np.bool_),
+        np.zeros((targets, 3)),
+        np.zeros((targets, 3, 3)),
+        workspace(rows, dofs),
+        roberts_spacing(dofs),
+        np.empty((3, 3)),
+    )
+
+
 @numba.njit(cache=True)
 def solve_kernel(
-    angles,
-    translation,
-    stretch,
-    axis,
-    order,
-    dof_mask,
-    parent,
-    direction,
-    length,
-    active,
-    dof_bone,
-    dof_axis,
-    sweep_order,
-    reach,
-    effectors,
-    goal,
-    lower,
-    upper,
-    solver,
-    limit_mode,
-    step,
-    epsilon,
-    max_iterations,
-    damping,
-    restarts,
-    keep_best,
-    state,
-    budget,
+    angles, translation, stretch, skeleton, stacked, goal, lower, upper, settings, state, budget
 ):
     """The iteration loop of :func:`kinematics.solve_ik`, compiled, restarts included.
 
     A solve may run in parts: each call does at most ``budget`` iterations
     and keeps where it stopped in ``state`` (:func:`solve_state`), so that
     calls of any budgets give the very same iterations and result as one
-    call (:class:`SolveState`). ``goal`` is a :class:`TargetArrays`; the
-    error of a pose is the worst over the targets of the distance and the
-    orientation angle times ``goal.angle_scale``. ``angles`` (B, 3,
-    radians) holds the start posture before the first call (its dofs are
-    then clamped to ``[lower, upper]``), the pose reached between calls,
-    and the returned pose once finished: the last one, or with
-    ``keep_best`` the best one when not converged. Without dofs (D = 0)
-    nothing can move and no iteration is made.
+    call (:class:`SolveState`). The error of a pose is the worst over the
+    targets of the distance and the orientation angle times
+    ``goal.angle_scale``. Without dofs (D = 0) nothing can move and no
+    iteration is made.
+
+    Parameters
+    ----------
+    angles : ndarray, shape (B, 3)
+        Radians: the start posture before the first call (its dofs are then
+        clamped to ``[lower, upper]``), the pose reached between calls, and
+        the returned pose once finished: the last one, or with
+        ``settings.keep_best`` the best one when not converged.
+    translation : ndarray, shape (B, 3)
+    stretch : ndarray, shape (B,)
+        The posture's other dofs, file length units.
+    skeleton : kinematics.core.fk_kernel.SkeletonArrays
+    stacked : kinematics.ik.chain.StackedChains
+        The chains' dofs (D), effectors (T) and bones to pose.
+    goal : TargetArrays
+    lower, upper : ndarray, shape (D,)
+        Limits, radians (-inf/inf for none).
+    settings : SolveSettings
+    state : SolveState
+    budget : int
+        Most iterations of this call.
 
     Returns
     -------
@@ -193,84 +258,38 @@ def solve_kernel(
         ``errors[: iterations + 1]`` (worst error before the first
         iteration and after each one), ``scores[BEST]`` the error of the
         closest pose (the final one when converged), ``points`` the
-        effector points (T, 3) and ``rotation`` the bone rotations of the
-        returned pose.
+        effector points (T, 3) and ``pose.rotation`` the bone rotations of
+        the returned pose.
 
     A pose counts as closer than the best so far only when it gains at least
     ``KEEP_MARGIN * epsilon``: so a solve started from its own kept result
     returns it unchanged instead of wandering through poses of practically
     equal error (no jitter in a viewer).
     """
-    (theta, best_theta, start_theta, errors, counters, scores, start, end, rotation, points) = (
+    theta, best_theta, errors, counters, scores = (
         state.theta,
         state.best_theta,
-        state.start_theta,
         state.errors,
         state.counters,
         state.scores,
-        state.start,
-        state.end,
-        state.rotation,
-        state.points,
     )
-    turns = state.turns
-    targets, weights, keeps, goal_rotations, row_weights, directions, angle_scale = goal
-    dofs = dof_bone.shape[0]
-    targets_count = effectors.shape[0]
-    oriented = 0
-    for t in range(targets_count):
-        if keeps[t] != FREE:
-            oriented += 1
-    rows = 3 * (targets_count + oriented)
-    pointing = np.zeros((targets_count, 3))
-    currents = np.zeros((targets_count, 3, 3))
-    axes = np.empty((dofs, 3))
-    pivots = np.empty((dofs, 3))
-    jacobian = np.empty((rows, dofs))
-    displacement = np.empty(rows)
-    residual = np.empty(rows)
-    change = np.empty(dofs)
-    delta = np.empty(dofs)
-    free = np.empty(dofs, dtype=np.bool_)
-    work = workspace(rows, dofs)
-    spacing = roberts_spacing(dofs)
-
-    # Everything _pose_error needs besides the angles, bundled once.
-    posing = (
-        translation,
-        stretch,
-        axis,
-        order,
-        dof_mask,
-        parent,
-        direction,
-        length,
-        active,
-        effectors,
-        targets,
-        start,
-        end,
-        rotation,
-        points,
-        keeps,
-        goal_rotations,
-        directions,
-        angle_scale,
-        turns,
-        np.empty((3, 3)),
-    )
+    dofs = theta.shape[0]
+    scratch = _scratch(dofs, goal.keeps)
+    posture = (translation, stretch)
     if counters[FINISHED]:
         return True
     if not counters[STARTED]:
+        dof_bone, dof_axis = stacked.dof_bone, stacked.dof_axis
         for k in range(dofs):
             theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
-            angles[dof_bone[k], dof_axis[k]] = theta[k]
-            best_theta[k] = theta[k]
-            start_theta[k] = theta[k]
-        scores[ERROR] = _pose_error(angles, *posing)
+        _set_dofs(angles, stacked, theta)
+        best_theta[:] = theta
+        state.start_theta[:] = theta
+        scores[ERROR] = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
         scores[BEST] = scores[ERROR]
         errors[0] = scores[ERROR]
         counters[STARTED] = 1
+    epsilon, max_iterations, restarts = settings.epsilon, settings.max_iterations, settings.restarts
     error, best = scores[ERROR], scores[BEST]
     iterations, restarted = counters[ITERATIONS], counters[RESTARTED]
     resumed, descent = counters[RESUMED] != 0, counters[DESCENT]
@@ -284,111 +303,16 @@ def solve_kernel(
         ):
             if restarted < restarts:
                 restarted += 1
-                restart_angles(start_theta, lower, upper, spacing, restarted, theta)
+                restart_angles(state.start_theta, lower, upper, scratch.spacing, restarted, theta)
             else:  # the last descent stalled too: go on from the closest pose of all
                 resumed = True
                 theta[:] = best_theta
             descent = iterations + 1
         else:
-            dof_axes(
-                angles,
-                axis,
-                order,
-                dof_mask,
-                parent,
-                rotation,
-                start,
-                dof_bone,
-                dof_axis,
-                axes,
-                pivots,
-            )
-            if solver == CCD:
-                for t in range(targets_count):
-                    if keeps[t] != FREE:
-                        currents[t] = rotation[effectors[t]]
-                ccd_sweep(
-                    axes,
-                    pivots,
-                    reach,
-                    sweep_order,
-                    points,
-                    targets,
-                    weights,
-                    keeps,
-                    currents,
-                    goal_rotations,
-                    directions,
-                    row_weights,
-                    theta,
-                    lower,
-                    upper,
-                    step,
-                )
-            else:
-                stack_jacobian(axes, pivots, points, reach, jacobian)
-                for t in range(targets_count):
-                    for i in range(3):
-                        displacement[3 * t + i] = step * (targets[t, i] - points[t, i])
-                    if weights[t] != 1.0:
-                        for i in range(3 * t, 3 * t + 3):
-                            displacement[i] *= weights[t]
-                            for k in range(dofs):
-                                jacobian[i, k] *= weights[t]
-                if oriented:
-                    row = 3 * targets_count
-                    for t in range(targets_count):
-                        if keeps[t] == FREE:
-                            continue
-                        bone = effectors[t]
-                        x, y, z = transform(rotation[bone], directions[t])
-                        pointing[t, 0], pointing[t, 1], pointing[t, 2] = x, y, z
-                        for i in range(3):
-                            displacement[row + i] = step * row_weights[t] * turns[t, i]
-                        row += 3
-                    orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian)
-                if limit_mode == LIMITS_RESOLVE:
-                    _clamp_and_resolve(
-                        solver,
-                        jacobian,
-                        displacement,
-                        damping,
-                        theta,
-                        lower,
-                        upper,
-                        free,
-                        residual,
-                        change,
-                        delta,
-                        work,
-                        state.held,
-                    )
-                else:
-                    free[:] = True
-                    jacobian_update(
-                        solver,
-                        jacobian,
-                        free,
-                        displacement,
-                        damping,
-                        work.matrices,
-                        work.vectors,
-                        work.per_dof,
-                        work.columns,
-                        change,
-                    )
-                    for k in range(dofs):
-                        value = theta[k] + change[k]
-                        if limit_mode == LIMITS_CLAMP:
-                            value = min(max(value, lower[k]), upper[k])
-                        delta[k] = value - theta[k]
-                for k in range(dofs):
-                    if np.isfinite(delta[k]):
-                        theta[k] += delta[k]
-        for k in range(dofs):
-            angles[dof_bone[k], dof_axis[k]] = theta[k]
+            _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch)
+        _set_dofs(angles, stacked, theta)
         iterations += 1
-        error = _pose_error(angles, *posing)
+        error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
         errors[iterations] = error
         if error < best - KEEP_MARGIN * epsilon:
             best = error
@@ -401,11 +325,133 @@ def solve_kernel(
     counters[FINISHED] = 1
     if error < epsilon:
         scores[BEST] = error
-    elif keep_best:
-        for k in range(dofs):
-            angles[dof_bone[k], dof_axis[k]] = best_theta[k]
-        _pose_error(angles, *posing)
+    elif settings.keep_best:
+        _set_dofs(angles, stacked, best_theta)
+        _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
     return True
+
+
+@numba.njit(cache=True, inline="always")
+def _set_dofs(angles, stacked, theta) -> None:
+    """Write ``theta`` (D,) into the stacked dofs of ``angles`` (B, 3), radians."""
+    dof_bone, dof_axis = stacked.dof_bone, stacked.dof_axis
+    for k in range(theta.shape[0]):
+        angles[dof_bone[k], dof_axis[k]] = theta[k]
+
+
+@numba.njit(cache=True, inline="always")
+def _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch) -> None:
+    """One iteration's change of ``state.theta``: a CCD sweep or a Jacobian rule's step."""
+    theta, pose = state.theta, state.pose
+    dof_axes(
+        angles, skeleton, pose, stacked.dof_bone, stacked.dof_axis, scratch.axes, scratch.pivots
+    )
+    if settings.solver == CCD:
+        effector_rotations, effectors, keeps = (
+            scratch.effector_rotations,
+            stacked.effectors,
+            goal.keeps,
+        )
+        rotation = pose.rotation
+        for t in range(effectors.shape[0]):
+            if keeps[t] != FREE:
+                effector_rotations[t] = rotation[effectors[t]]
+        ccd_sweep(
+            scratch.axes,
+            scratch.pivots,
+            stacked.reach,
+            stacked.sweep_order,
+            state.points,
+            goal,
+            effector_rotations,
+            theta,
+            lower,
+            upper,
+            settings.step,
+        )
+        return
+    _stack_rows(stacked, goal, settings.step, state, scratch)
+    delta = scratch.delta
+    if settings.limit_mode == LIMITS_RESOLVE:
+        _clamp_and_resolve(
+            settings.solver,
+            scratch.jacobian,
+            scratch.displacement,
+            settings.damping,
+            theta,
+            lower,
+            upper,
+            scratch.free,
+            scratch.residual,
+            scratch.change,
+            delta,
+            scratch.work,
+            state.held,
+        )
+    else:
+        work, change, limit_mode = scratch.work, scratch.change, settings.limit_mode
+        scratch.free[:] = True
+        jacobian_update(
+            settings.solver,
+            scratch.jacobian,
+            scratch.free,
+            scratch.displacement,
+            settings.damping,
+            work.matrices,
+            work.vectors,
+            work.per_dof,
+            work.columns,
+            change,
+        )
+        for k in range(theta.shape[0]):
+            value = theta[k] + change[k]
+            if limit_mode == LIMITS_CLAMP:
+                value = min(max(value, lower[k]), upper[k])
+            delta[k] = value - theta[k]
+    for k in range(theta.shape[0]):
+        if np.isfinite(delta[k]):
+            theta[k] += delta[k]
+
+
+@numba.njit(cache=True, inline="always")
+def _stack_rows(stacked, goal, step, state, scratch) -> None:
+    """The weighted Jacobian and the displacement ``step`` times the error, in ``scratch``.
+
+    Rows ``3t:3t+3`` are target t's position rows, times its weight; then
+    three orientation rows per oriented target
+    (:func:`kinematics.ik.jacobian.orientation_rows`).
+    """
+    jacobian, displacement, pointing = scratch.jacobian, scratch.displacement, scratch.pointing
+    points, turns, rotation, effectors = (
+        state.points,
+        state.turns,
+        state.pose.rotation,
+        stacked.effectors,
+    )
+    targets, weights, keeps = goal.points, goal.weights, goal.keeps
+    row_weights, directions = goal.row_weights, goal.directions
+    stack_jacobian(scratch.axes, scratch.pivots, points, stacked.reach, jacobian)
+    count = points.shape[0]
+    for t in range(count):
+        for i in range(3):
+            displacement[3 * t + i] = step * (targets[t, i] - points[t, i])
+        if weights[t] != 1.0:
+            for i in range(3 * t, 3 * t + 3):
+                displacement[i] *= weights[t]
+                for k in range(jacobian.shape[1]):
+                    jacobian[i, k] *= weights[t]
+    if jacobian.shape[0] == 3 * count:
+        return
+    row = 3 * count
+    for t in range(count):
+        if keeps[t] == FREE:
+            continue
+        x, y, z = transform(rotation[effectors[t]], directions[t])
+        pointing[t, 0], pointing[t, 1], pointing[t, 2] = x, y, z
+        for i in range(3):
+            displacement[row + i] = step * row_weights[t] * turns[t, i]
+        row += 3
+    orientation_rows(scratch.axes, stacked.reach, keeps, pointing, row_weights, jacobian)
 
 
 @numba.njit(cache=True)
@@ -459,49 +505,26 @@ def restart_angles(start, lower, upper, spacing, attempt, theta):
         theta[k] = 0.5 * (start[k] + low + fraction * (high - low))
 
 
-@numba.njit(cache=True)
-def _pose_error(
-    angles,
-    translation,
-    stretch,
-    axis,
-    order,
-    dof_mask,
-    parent,
-    direction,
-    length,
-    active,
-    effectors,
-    targets,
-    start,
-    end,
-    rotation,
-    points,
-    keeps,
-    goal_rotations,
-    directions,
-    angle_scale,
-    turns,
-    scratch,
-):
-    """Pose the active bones, copy the effector points and orientation errors (``turns``),
-    return the worst of the distances and the orientation angles times ``angle_scale``."""
-    pose_bones(
-        angles,
-        1.0,
-        translation,
-        stretch,
-        axis,
-        order,
-        dof_mask,
-        parent,
-        direction,
-        length,
-        active,
-        start,
-        end,
-        rotation,
+@numba.njit(cache=True, inline="always")
+def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
+    """Pose the active bones and measure how far the pose is from the targets.
+
+    ``posture`` is ``(translation, stretch)``; the effector points and the
+    orientation errors go to ``state.points`` and ``state.turns``. Returns
+    the worst of the distances and the orientation angles times
+    ``goal.angle_scale``.
+    """
+    translation, stretch = posture
+    pose, points, turns, effectors = state.pose, state.points, state.turns, stacked.effectors
+    end, rotation, scratch_rotation = pose.end, pose.rotation, scratch.rotation
+    targets, keeps, target_rotations, directions = (
+        goal.points,
+        goal.keeps,
+        goal.rotations,
+        goal.directions,
     )
+    angle_scale = goal.angle_scale
+    pose_bones(angles, 1.0, translation, stretch, skeleton, stacked.active, pose)
     worst = 0.0
     for t in range(effectors.shape[0]):
         total = 0.0
@@ -512,7 +535,12 @@ def _pose_error(
         if keeps[t] != FREE:
             bone = effectors[t]
             angle = orientation_error(
-                keeps[t], goal_rotations[t], rotation[bone], directions[t], scratch, turns[t]
+                keeps[t],
+                target_rotations[t],
+                rotation[bone],
+                directions[t],
+                scratch_rotation,
+                turns[t],
             )
             worst = max(worst, angle * angle_scale)
     return worst

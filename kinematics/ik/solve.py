@@ -76,7 +76,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..core.fk_kernel import pose_bones
+from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
 from ..core.motion import Posture
 from ..core.skeleton import ROTATION_DOFS, Skeleton
 from ..core.validation import DofArrays, check_posture, check_target_range
@@ -89,6 +89,7 @@ from .kernel import (
     LIMITS_OFF,
     RESTARTED,
     STARTED,
+    SolveSettings,
     TargetArrays,
     solve_kernel,
     solve_state,
@@ -309,6 +310,17 @@ class PreparedSolve:
         self.stacked = stack_chains(skeleton, chains)
         self.goal = target_arrays(skeleton, chains, goals, options)
         self.limit_code = LIMIT_CODES[options.limits]
+        self._bones = SkeletonArrays(*skeleton.bone_arrays)
+        self._settings = SolveSettings(
+            SOLVERS[options.solver],
+            self.limit_code,
+            float(options.step),
+            float(options.epsilon),
+            int(options.max_iterations),
+            int(options.restarts),
+            float(options.damping),
+            options.on_failure == "keep",
+        )
         limits_of_dofs = self.stacked.limits
         if self.limit_code == LIMITS_OFF:
             limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
@@ -339,7 +351,10 @@ class PreparedSolve:
         # As new: the error history is zeroed only as far as the last solve wrote it.
         state.errors[: int(state.counters[ITERATIONS]) + 1] = 0.0
         for name, array in zip(state._fields, state, strict=True):
-            if name != "errors":
+            if name == "pose":
+                for part in array:
+                    part.fill(0)
+            elif name != "errors":
                 array.fill(0)
         np.multiply(angles, scale, out=self.angles)
         self.start_theta[:] = self.angles[stacked.dof_bone, stacked.dof_axis]
@@ -347,30 +362,17 @@ class PreparedSolve:
 
     def advance(self, iterations: int) -> bool:
         """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over."""
-        stacked, options = self.stacked, self.options
         return bool(
             solve_kernel(
                 self.angles,
                 self._translation,
                 self._stretch,
-                *self.skeleton.bone_arrays,
-                stacked.active,
-                stacked.dof_bone,
-                stacked.dof_axis,
-                stacked.sweep_order,
-                stacked.reach,
-                stacked.effectors,
+                self._bones,
+                self.stacked,
                 self.goal,
                 self._lower,
                 self._upper,
-                SOLVERS[options.solver],
-                self.limit_code,
-                options.step,
-                options.epsilon,
-                options.max_iterations,
-                options.damping,
-                options.restarts,
-                options.on_failure == "keep",
+                self._settings,
                 self.state,
                 max(int(iterations), 1),
             )
@@ -499,7 +501,7 @@ class IKSolve:
         converged = prepared.converged
         result = self._copy_of_input()
         reached = state.points.copy()
-        turned = state.rotation[stacked.effectors]
+        turned = state.pose.rotation[stacked.effectors]
         if converged or options.on_failure == "keep":
             prepared.write_solution(result.angles, result.degrees)
         else:
@@ -587,15 +589,7 @@ def effector_points(
     """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (FK of ``active``)."""
     count = skeleton.num_bones
     start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
-    pose_bones(
-        values.angles,
-        scale,
-        values.translation,
-        values.stretch,
-        *skeleton.bone_arrays,
-        active,
-        start,
-        end,
-        rotation,
-    )
+    pose = PoseArrays(start, end, rotation)
+    bones = SkeletonArrays(*skeleton.bone_arrays)
+    pose_bones(values.angles, scale, values.translation, values.stretch, bones, active, pose)
     return end[effectors], rotation[effectors]
