@@ -33,7 +33,7 @@ from timing import SAMPLE_DATA  # noqa: E402
 
 from kinematics import Target, forward_kinematics, read_amc, read_asf, solve_ik  # noqa: E402
 from kinematics.ik.chain import Chain  # noqa: E402
-from kinematics.ik.rules import SOLVERS  # noqa: E402
+from kinematics.ik.codes import SOLVERS  # noqa: E402
 
 UNREACHABLE_OFFSET = np.array([30.0, 0.0, 0.0])
 SPREAD_DEGREES = 20.0

@@ -15,7 +15,8 @@ import numba
 import numpy as np
 
 from ..core.rotation_kernel import multiply, transform
-from .target import FREE, KEEP_DIRECTION, KEEP_TWIST, exp_map, swing
+from .codes import FREE, KEEP_DIRECTION, KEEP_TWIST
+from .target import exp_map, swing
 
 _NO_ORIGIN = (-0.0, -0.0, -0.0)
 """The origin of :func:`_rotate` that turns a direction: -0.0 is the exact additive identity."""

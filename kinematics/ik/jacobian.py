@@ -31,7 +31,7 @@ from ..core.motion import Posture
 from ..core.skeleton import Skeleton
 from ..core.validation import check_chain, check_posture
 from .chain import Chain
-from .target import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
+from .codes import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
 
 
 @numba.njit(cache=True)

@@ -17,16 +17,12 @@ import numpy as np
 from ..core.fk_kernel import PoseArrays, pose_bones
 from ..core.rotation_kernel import transform
 from .ccd import ccd_sweep
+from .codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
-from .linalg import Workspace, cholesky_factor, gram_matrix, workspace
-from .rules import CCD, DLS, HELD_LIMIT, PINV, held_update, jacobian_update
-from .target import FREE, orientation_error
+from .linalg import Workspace, workspace
+from .rules import clamp_and_resolve, jacobian_update
+from .target import orientation_error
 
-LIMITS_OFF = 0
-LIMITS_CLAMP = 1
-LIMITS_RESOLVE = 2
-LIMIT_CODES = {"off": LIMITS_OFF, "clamp": LIMITS_CLAMP, "on": LIMITS_RESOLVE}
-"""Kernel codes of the limit modes of :data:`kinematics.ik.options.LIMIT_MODES`."""
 KEEP_MARGIN = 1e-3
 """A pose is closer than the best so far when it gains this fraction of ``epsilon``."""
 STALL_WINDOW = 20
@@ -103,7 +99,7 @@ class SolveState(NamedTuple):
         rotation vectors, radians; rows of targets without rotation unused.
     held : ndarray of bool, shape (D,)
         The dofs clamp-and-resolve took out in the last iteration
-        (:func:`_clamp_and_resolve`).
+        (:func:`kinematics.ik.rules.clamp_and_resolve`).
     """
 
     theta: np.ndarray
@@ -373,7 +369,7 @@ def _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scra
     _stack_rows(stacked, goal, settings.step, state, scratch)
     delta = scratch.delta
     if settings.limit_mode == LIMITS_RESOLVE:
-        _clamp_and_resolve(
+        clamp_and_resolve(
             settings.solver,
             scratch.jacobian,
             scratch.displacement,
@@ -544,112 +540,3 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
             )
             worst = max(worst, angle * angle_scale)
     return worst
-
-
-@numba.njit(cache=True)
-def _clamp_and_resolve(
-    solver,
-    jacobian,
-    displacement,
-    damping,
-    theta,
-    lower,
-    upper,
-    free,
-    residual,
-    change,
-    delta,
-    work,
-    held,
-):
-    """Angle changes ``delta`` that respect the limits, by the clamping loop.
-
-    Solve for the free dofs; every free dof whose new angle would cross a
-    limit is put on it and taken out; what the taken-out dofs achieve is
-    subtracted from the displacement and the rest is solved again, until no
-    free dof crosses (at most D + 1 solves). ``work`` is the rules'
-    :class:`kinematics.ik.linalg.Workspace`; ``held`` (D,) holds the dofs the
-    last call took out, and gets this call's.
-
-    A dof on its limit that the step keeps pushing out costs a solve every
-    iteration. So when up to :data:`kinematics.ik.rules.HELD_LIMIT` dofs were
-    held, ``pinv`` and ``dls`` (with more than three rows) factor the
-    matrix of the others once and solve every pass that leaves them all
-    free from that factor (:func:`kinematics.ik.rules.held_update`): the
-    same passes and result to rounding, and the very same result when the
-    last pass frees exactly the dofs not held.
-    """
-    rows, dofs = jacobian.shape
-    matrices, vectors, per_dof, columns = work
-    count = 0
-    for k in range(dofs):
-        if held[k]:
-            count += 1
-    factored = False
-    trace, inverse_norm = 0.0, np.inf
-    least_squares = solver == PINV or solver == DLS
-    if least_squares and rows > 3 and 0 < count <= HELD_LIMIT and dofs - count >= rows:
-        for k in range(dofs):
-            free[k] = not held[k]
-        gram_matrix(jacobian, free, matrices, columns)
-        trace, inverse_norm = cholesky_factor(
-            matrices, vectors, rows, damping if solver == DLS else 0.0
-        )
-        factored = True
-    free[:] = True
-    delta[:] = 0.0
-    for _ in range(dofs + 1):
-        for i in range(rows):
-            value = displacement[i]
-            for k in range(dofs):
-                if not free[k]:
-                    value -= jacobian[i, k] * delta[k]
-            residual[i] = value
-        if factored:
-            for k in range(dofs):
-                if not free[k] and not held[k]:
-                    factored = False
-            factored = factored and held_update(
-                jacobian,
-                free,
-                held,
-                residual,
-                trace,
-                inverse_norm,
-                matrices,
-                vectors,
-                per_dof,
-                columns,
-                change,
-            )
-        if not factored:
-            jacobian_update(
-                solver,
-                jacobian,
-                free,
-                residual,
-                damping,
-                matrices,
-                vectors,
-                per_dof,
-                columns,
-                change,
-            )
-        crossed = False
-        for k in range(dofs):
-            if not free[k]:
-                continue
-            value = theta[k] + change[k]
-            if value < lower[k]:
-                delta[k] = lower[k] - theta[k]
-            elif value > upper[k]:
-                delta[k] = upper[k] - theta[k]
-            else:
-                delta[k] = change[k]
-                continue
-            free[k] = False
-            crossed = True
-        if not crossed:
-            break
-    for k in range(dofs):
-        held[k] = not free[k]

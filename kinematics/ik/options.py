@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 from ..core.validation import check_choice, check_count, check_positive
-from .rules import SOLVERS
+from .codes import SOLVERS
 
 SOLVER_NAMES = tuple(SOLVERS)
 """``pinv`` (the course method: pseudo-inverse by SVD), ``dls``, ``transpose``, ``ccd``, ``sdls``.

@@ -53,6 +53,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from .codes import DLS, PINV, SDLS, TRANSPOSE
 from .linalg import (
     BASIS,
     CHOLESKY_CONDITION,
@@ -67,6 +68,7 @@ from .linalg import (
     TERM,
     TOTAL,
     VALUES,
+    cholesky_factor,
     cholesky_solve,
     cholesky_substitute,
     decompose,
@@ -75,13 +77,6 @@ from .linalg import (
     right_side,
     transpose_times,
 )
-
-PINV = 0
-DLS = 1
-TRANSPOSE = 2
-CCD = 3
-SDLS = 4
-SOLVERS = {"pinv": PINV, "dls": DLS, "transpose": TRANSPOSE, "ccd": CCD, "sdls": SDLS}
 
 PINV_RCOND = 1e-6
 """Singular values below this fraction of the largest are treated as zero by ``pinv``."""
@@ -404,3 +399,112 @@ def jacobian_update(
         least_squares_update(jacobian, free, displacement, damping, matrices, vectors, columns, out)
     else:
         least_squares_update(jacobian, free, displacement, 0.0, matrices, vectors, columns, out)
+
+
+@numba.njit(cache=True)
+def clamp_and_resolve(
+    solver,
+    jacobian,
+    displacement,
+    damping,
+    theta,
+    lower,
+    upper,
+    free,
+    residual,
+    change,
+    delta,
+    work,
+    held,
+):
+    """Angle changes ``delta`` that respect the limits, by the clamping loop.
+
+    Solve for the free dofs; every free dof whose new angle would cross a
+    limit is put on it and taken out; what the taken-out dofs achieve is
+    subtracted from the displacement and the rest is solved again, until no
+    free dof crosses (at most D + 1 solves). ``work`` is the rules'
+    :class:`kinematics.ik.linalg.Workspace`; ``held`` (D,) holds the dofs the
+    last call took out, and gets this call's.
+
+    A dof on its limit that the step keeps pushing out costs a solve every
+    iteration. So when up to :data:`:data:`HELD_LIMIT`` dofs were
+    held, ``pinv`` and ``dls`` (with more than three rows) factor the
+    matrix of the others once and solve every pass that leaves them all
+    free from that factor (:func:`held_update`): the
+    same passes and result to rounding, and the very same result when the
+    last pass frees exactly the dofs not held.
+    """
+    rows, dofs = jacobian.shape
+    matrices, vectors, per_dof, columns = work
+    count = 0
+    for k in range(dofs):
+        if held[k]:
+            count += 1
+    factored = False
+    trace, inverse_norm = 0.0, np.inf
+    least_squares = solver == PINV or solver == DLS
+    if least_squares and rows > 3 and 0 < count <= HELD_LIMIT and dofs - count >= rows:
+        for k in range(dofs):
+            free[k] = not held[k]
+        gram_matrix(jacobian, free, matrices, columns)
+        trace, inverse_norm = cholesky_factor(
+            matrices, vectors, rows, damping if solver == DLS else 0.0
+        )
+        factored = True
+    free[:] = True
+    delta[:] = 0.0
+    for _ in range(dofs + 1):
+        for i in range(rows):
+            value = displacement[i]
+            for k in range(dofs):
+                if not free[k]:
+                    value -= jacobian[i, k] * delta[k]
+            residual[i] = value
+        if factored:
+            for k in range(dofs):
+                if not free[k] and not held[k]:
+                    factored = False
+            factored = factored and held_update(
+                jacobian,
+                free,
+                held,
+                residual,
+                trace,
+                inverse_norm,
+                matrices,
+                vectors,
+                per_dof,
+                columns,
+                change,
+            )
+        if not factored:
+            jacobian_update(
+                solver,
+                jacobian,
+                free,
+                residual,
+                damping,
+                matrices,
+                vectors,
+                per_dof,
+                columns,
+                change,
+            )
+        crossed = False
+        for k in range(dofs):
+            if not free[k]:
+                continue
+            value = theta[k] + change[k]
+            if value < lower[k]:
+                delta[k] = lower[k] - theta[k]
+            elif value > upper[k]:
+                delta[k] = upper[k] - theta[k]
+            else:
+                delta[k] = change[k]
+                continue
+            free[k] = False
+            crossed = True
+        if not crossed:
+            break
+    for k in range(dofs):
+        held[k] = not free[k]

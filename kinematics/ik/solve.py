@@ -81,12 +81,11 @@ from ..core.motion import Posture
 from ..core.skeleton import ROTATION_DOFS, Skeleton
 from ..core.validation import DofArrays, check_posture, check_target_range
 from .chain import Chain, stack_chains
+from .codes import KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SOLVERS
 from .kernel import (
     BEST,
     ERROR,
     ITERATIONS,
-    LIMIT_CODES,
-    LIMITS_OFF,
     RESTARTED,
     STARTED,
     SolveSettings,
@@ -95,8 +94,7 @@ from .kernel import (
     solve_state,
 )
 from .options import IKOptions
-from .rules import SOLVERS
-from .target import KEEP_CODES, Target, check_target_pairs, orientation_angles, rotation_weight
+from .target import Target, check_target_pairs, orientation_angles, rotation_weight
 
 _DEFAULTS = IKOptions()
 

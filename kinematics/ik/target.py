@@ -35,6 +35,7 @@ from ..core.rotations import euler_to_matrix
 from ..core.skeleton import Skeleton
 from ..core.validation import check_positive, check_targets
 from .chain import Chain
+from .codes import FREE, KEEP_DIRECTION, KEEP_ROTATION
 
 KEEP_MODES = {
     "rotation": "the whole rotation",
@@ -43,12 +44,6 @@ KEEP_MODES = {
 }
 """What part of a target's rotation is kept, by name."""
 
-FREE = 0
-KEEP_ROTATION = 1
-KEEP_DIRECTION = 2
-KEEP_TWIST = 3
-KEEP_CODES = {"rotation": KEEP_ROTATION, "direction": KEEP_DIRECTION, "twist": KEEP_TWIST}
-"""Kernel codes of :data:`KEEP_MODES`; ``FREE`` for a target without rotation."""
 
 ROTATION_TOLERANCE = 1e-6
 """How far from orthonormal (largest entry of ``R^T R - I``) a rotation matrix may be."""

@@ -73,7 +73,8 @@ def test_jacobian_columns_of_no_dof_and_zero_length_bones(synthetic):
 def orientation_rows_by_finite_differences(skeleton, posture, chain, keep, h=1e-6):
     """Minus the derivative of the orientation error towards a target at ``posture``'s own
     rotation: the rows an exact Jacobian must have (the error shrinks along them)."""
-    from kinematics.ik.target import KEEP_CODES, orientation_error
+    from kinematics.ik.codes import KEEP_CODES
+    from kinematics.ik.target import orientation_error
 
     bone = chain.effector_index
     goal = forward_kinematics(skeleton, posture).rotation[bone]

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from kinematics import Target, forward_kinematics, solve_ik
+from kinematics.ik import rules
 from kinematics.ik.chain import Chain
-from kinematics.ik.kernel import _clamp_and_resolve
 from kinematics.ik.linalg import (
     CHOLESKY_CONDITION,
     cholesky_factor,
@@ -180,7 +180,7 @@ def clamp_and_resolve(rule, jacobian, displacement, theta, lower, upper, held):
     """The clamping loop's (delta, dofs taken out) from a prediction ``held`` (not changed)."""
     rows, dofs = jacobian.shape
     delta, taken = np.zeros(dofs), held.copy()
-    _clamp_and_resolve(
+    rules.clamp_and_resolve(
         rule,
         jacobian,
         displacement,
