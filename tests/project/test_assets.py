@@ -35,11 +35,11 @@ def same_text_and_numbers(made: str, committed: str) -> bool:
     made_lines, committed_lines = made.splitlines(), committed.splitlines()
     if len(made_lines) != len(committed_lines):
         return False
-    for made_line, committed_line in zip(made_lines, committed_lines):
+    for made_line, committed_line in zip(made_lines, committed_lines, strict=True):
         made_words, committed_words = made_line.split(), committed_line.split()
         if len(made_words) != len(committed_words):
             return False
-        for a, b in zip(made_words, committed_words):
+        for a, b in zip(made_words, committed_words, strict=True):
             if a == b:
                 continue
             try:
