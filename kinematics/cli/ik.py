@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.motion import Motion, Posture
+from ..core.rotations import euler_rotation
 from ..core.skeleton import Skeleton
 from ..edit.warp import DisplacementKeys, apply_keys, key_from_posture
 from ..formats.atomic import check_writable
@@ -17,7 +18,7 @@ from ..formats.joint_limits import read_joint_limits
 from ..ik.chain import Chain
 from ..ik.options import SOLVER_NAMES, IKOptions
 from ..ik.solve import IKResult, solve_ik
-from ..ik.target import Target, euler_rotation, hold_orientation
+from ..ik.target import Target, hold_orientation
 from ..study.plot import PLOT_FORMATS, draw_study
 from ..study.sweep import (
     error_curves,

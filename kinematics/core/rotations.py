@@ -8,6 +8,8 @@ or ``rx ry rz``) composes to ``R = Rz @ Ry @ Rx``.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 AXIS_LETTERS = "xyz"
@@ -119,3 +121,45 @@ def matrix_to_euler(rotation: np.ndarray, order: tuple[int, int, int]) -> np.nda
     angles[..., j] = middle
     angles[..., k] = last
     return angles
+
+
+def quaternion_to_matrix(quaternion) -> np.ndarray:
+    """The rotation matrix, shape (3, 3), of a unit quaternion ``(w, x, y, z)``."""
+    w, x, y, z = (float(v) for v in quaternion)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def matrix_to_quaternion(matrix) -> np.ndarray:
+    """The unit quaternion ``(w, x, y, z)``, shape (4,), ``w >= 0``, of a rotation matrix."""
+    m = np.asarray(matrix, dtype=np.float64)
+    trace = m[0, 0] + m[1, 1] + m[2, 2]
+    if trace > 0.0:
+        s = 2.0 * math.sqrt(trace + 1.0)
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(m)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 0.0))
+        q = [0.0] * 4
+        q[0] = (m[k, j] - m[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + k] = (m[k, i] + m[i, k]) / s
+    q = np.array(q)
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0.0 else q
+
+
+def euler_rotation(degrees) -> np.ndarray:
+    """The world rotation ``Rz · Ry · Rx``, shape (3, 3), of angles ``(rx, ry, rz)`` in degrees.
+
+    The ASF's ``rx ry rz`` order: x first applied, about the world axes.
+    """
+    angles = np.radians(np.asarray(degrees, dtype=np.float64).reshape(1, 3))
+    return euler_to_matrix(angles, (0, 1, 2))[0]

@@ -14,9 +14,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..core.rotation_kernel import multiply, transform
+from ..core.rotation_kernel import exp_map, multiply, swing, transform
 from .codes import FREE, KEEP_DIRECTION, KEEP_TWIST
-from .target import exp_map, swing
 
 _NO_ORIGIN = (-0.0, -0.0, -0.0)
 """The origin of :func:`_rotate` that turns a direction: -0.0 is the exact additive identity."""
@@ -60,10 +59,12 @@ def _rotate(ax, ay, az, c, s, x, y, z, origin):
 
 
 @numba.njit(cache=True)
-def _orientation_sums(ax, ay, az, keep, current, goal, direction, factor, turn, turned, sums):
+def _orientation_sums(
+    ax, ay, az, keep, effector_rotation, target_rotation, direction, factor, turn, turned, sums
+):
     """``sums`` (sine, cosine) plus one oriented target's terms for a dof of unit axis a.
 
-    ``current`` and ``goal`` (3, 3) are the effector's and the target's
+    ``effector_rotation`` and ``target_rotation`` (3, 3) are the effector's and the target's
     rotations, ``direction`` (3,) the bone's rest direction, ``factor`` the
     squared row weight; ``turn`` (3,) and ``turned`` (3, 3) are work space.
     See :func:`ccd_sweep`.
@@ -71,16 +72,16 @@ def _orientation_sums(ax, ay, az, keep, current, goal, direction, factor, turn, 
     sine, cosine = sums
     shortest = np.eye(3)
     if keep == KEEP_DIRECTION or keep == KEEP_TWIST:
-        now = transform(current, direction)
-        wanted = transform(goal, direction)
+        now = transform(effector_rotation, direction)
+        wanted = transform(target_rotation, direction)
         if keep == KEEP_DIRECTION:
             more_sine, more_cosine = _turn_sums(ax, ay, az, now, wanted, factor)
             return sine + more_sine, cosine + more_cosine
         swing(wanted, now, turn)
         shortest = exp_map(turn)
-    multiply(shortest, goal, turned)
+    multiply(shortest, target_rotation, turned)
     for j in range(3):
-        u = (current[0, j], current[1, j], current[2, j])
+        u = (effector_rotation[0, j], effector_rotation[1, j], effector_rotation[2, j])
         w = (turned[0, j], turned[1, j], turned[2, j])
         more_sine, more_cosine = _turn_sums(ax, ay, az, u, w, 0.5 * factor)
         sine += more_sine
@@ -96,7 +97,7 @@ def ccd_sweep(
     sweep_order,
     points,
     goal,
-    currents,
+    effector_rotations,
     theta,
     lower,
     upper,
@@ -147,7 +148,7 @@ def ccd_sweep(
         The targets: their points, weights w_t, keep codes, rotations, row
         weights ``w_t c_t`` (length units per radian) and the effector bones'
         rest directions.
-    currents : ndarray, shape (T, 3, 3)
+    effector_rotations : ndarray, shape (T, 3, 3)
         The effector bones' global rotations, updated (rows of ``FREE``
         targets are ignored).
     theta : ndarray, shape (D,)
@@ -157,7 +158,7 @@ def ccd_sweep(
     step : float
         Fraction of the best angle taken for the position terms (above).
     """
-    targets, weights, keeps, goals, row_weights, directions, _ = goal
+    targets, weights, keeps, target_rotations, row_weights, directions, _ = goal
     count = points.shape[0]
     turn = np.empty(3)
     turned = np.empty((3, 3))
@@ -186,8 +187,8 @@ def ccd_sweep(
                     ay,
                     az,
                     keeps[t],
-                    currents[t],
-                    goals[t],
+                    effector_rotations[t],
+                    target_rotations[t],
                     directions[t],
                     row_weights[t] * row_weights[t],
                     turn,
@@ -215,8 +216,8 @@ def ccd_sweep(
             ux, uy, uz = _offset(points, t, pivots, k)
             points[t, 0], points[t, 1], points[t, 2] = _rotate(ax, ay, az, c, s, ux, uy, uz, pivot)
             if keeps[t] != FREE:
-                current = currents[t]
+                rotation = effector_rotations[t]
                 for j in range(3):
-                    x, y, z = current[0, j], current[1, j], current[2, j]
+                    x, y, z = rotation[0, j], rotation[1, j], rotation[2, j]
                     x, y, z = _rotate(ax, ay, az, c, s, x, y, z, _NO_ORIGIN)
-                    current[0, j], current[1, j], current[2, j] = x, y, z
+                    rotation[0, j], rotation[1, j], rotation[2, j] = x, y, z

@@ -251,7 +251,7 @@ def solve_frames(
             solve.aim(points)
             for i, t in enumerate(on):
                 if turning[t]:
-                    solve.goal.rotations[i] = rotation_matrix(here[0] @ goals[t].rotation)
+                    solve.goal.target_rotations[i] = rotation_matrix(here[0] @ goals[t].rotation)
             solve.begin(angles, values.translation[frame], values.stretch[frame], scale)
             solve.advance(options.max_iterations + 1)
             converged[row], iterations[row], errors[row] = (

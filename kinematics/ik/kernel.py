@@ -55,7 +55,7 @@ class TargetArrays(NamedTuple):
     keeps : ndarray of int64, shape (T,)
         :data:`kinematics.ik.target.KEEP_CODES` code of each target, ``FREE``
         without rotation.
-    rotations : ndarray, shape (T, 3, 3)
+    target_rotations : ndarray, shape (T, 3, 3)
         Target rotations (the identity where ``FREE``).
     row_weights : ndarray, shape (T,)
         Factor of each target's orientation rows, length units per radian.
@@ -71,7 +71,7 @@ class TargetArrays(NamedTuple):
     points: np.ndarray
     weights: np.ndarray
     keeps: np.ndarray
-    rotations: np.ndarray
+    target_rotations: np.ndarray
     row_weights: np.ndarray
     directions: np.ndarray
     angle_scale: float
@@ -516,7 +516,7 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
     targets, keeps, target_rotations, directions = (
         goal.points,
         goal.keeps,
-        goal.rotations,
+        goal.target_rotations,
         goal.directions,
     )
     angle_scale = goal.angle_scale

@@ -291,7 +291,7 @@ class PreparedSolve:
     ----------
     stacked : StackedChains
     goal : TargetArrays
-        Its ``points`` (T, 3) and ``rotations`` (T, 3, 3) are written by :meth:`aim`.
+        Its ``points`` (T, 3) and ``target_rotations`` (T, 3, 3) are written by :meth:`aim`.
     state : SolveState
         The kernel's state of the current solve.
     angles : ndarray, shape (B, 3)
@@ -519,7 +519,7 @@ class IKSolve:
             rotations=turned,
             position_errors=np.sqrt(((goal.points - reached) ** 2).sum(axis=1)),
             orientation_errors=orientation_angles(
-                goal.keeps, goal.rotations, turned, goal.directions
+                goal.keeps, goal.target_rotations, turned, goal.directions
             ),
         )
 
@@ -561,12 +561,12 @@ def target_arrays(
 ) -> TargetArrays:
     """The kernel's arrays of checked targets (:func:`kinematics.ik.target.check_target_pairs`)."""
     count = len(goals)
-    rotations = np.tile(np.eye(3), (count, 1, 1))
+    target_rotations = np.tile(np.eye(3), (count, 1, 1))
     keeps = np.zeros(count, dtype=np.int64)
     row_weights = np.zeros(count)
     for t, (chain, goal) in enumerate(zip(chains, goals, strict=True)):
         if goal.oriented:
-            rotations[t] = goal.rotation
+            target_rotations[t] = goal.rotation
             keeps[t] = KEEP_CODES[goal.keep]
             row_weights[t] = rotation_weight(skeleton, chain, goal)
     effectors = [chain.effector_index for chain in chains]
@@ -574,7 +574,7 @@ def target_arrays(
         np.array([goal.position for goal in goals]),
         np.array([goal.weight for goal in goals]),
         keeps,
-        rotations,
+        target_rotations,
         row_weights,
         np.ascontiguousarray(skeleton.direction[effectors]),
         options.epsilon / math.radians(options.angle_tolerance),

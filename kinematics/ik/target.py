@@ -1,4 +1,4 @@
-"""IK targets with a position and, optionally, an orientation; rotation helpers.
+"""IK targets with a position and, optionally, an orientation, and their orientation error.
 
 A :class:`Target` asks the effector bone of a chain to put its end at
 ``position`` and, when ``rotation`` is given, to take the global rotation
@@ -30,8 +30,8 @@ import numpy as np
 
 from ..core.fk import forward_kinematics
 from ..core.motion import Posture
-from ..core.rotation_kernel import multiply, multiply_transposed, transform
-from ..core.rotations import euler_to_matrix
+from ..core.rotation_kernel import exp_map, log_map, multiply, multiply_transposed, swing, transform
+from ..core.rotations import quaternion_to_matrix
 from ..core.skeleton import Skeleton
 from ..core.validation import check_positive, check_targets
 from .chain import Chain
@@ -150,125 +150,15 @@ def rotation_matrix(rotation) -> np.ndarray:
     return u @ vt
 
 
-def quaternion_to_matrix(quaternion) -> np.ndarray:
-    """The rotation matrix, shape (3, 3), of a unit quaternion ``(w, x, y, z)``."""
-    w, x, y, z = (float(v) for v in quaternion)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def matrix_to_quaternion(matrix) -> np.ndarray:
-    """The unit quaternion ``(w, x, y, z)``, shape (4,), ``w >= 0``, of a rotation matrix."""
-    m = np.asarray(matrix, dtype=np.float64)
-    trace = m[0, 0] + m[1, 1] + m[2, 2]
-    if trace > 0.0:
-        s = 2.0 * math.sqrt(trace + 1.0)
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 0.0))
-        q = [0.0] * 4
-        q[0] = (m[k, j] - m[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (m[j, i] + m[i, j]) / s
-        q[1 + k] = (m[k, i] + m[i, k]) / s
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return -q if q[0] < 0.0 else q
-
-
-def euler_rotation(degrees) -> np.ndarray:
-    """The world rotation ``Rz · Ry · Rx``, shape (3, 3), of angles ``(rx, ry, rz)`` in degrees.
-
-    The ASF's ``rx ry rz`` order: x first applied, about the world axes.
-    """
-    angles = np.radians(np.asarray(degrees, dtype=np.float64).reshape(1, 3))
-    return euler_to_matrix(angles, (0, 1, 2))[0]
-
-
 @numba.njit(cache=True)
-def log_map(matrix, out) -> float:
-    """The rotation vector of a rotation matrix, ``out`` (3,), radians; returns its angle.
-
-    ``matrix = exp([out]x)`` with the angle in ``[0, pi]``. Near pi the axis
-    is taken from the symmetric part of the matrix (the antisymmetric part
-    vanishes there).
-    """
-    trace = matrix[0, 0] + matrix[1, 1] + matrix[2, 2]
-    x = matrix[2, 1] - matrix[1, 2]
-    y = matrix[0, 2] - matrix[2, 0]
-    z = matrix[1, 0] - matrix[0, 1]
-    sine = 0.5 * np.sqrt(x * x + y * y + z * z)
-    cosine = 0.5 * (trace - 1.0)
-    angle = np.arctan2(sine, cosine)
-    if sine > 1e-6 or cosine > 0.0:
-        # angle / sin(angle), with its limit 1 at 0
-        factor = 0.5 * angle / sine if sine > 1e-12 else 0.5
-        out[0], out[1], out[2] = factor * x, factor * y, factor * z
-        return angle
-    # angle close to pi: R ~ 2 n n^T - I; take the largest diagonal's column
-    i = 0
-    for j in range(1, 3):
-        if matrix[j, j] > matrix[i, i]:
-            i = j
-    norm = 0.0
-    for j in range(3):
-        value = matrix[j, i] + matrix[i, j] if j != i else 2.0 * matrix[i, i] + 1.0 - trace
-        out[j] = value
-        norm += value * value
-    norm = np.sqrt(norm)
-    sign = 1.0
-    if x * out[0] + y * out[1] + z * out[2] < 0.0:
-        sign = -1.0
-    for j in range(3):
-        out[j] = sign * angle * out[j] / norm
-    return angle
-
-
-@numba.njit(cache=True)
-def swing(source, destination, out) -> float:
-    """The rotation vector, ``out`` (3,), of the shortest turn of unit vector ``source``
-    onto ``destination``; returns its angle, radians (about any axis normal to both at pi)."""
-    cx = source[1] * destination[2] - source[2] * destination[1]
-    cy = source[2] * destination[0] - source[0] * destination[2]
-    cz = source[0] * destination[1] - source[1] * destination[0]
-    sine = np.sqrt(cx * cx + cy * cy + cz * cz)
-    cosine = source[0] * destination[0] + source[1] * destination[1] + source[2] * destination[2]
-    angle = np.arctan2(sine, cosine)
-    if sine > 1e-12:
-        out[0], out[1], out[2] = angle * cx / sine, angle * cy / sine, angle * cz / sine
-        return angle
-    out[:] = 0.0
-    if cosine < 0.0:  # opposite: turn about an axis normal to the source
-        i = 0
-        for j in range(1, 3):
-            if abs(source[j]) < abs(source[i]):
-                i = j
-        e = np.zeros(3)
-        e[i] = 1.0
-        nx = source[1] * e[2] - source[2] * e[1]
-        ny = source[2] * e[0] - source[0] * e[2]
-        nz = source[0] * e[1] - source[1] * e[0]
-        norm = np.sqrt(nx * nx + ny * ny + nz * nz)
-        out[0], out[1], out[2] = angle * nx / norm, angle * ny / norm, angle * nz / norm
-    return angle
-
-
-@numba.njit(cache=True)
-def orientation_error(keep, target, current, direction, scratch, out) -> float:
+def orientation_error(keep, target_rotation, effector_rotation, direction, scratch, out) -> float:
     """The orientation error of one effector: rotation vector ``out`` (3,), world, radians.
 
     Parameters
     ----------
     keep : int
-        :data:`KEEP_ROTATION`, :data:`KEEP_DIRECTION` or :data:`KEEP_TWIST`.
-    target, current : ndarray, shape (3, 3)
+        :data:`kinematics.ik.codes.KEEP_CODES` code.
+    target_rotation, effector_rotation : ndarray, shape (3, 3)
         The target's and the effector bone's global rotations G.
     direction : ndarray, shape (3,)
         The bone's unit direction at rest (global), ``skeleton.direction``.
@@ -276,10 +166,10 @@ def orientation_error(keep, target, current, direction, scratch, out) -> float:
         Work space.
     out : ndarray, shape (3,)
         Output, the turn that brings the effector onto the target: for
-        ``"rotation"`` ``log(target · current^T)``; for ``"direction"`` the
-        shortest turn of the bone's direction ``u = current · direction``
-        onto ``target · direction``; for ``"twist"`` ``tau u``, tau the angle
-        about ``u`` between ``current`` and the target once the target's
+        ``"rotation"`` ``log(target_rotation · effector_rotation^T)``; for ``"direction"`` the
+        shortest turn of the bone's direction ``u = effector_rotation · direction``
+        onto ``target_rotation · direction``; for ``"twist"`` ``tau u``, tau the angle
+        about ``u`` between ``effector_rotation`` and the target once the target's
         direction is turned onto ``u`` by the shortest turn.
 
     Returns
@@ -288,18 +178,18 @@ def orientation_error(keep, target, current, direction, scratch, out) -> float:
         ``|out|``, radians, in ``[0, pi]``.
     """
     if keep == KEEP_ROTATION:
-        multiply_transposed(target, current, scratch)
+        multiply_transposed(target_rotation, effector_rotation, scratch)
         return log_map(scratch, out)
-    now = transform(current, direction)
-    wanted = transform(target, direction)
+    now = transform(effector_rotation, direction)
+    wanted = transform(target_rotation, direction)
     if keep == KEEP_DIRECTION:
         return swing(now, wanted, out)
-    # twist: S turns wanted onto now, and S · target = exp(tau [u]x) · current
+    # twist: S turns wanted onto now, and S · target_rotation = exp(tau [u]x) · effector_rotation
     swing(wanted, now, out)
     turned = exp_map(out)
-    multiply(turned, target, scratch)
+    multiply(turned, target_rotation, scratch)
     relative = np.empty((3, 3))
-    multiply_transposed(scratch, current, relative)
+    multiply_transposed(scratch, effector_rotation, relative)
     log_map(relative, out)
     tau = out[0] * now[0] + out[1] * now[1] + out[2] * now[2]
     for i in range(3):
@@ -307,33 +197,19 @@ def orientation_error(keep, target, current, direction, scratch, out) -> float:
     return abs(tau)
 
 
-@numba.njit(cache=True)
-def exp_map(vector) -> np.ndarray:
-    """The rotation matrix, shape (3, 3), of a rotation vector (Rodrigues' formula)."""
-    angle = np.sqrt(vector[0] ** 2 + vector[1] ** 2 + vector[2] ** 2)
-    result = np.eye(3)
-    if angle == 0.0:
-        return result
-    x, y, z = vector[0] / angle, vector[1] / angle, vector[2] / angle
-    c, s = np.cos(angle), np.sin(angle)
-    t = 1.0 - c
-    result[0, 0], result[0, 1], result[0, 2] = c + x * x * t, x * y * t - z * s, x * z * t + y * s
-    result[1, 0], result[1, 1], result[1, 2] = y * x * t + z * s, c + y * y * t, y * z * t - x * s
-    result[2, 0], result[2, 1], result[2, 2] = z * x * t - y * s, z * y * t + x * s, c + z * z * t
-    return result
-
-
-def orientation_angles(keeps, targets, currents, directions) -> np.ndarray:
+def orientation_angles(keeps, target_rotations, effector_rotations, directions) -> np.ndarray:
     """Orientation errors, degrees, shape (T,), of T effectors; nan where ``keeps`` is FREE.
 
-    ``keeps`` (T,) kernel codes, ``targets`` and ``currents`` (T, 3, 3),
+    ``keeps`` (T,) kernel codes, ``target_rotations`` and ``effector_rotations`` (T, 3, 3),
     ``directions`` (T, 3) the effector bones' rest directions.
     """
     angles = np.full(len(keeps), np.nan)
     scratch, out = np.empty((3, 3)), np.empty(3)
     for t, keep in enumerate(keeps):
         if keep != FREE:
-            radians = orientation_error(keep, targets[t], currents[t], directions[t], scratch, out)
+            radians = orientation_error(
+                keep, target_rotations[t], effector_rotations[t], directions[t], scratch, out
+            )
             angles[t] = math.degrees(radians)
     return angles
 

@@ -10,8 +10,8 @@ import pytest
 from kinematics import forward_kinematics, read_amc, read_asf
 from kinematics.cli.main import main
 from kinematics.cli.options import target_arguments
+from kinematics.core.rotations import euler_rotation
 from kinematics.ik.chain import Chain
-from kinematics.ik.target import euler_rotation
 
 
 @pytest.fixture(scope="module")

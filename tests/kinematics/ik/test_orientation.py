@@ -8,14 +8,14 @@ from ik_helpers import SAMPLE_CHAINS, SOLVERS, random_posture
 from test_ik_spread import same
 
 from kinematics import IKOptions, IKSolve, Target, forward_kinematics, hold_orientation, solve_ik
-from kinematics.core.rotations import axis_rotation
-from kinematics.ik.chain import Chain
-from kinematics.ik.target import (
+from kinematics.core.rotations import (
+    axis_rotation,
     euler_rotation,
     matrix_to_quaternion,
-    orientation_angles,
     quaternion_to_matrix,
 )
+from kinematics.ik.chain import Chain
+from kinematics.ik.target import orientation_angles
 
 TOLERANCE = IKOptions().angle_tolerance
 EPSILON = IKOptions().epsilon

@@ -6,7 +6,7 @@ import shutil
 
 import numpy as np
 
-from kinematics.ik.target import euler_rotation
+from kinematics.core.rotations import euler_rotation
 from viewer.edit import editing
 from viewer.edit.motion_edit import bake_selected, save_selected
 from viewer.edit.undo import change_targets, open_scene
