@@ -304,7 +304,7 @@ class _RangeTargets:
         """Turn the rotations of ``solve``'s targets that follow the heading ``here``."""
         for i, t in enumerate(on):
             if self.turning[t]:
-                solve.goal.rotations[i] = rotation_matrix(here[0] @ self.goals[t].rotation)
+                solve.goal.target_rotations[i] = rotation_matrix(here[0] @ self.goals[t].rotation)
 
 
 def _following(references, given: np.ndarray) -> list[bool]:

@@ -6,7 +6,7 @@ pseudoinverse and damped least squares methods")::
 
     V      = target - p              (stacked, shape (3 T,))   stop when max_t |V_t| < epsilon
     J      = exact stacked Jacobian  (kinematics.ik.jacobian)
-    dtheta = rule(J, step · V)       (kinematics.ik.solvers: pinv, dls, transpose, sdls)
+    dtheta = rule(J, step · V)       (kinematics.ik.rules: pinv, dls, transpose, sdls)
     theta += dtheta                   radians; then the joint limits
 
 or, for ``ccd``, one sweep of cyclic coordinate descent (Wang and Chen 1991).
@@ -50,7 +50,7 @@ Joint limits, ``limits=`` (the modes of :data:`kinematics.ik.options.LIMIT_MODES
   clamping loop). A dof on its limit that every step pushes out costs a
   solve each iteration; ``pinv`` and ``dls`` solve all of an iteration's
   passes from one factor when the last iteration took out the same few dofs
-  (:func:`kinematics.ik.solvers.held_update`).
+  (:func:`kinematics.ik.rules.held_update`).
 - ``"clamp"``: the course method's plain clamp of every angle after the update.
 - ``"off"`` (or ``False``): limits ignored.
 
@@ -76,27 +76,26 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..core.fk_kernel import pose_bones
+from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
 from ..core.motion import Posture
 from ..core.skeleton import ROTATION_DOFS, Skeleton
 from ..core.validation import DofArrays, check_posture
 from .chain import Chain, stack_chains
 from .checks import check_target_range
+from .codes import KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SOLVERS
 from .kernel import (
     BEST,
     ERROR,
     ITERATIONS,
-    LIMIT_CODES,
-    LIMITS_OFF,
     RESTARTED,
     STARTED,
+    SolveSettings,
     TargetArrays,
     solve_kernel,
     solve_state,
 )
 from .options import IKOptions
-from .solvers import SOLVERS
-from .target import KEEP_CODES, Target, check_target_pairs, orientation_angles, rotation_weight
+from .target import Target, check_target_pairs, orientation_angles, rotation_weight
 
 _DEFAULTS = IKOptions()
 
@@ -195,7 +194,7 @@ def solve_ik(
     solver : {"pinv", "dls", "transpose", "ccd", "sdls"}
         Pseudo-inverse by SVD (the course method), damped least squares,
         Jacobian transpose, cyclic coordinate descent, or selectively damped
-        least squares (see :mod:`kinematics.ik.solvers`).
+        least squares (see :mod:`kinematics.ik.rules`, :mod:`kinematics.ik.ccd`).
     step : float
         Fraction of the solver's update applied per iteration, > 0: the
         Jacobian rules solve for ``step`` times the error; CCD turns each dof
@@ -293,7 +292,7 @@ class PreparedSolve:
     ----------
     stacked : StackedChains
     goal : TargetArrays
-        Its ``points`` (T, 3) and ``rotations`` (T, 3, 3) are written by :meth:`aim`.
+        Its ``points`` (T, 3) and ``target_rotations`` (T, 3, 3) are written by :meth:`aim`.
     state : SolveState
         The kernel's state of the current solve.
     angles : ndarray, shape (B, 3)
@@ -310,6 +309,17 @@ class PreparedSolve:
         self.stacked = stack_chains(skeleton, chains)
         self.goal = target_arrays(skeleton, chains, goals, options)
         self.limit_code = LIMIT_CODES[options.limits]
+        self._bones = SkeletonArrays(*skeleton.bone_arrays)
+        self._settings = SolveSettings(
+            SOLVERS[options.solver],
+            self.limit_code,
+            float(options.step),
+            float(options.epsilon),
+            int(options.max_iterations),
+            int(options.restarts),
+            float(options.damping),
+            options.on_failure == "keep",
+        )
         limits_of_dofs = self.stacked.limits
         if self.limit_code == LIMITS_OFF:
             limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
@@ -340,7 +350,10 @@ class PreparedSolve:
         # As new: the error history is zeroed only as far as the last solve wrote it.
         state.errors[: int(state.counters[ITERATIONS]) + 1] = 0.0
         for name, array in zip(state._fields, state, strict=True):
-            if name != "errors":
+            if name == "pose":
+                for part in array:
+                    part.fill(0)
+            elif name != "errors":
                 array.fill(0)
         np.multiply(angles, scale, out=self.angles)
         self.start_theta[:] = self.angles[stacked.dof_bone, stacked.dof_axis]
@@ -348,30 +361,17 @@ class PreparedSolve:
 
     def advance(self, iterations: int) -> bool:
         """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over."""
-        stacked, options = self.stacked, self.options
         return bool(
             solve_kernel(
                 self.angles,
                 self._translation,
                 self._stretch,
-                *self.skeleton.bone_arrays,
-                stacked.active,
-                stacked.dof_bone,
-                stacked.dof_axis,
-                stacked.sweep_order,
-                stacked.reach,
-                stacked.effectors,
+                self._bones,
+                self.stacked,
                 self.goal,
                 self._lower,
                 self._upper,
-                SOLVERS[options.solver],
-                self.limit_code,
-                options.step,
-                options.epsilon,
-                options.max_iterations,
-                options.damping,
-                options.restarts,
-                options.on_failure == "keep",
+                self._settings,
                 self.state,
                 max(int(iterations), 1),
             )
@@ -500,7 +500,7 @@ class IKSolve:
         converged = prepared.converged
         result = self._copy_of_input()
         reached = state.points.copy()
-        turned = state.rotation[stacked.effectors]
+        turned = state.pose.rotation[stacked.effectors]
         if converged or options.on_failure == "keep":
             prepared.write_solution(result.angles, result.degrees)
         else:
@@ -520,7 +520,7 @@ class IKSolve:
             rotations=turned,
             position_errors=np.sqrt(((goal.points - reached) ** 2).sum(axis=1)),
             orientation_errors=orientation_angles(
-                goal.keeps, goal.rotations, turned, goal.directions
+                goal.keeps, goal.target_rotations, turned, goal.directions
             ),
         )
 
@@ -562,12 +562,12 @@ def target_arrays(
 ) -> TargetArrays:
     """The kernel's arrays of checked targets (:func:`kinematics.ik.target.check_target_pairs`)."""
     count = len(goals)
-    rotations = np.tile(np.eye(3), (count, 1, 1))
+    target_rotations = np.tile(np.eye(3), (count, 1, 1))
     keeps = np.zeros(count, dtype=np.int64)
     row_weights = np.zeros(count)
     for t, (chain, goal) in enumerate(zip(chains, goals, strict=True)):
         if goal.oriented:
-            rotations[t] = goal.rotation
+            target_rotations[t] = goal.rotation
             keeps[t] = KEEP_CODES[goal.keep]
             row_weights[t] = rotation_weight(skeleton, chain, goal)
     effectors = [chain.effector_index for chain in chains]
@@ -575,7 +575,7 @@ def target_arrays(
         np.array([goal.position for goal in goals]),
         np.array([goal.weight for goal in goals]),
         keeps,
-        rotations,
+        target_rotations,
         row_weights,
         np.ascontiguousarray(skeleton.direction[effectors]),
         options.epsilon / math.radians(options.angle_tolerance),
@@ -588,15 +588,7 @@ def effector_points(
     """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (FK of ``active``)."""
     count = skeleton.num_bones
     start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
-    pose_bones(
-        values.angles,
-        scale,
-        values.translation,
-        values.stretch,
-        *skeleton.bone_arrays,
-        active,
-        start,
-        end,
-        rotation,
-    )
+    pose = PoseArrays(start, end, rotation)
+    bones = SkeletonArrays(*skeleton.bone_arrays)
+    pose_bones(values.angles, scale, values.translation, values.stretch, bones, active, pose)
     return end[effectors], rotation[effectors]

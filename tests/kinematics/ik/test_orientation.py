@@ -8,14 +8,14 @@ from ik_helpers import SAMPLE_CHAINS, SOLVERS, random_posture
 from test_ik_spread import same
 
 from kinematics import IKOptions, IKSolve, Target, forward_kinematics, hold_orientation, solve_ik
-from kinematics.core.rotations import axis_rotation
-from kinematics.ik.chain import Chain
-from kinematics.ik.target import (
+from kinematics.core.rotations import (
+    axis_rotation,
     euler_rotation,
     matrix_to_quaternion,
-    orientation_angles,
     quaternion_to_matrix,
 )
+from kinematics.ik.chain import Chain
+from kinematics.ik.target import orientation_angles
 
 TOLERANCE = IKOptions().angle_tolerance
 EPSILON = IKOptions().epsilon
@@ -41,7 +41,7 @@ def test_targets_made_by_fk_are_reached_in_position_and_orientation(sample, solv
     """10 postures per sample chain (40), default options: all reach all 40 but transpose, 39.
 
     CCD at its default step too: its blend takes the orientation terms' share of each
-    dof's best angle whole (:func:`kinematics.ik.solvers.ccd_sweep`)."""
+    dof's best angle whole (:func:`kinematics.ik.ccd.ccd_sweep`)."""
     skeleton, posture = sample
     rng = np.random.default_rng(16)
     reached = 0

@@ -11,10 +11,17 @@ import numpy as np
 import pytest
 
 from kinematics import Target, forward_kinematics, solve_ik
+from kinematics.ik import rules
 from kinematics.ik.chain import Chain
-from kinematics.ik.kernel import _clamp_and_resolve
-from kinematics.ik.solvers import (
+from kinematics.ik.linalg import (
     CHOLESKY_CONDITION,
+    cholesky_factor,
+    decompose,
+    gram_matrix,
+    tridiagonal_eigen,
+    workspace,
+)
+from kinematics.ik.rules import (
     DLS,
     HELD_CONDITION,
     HELD_LIMIT,
@@ -23,13 +30,8 @@ from kinematics.ik.solvers import (
     SDLS,
     SDLS_MAX_ANGLE,
     TRANSPOSE,
-    cholesky_factor,
-    decompose,
-    gram_matrix,
     held_update,
     jacobian_update,
-    tridiagonal_eigen,
-    workspace,
 )
 
 DAMPING = 0.25
@@ -178,7 +180,7 @@ def clamp_and_resolve(rule, jacobian, displacement, theta, lower, upper, held):
     """The clamping loop's (delta, dofs taken out) from a prediction ``held`` (not changed)."""
     rows, dofs = jacobian.shape
     delta, taken = np.zeros(dofs), held.copy()
-    _clamp_and_resolve(
+    rules.clamp_and_resolve(
         rule,
         jacobian,
         displacement,

@@ -6,7 +6,7 @@ import shutil
 
 import numpy as np
 
-from kinematics.ik.target import euler_rotation
+from kinematics.core.rotations import euler_rotation
 from viewer.edit import motion_document
 from viewer.edit.bake_save import bake_selected, save_selected
 from viewer.edit.commands import add_target, change_targets, open_scene, remove_target, switch_scene
