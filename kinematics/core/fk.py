@@ -8,7 +8,9 @@ For bone b with parent p, local frame C_b (ASF ``axis``) and dof rotation M_b
     start_b = end_p  (+ G_p · C_b · t_b for translation dofs)
     end_b   = start_b + G_b · direction_b · (length_b + l_b)
 
-The root's start and end are both the root position (its AMC translation).
+The root's start and end are both the root position, ``translation[0]``
+(for an AMC the ASF ``position`` plus the file's root translation, as
+:func:`kinematics.read_amc` adds them).
 See "Acclaim ASF/AMC" (Acclaim, 1994) and Lander, "Working with motion
 capture file formats", Game Developer (1998).
 """

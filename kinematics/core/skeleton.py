@@ -45,7 +45,12 @@ class Skeleton:
     dof_limits : tuple of tuple of (float, float), length B
         Limits as written in the ASF, one pair per listed dof, in file units.
     root_position : ndarray, shape (3,)
-        The root's rest position in file length units.
+        The ASF ``:root position``, file length units: an offset of the root
+        that :func:`kinematics.read_amc` adds to the root's AMC translation
+        (the root starts at ``root_position`` plus those values) and
+        :func:`kinematics.write_amc` subtracts. For a BVH skeleton the root's
+        ``OFFSET`` without the components its position channels replace
+        (which give the root's position as it is).
     length_unit : float
         The ASF ``length`` unit (file units per inch-like unit; kept for writing).
     mass_unit : float
@@ -64,7 +69,8 @@ class Skeleton:
     rest_translation : ndarray, shape (B, 3)
         Translational dof values of the rest pose, file length units: row 0
         is ``root_position``; other rows the BVH ``OFFSET`` of joints with
-        position channels (kept for writing). Default: zeros but row 0.
+        position channels (kept for writing); for a BVH root its whole
+        ``OFFSET``. Default: zeros but row 0.
     """
 
     name: str

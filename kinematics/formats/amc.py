@@ -5,6 +5,12 @@ An AMC file has header lines (``#`` comments, ``:FULLY-SPECIFIED``,
 the frame number and one line per bone: the bone name and the values of its
 dofs in the order of the bone's ASF ``dof`` line (the root's ``order`` line).
 
+The root's values are an offset from the ASF ``:root position``, as the
+Acclaim definition has it: the root starts at ``position`` plus its AMC
+translation (``Skeleton.root_position`` plus the values; CMU files have
+``position 0 0 0``). ``Motion.translation[:, 0]`` holds the sum, and
+writing subtracts ``position`` again.
+
 Reading takes a fast path for the regular layout every capture tool writes
 (the same bones in the same order in every frame): a compiled scanner reads
 all frames in one pass. Anything irregular (bones in varying order, comments
@@ -52,7 +58,8 @@ def read_amc(path: str | Path, skeleton: Skeleton, frame_rate: float = CMU_FRAME
     -------
     motion : Motion
         Angles in the file's unit (``motion.degrees``), bones in skeleton order.
-        Bones the file omits in every frame are zero.
+        Bones the file omits in every frame are zero. The root's translation
+        is ``skeleton.root_position`` plus the file's values.
 
     Raises
     ------
@@ -80,7 +87,8 @@ def write_amc(path: str | Path, motion: Motion | Posture, skeleton: Skeleton | N
         Target file; replaced only once the whole new content is on disk.
     motion : Motion or Posture
         A posture is written as a single frame numbered 1. Values are written
-        with the shortest text that reads back to the same float.
+        with the shortest text that reads back to the same float; the root's
+        translation less ``skeleton.root_position`` (the ASF ``position``).
     skeleton : Skeleton, optional
         Gives the bones and dof orders to write; by default the skeleton the
         motion or posture carries (set by :func:`read_amc` and ``Posture.rest``).
@@ -162,12 +170,12 @@ class _Layout:
         frames, count = values.shape[0], self.skeleton.num_bones
         angles = np.zeros((frames, count, 3))
         translation = np.zeros((frames, count, 3))
-        translation[:, 0] = self.skeleton.root_position
         stretch = np.zeros((frames, count, 1))
         field, bone, component = self.targets()
         for kind, array in enumerate((angles, translation, stretch)):
             chosen = field == kind
             array[:, bone[chosen], component[chosen]] = values[:, chosen]
+        translation[:, 0] += self.skeleton.root_position
         return Motion(
             angles, translation, stretch[..., 0], degrees, frame_rate, first_frame, self.skeleton
         )
@@ -175,7 +183,9 @@ class _Layout:
     def table(self, motion: Motion) -> np.ndarray:
         table = np.empty((motion.num_frames, self.width))
         field, bone, component = self.targets()
-        arrays = (motion.angles, motion.translation, motion.stretch[..., None])
+        translation = motion.translation.copy()
+        translation[:, 0] -= self.skeleton.root_position
+        arrays = (motion.angles, translation, motion.stretch[..., None])
         for kind, array in enumerate(arrays):
             chosen = field == kind
             table[:, chosen] = array[:, bone[chosen], component[chosen]]

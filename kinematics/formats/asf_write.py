@@ -5,7 +5,11 @@ CMU files' order), angles in the skeleton's unit; each angle triple is the
 shortest decimal text whose matrix is the skeleton's C exactly, when one
 with at most 17 significant digits exists. Helper bones of a BVH skeleton
 are written as ordinary bones without dofs (ASF has no hidden bones); the
-root is always called ``root`` in ASF.
+root is always called ``root`` in ASF. The root's ``position`` is
+``Skeleton.root_position``, an offset that the AMC's root translation is
+added to: for a BVH skeleton ``0`` on the axes of its root's position
+channels (an AMC written from the BVH motion holds the root's positions as
+they are).
 """
 
 from __future__ import annotations

@@ -366,6 +366,7 @@ def build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
         rotation_order[b] = listed + [a for a in range(3) if a not in listed]
         dof_mask[b, listed] = True
     rest = np.array(bones.rest).reshape(count, 3)
+    position = root.fixed_offset()  # the ASF ``position``: the root channels are absolute
     skeleton = Skeleton(
         name=name,
         bone_names=tuple(bones.names),
@@ -378,7 +379,7 @@ def build_skeleton(root: _Node, name: str) -> tuple[Skeleton, np.ndarray]:
         dof_mask=dof_mask,
         limits=np.tile(np.array([-np.inf, np.inf]), (count, 3, 1)),
         dof_limits=((),) * count,
-        root_position=rest[0].copy(),
+        root_position=position,
         helper=np.array(bones.helper, dtype=bool),
         end_site=np.array(bones.end_site, dtype=bool),
         rest_translation=rest,

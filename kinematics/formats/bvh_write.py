@@ -127,7 +127,7 @@ class _Layout:
     def add_joint(self, b: int, angles: np.ndarray, translation: np.ndarray) -> None:
         skeleton = self.skeleton
         parent = skeleton.parent[b]
-        offset = skeleton.root_position.copy() if parent < 0 else self.span_to(parent)
+        offset = skeleton.rest_translation[0].copy() if parent < 0 else self.span_to(parent)
         rest = skeleton.rest_translation[b]
         dofs = [d for d in skeleton.dofs[b] if d != "l"]
         moved = [TRANSLATION_DOFS.index(d) for d in dofs if d in TRANSLATION_DOFS]
