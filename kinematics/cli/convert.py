@@ -86,7 +86,7 @@ def run_convert(args: argparse.Namespace) -> int:
         print(
             f"wrote {asf} ({plural(skeleton.num_bones, 'bone')}) and {output} "
             f"({plural(motion.num_frames, 'frame')}; AMC keeps no frame rate: read it with "
-            f"--frame-rate {motion.frame_rate:g})"
+            f"--frame-rate {exact_text(motion.frame_rate)})"
         )
     elif kind == ASF_SUFFIX:
         write_asf(output, skeleton)
@@ -96,3 +96,9 @@ def run_convert(args: argparse.Namespace) -> int:
             f"unknown output format {output.suffix or output.name!r} (expected .bvh, .amc or .asf)"
         )
     return 0
+
+
+def exact_text(value: float) -> str:
+    """The shortest text of ``value`` that reads back equal (``120``, ``30.000030000029998``)."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(value)

@@ -64,7 +64,7 @@ def write_bvh(path: str | Path, skeleton: Skeleton, motion: Motion) -> None:
         Angles in either unit (written in degrees); see the module docstring
         for how values are written. The frame time
         is ``motion.frame_time`` when it matches ``frame_rate``, else
-        ``1 / frame_rate``.
+        :func:`frame_time_for` the rate.
 
     Raises
     ------
@@ -83,7 +83,7 @@ def write_bvh(path: str | Path, skeleton: Skeleton, motion: Motion) -> None:
     _write_joint(lines, layout, 0, 0)
     frame_time = motion.frame_time
     if frame_time is None or 1.0 / frame_time != motion.frame_rate:
-        frame_time = 1.0 / motion.frame_rate
+        frame_time = frame_time_for(motion.frame_rate)
     lines += ["MOTION", f"Frames: {motion.num_frames}", f"Frame Time: {frame_time!r}"]
     texts = [
         [repr(round(v, 10)) for v in column.tolist()]
@@ -188,6 +188,31 @@ class _Layout:
             if np.array_equal(direction[0], wanted[0]) and length[0] == wanted[1]:
                 return " ".join(text)
         return _vector(span)
+
+
+def frame_time_for(frame_rate: float) -> float:
+    """The BVH ``Frame Time`` of a frame rate: the shortest decimal whose inverse is the rate.
+
+    Parameters
+    ----------
+    frame_rate : float
+        Frames per second, Hz (positive).
+
+    Returns
+    -------
+    frame_time : float
+        Seconds per frame: of the decimals with 1 to 17 significant digits
+        near ``1 / frame_rate``, the shortest ``t`` with ``1 / t ==
+        frame_rate`` (a rate read from ``Frame Time: 0.0333333`` gives
+        0.0333333 back, where ``1 / frame_rate`` would be
+        0.033333300000000004); ``1 / frame_rate`` when none has.
+    """
+    exact = 1.0 / frame_rate
+    for digits in range(1, 18):
+        frame_time = float(f"{exact:.{digits}g}")
+        if 1.0 / frame_time == frame_rate:
+            return frame_time
+    return exact
 
 
 def _write_joint(lines: list[str], layout: _Layout, b: int, depth: int) -> None:

@@ -1,5 +1,7 @@
 """``kinematics convert`` between BVH and ASF/AMC: the root's position and the frame rate."""
 
+import re
+
 import numpy as np
 from bvh_humanoid import write_humanoid
 
@@ -90,6 +92,18 @@ def test_bvh_to_asf_amc_to_bvh_keeps_fk(tmp_path, capsys):
     before = k.joint_positions(skeleton, motion)[:, [skeleton.joint_names.index(n) for n in names]]
     after = k.joint_positions(again, again_motion)[:, [again.joint_names.index(n) for n in renamed]]
     np.testing.assert_allclose(after, before, rtol=0, atol=1e-9)
+
+
+def test_the_frame_rate_suggested_for_the_amc_gives_the_same_frame_time(tmp_path, capsys):
+    bvh = write_humanoid(tmp_path, "in.bvh", frame_time="0.0333333")
+    motion = k.read_bvh(bvh)[1]
+    asf, amc, out = convert_to_amc(tmp_path, bvh, capsys)
+    rate = re.search(r"--frame-rate (\S+?)\)", out).group(1)
+    assert float(rate) == motion.frame_rate
+    back = tmp_path / "back.bvh"
+    assert main(["convert", str(asf), str(amc), str(back), "--frame-rate", rate]) == 0
+    assert "Frame Time: 0.0333333\n" in back.read_text()
+    assert k.read_bvh(back)[1].frame_time == 0.0333333
 
 
 def test_a_root_without_position_channels_keeps_its_offset_as_position(tmp_path, capsys):
