@@ -91,6 +91,7 @@ def humanoid_bvh(
     up: str = "y",
     frames: int = 3,
     frame_time: str = "0.0333333",
+    positions: bool = False,
 ) -> str:
     """The BVH text of the humanoid.
 
@@ -105,6 +106,9 @@ def humanoid_bvh(
         forward (+z when y is up) by 10 cm a frame with the arms down.
     frame_time : str
         Written as is.
+    positions : bool
+        Every joint has position channels, holding its offset, and ``OFFSET
+        0 0 0`` (as Truebones and MakeHuman export); by default only the root.
     """
     rotation = "Zrotation Xrotation Yrotation" if up == "y" else "Yrotation Xrotation Zrotation"
     children: dict[str | None, list] = {}
@@ -117,10 +121,11 @@ def humanoid_bvh(
         keyword = "ROOT" if depth == 0 else "JOINT"
         lines.append(f"{pad}{keyword} {joint_name(role, scheme)}")
         lines.append(f"{pad}{{")
-        vector = np.array(offset) / unit
+        vector = np.array(offset) / unit * (0.0 if positions else 1.0)
         lines.append(f"{pad}  OFFSET {' '.join(f'{v:g}' for v in file_vector(vector, up))}")
-        position = "Xposition Yposition Zposition " if depth == 0 else ""
-        lines.append(f"{pad}  CHANNELS {6 if depth == 0 else 3} {position}{rotation}")
+        moves = depth == 0 or positions
+        position = "Xposition Yposition Zposition " if moves else ""
+        lines.append(f"{pad}  CHANNELS {6 if moves else 3} {position}{rotation}")
         for kid, kid_offset in children.get(role, []):
             joint(kid, kid_offset, depth + 1)
         if role in END_SITES:
@@ -136,7 +141,9 @@ def humanoid_bvh(
     for frame in range(frames):
         root = np.array([0.0, 1.0, 0.1 * max(frame - 1, 0)]) / unit
         values = [*file_vector(root, up)]
-        for role, _, _ in BODY:
+        for role, parent, offset in BODY:
+            if positions and parent is not None:
+                values += [*file_vector(np.array(offset) / unit, up)]
             a, b, c = ARMS_DOWN.get(role, (0.0, 0.0, 0.0)) if frame else (0.0, 0.0, 0.0)
             values += [a, b, c] if up == "y" else [-a, b, c]
         lines.append(" ".join(f"{v:g}" for v in values))

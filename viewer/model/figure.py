@@ -123,3 +123,28 @@ def joint_radii(bone_radius: np.ndarray, parent: np.ndarray) -> np.ndarray:
     radius = radius * JOINT_MARGIN
     radius[0] = ROOT_JOINT_RADIUS
     return radius
+
+
+def link_joint_radii(link_radius: np.ndarray, parent: np.ndarray, bone: np.ndarray) -> np.ndarray:
+    """Radius of the sphere at the end of each link (see :class:`viewer.model.scene.Segments`).
+
+    Parameters
+    ----------
+    link_radius : ndarray, shape (L,)
+        Radius of each link at its start, metres.
+    parent : ndarray of int, shape (L,)
+        The bone each link starts from (at its end).
+    bone : ndarray of int, shape (L,)
+        The bone each link leads to (its end is that bone's start).
+
+    Returns
+    -------
+    radius : ndarray, shape (L,)
+        Metres; as :func:`joint_radii`, a little wider than the link ending
+        there and the links starting there.
+    """
+    radius = link_radius * END_RADIUS_RATIO
+    for index, end in enumerate(bone.tolist()):
+        starting = link_radius[parent == end]
+        radius[index] = max(radius[index], starting.max(initial=0.0))
+    return radius * JOINT_MARGIN

@@ -32,6 +32,7 @@ from kinematics import (
     read_bvh,
     read_joint_limits,
 )
+from kinematics.core.skeleton import TRANSLATION_DOFS
 from kinematics.edit.edits import Edits
 from kinematics.edit.history import History
 from kinematics.edit.warp import apply_keys
@@ -64,6 +65,33 @@ class BonePoints(NamedTuple):
 
     start: np.ndarray
     end: np.ndarray
+
+
+class Segments(NamedTuple):
+    """What is drawn of one posture: a cylinder per segment and a sphere at its end.
+
+    The bones, then a *link* from each bone's parent's end to where the
+    bone starts, for the bones whose translation dofs place them (BVH joints
+    with position channels, which Truebones and MakeHuman give every joint,
+    often with ``OFFSET 0 0 0``): the bone from a joint to its child joint.
+
+    Attributes
+    ----------
+    start, end : ndarray, shape (S, 3)
+        Segment ends, display space (metres, y up); the first B are the bones'.
+    radius : ndarray, shape (S,)
+        Cylinder radius at the start, metres.
+    joint_radius : ndarray, shape (S,)
+        Radius of the sphere at the end, metres.
+    bone : ndarray of int, shape (S,)
+        The bone each segment belongs to (a link: the bone it leads to).
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    radius: np.ndarray
+    joint_radius: np.ndarray
+    bone: np.ndarray
 
 
 @dataclass(eq=False)
@@ -142,6 +170,12 @@ class Scene:
     limited_from : Skeleton or None
         The skeleton this one is with other joint limits, when a limits file
         made it (:meth:`with_joint_limits`): the IK targets carry over.
+    links : ndarray of int, shape (L,)
+        The bones (not the root) with translation dofs, whose start is away
+        from their parent's end by them: each gets a link segment
+        (:meth:`segments`).
+    link_radius, link_joint_radius : ndarray, shape (L,)
+        Display radius of each link and of the sphere at its end, metres.
     """
 
     skeleton: Skeleton
@@ -154,24 +188,59 @@ class Scene:
     up: str = "y"
     source: str = "asf"
     limited_from: Skeleton | None = field(default=None, repr=False)
+    links: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    link_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    link_joint_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @classmethod
     def from_skeleton(
-        cls, skeleton: Skeleton, name: str, up: str = "y", source: str = "asf"
+        cls,
+        skeleton: Skeleton,
+        name: str,
+        up: str = "y",
+        source: str = "asf",
+        motion: Motion | None = None,
     ) -> Scene:
         """A scene with no motions, display sizes derived from the skeleton.
 
         An ASF skeleton is shown at its ``:units length`` (inches), a BVH
-        skeleton :data:`viewer.model.figure.HUMAN_HEIGHT` tall.
+        skeleton :data:`viewer.model.figure.HUMAN_HEIGHT` tall: its rest
+        pose, or the first frame of ``motion`` when position channels place
+        its joints (their ``OFFSET`` may all be 0, the rest pose a point).
         """
+        links = np.array(
+            [
+                b
+                for b in range(1, skeleton.num_bones)
+                if any(d in TRANSLATION_DOFS for d in skeleton.dofs[b])
+            ],
+            dtype=np.intp,
+        )
+        posture = Posture.rest(skeleton)
+        if len(links) and motion is not None and motion.num_frames:
+            posture = motion.posture(0)
+        pose = forward_kinematics(skeleton, posture)
         if source == "bvh":
-            rest = forward_kinematics(skeleton, Posture.rest(skeleton))
-            scale = figure.height_scale(np.concatenate([rest.start, rest.end]))
+            scale = figure.height_scale(np.concatenate([pose.start, pose.end]))
         else:
             scale = figure.display_scale(skeleton.length_unit)
         bone_radius = figure.bone_radii(skeleton.length, scale)
         joint_radius = figure.joint_radii(bone_radius, skeleton.parent)
-        scene = cls(skeleton, name, [], scale, bone_radius, joint_radius, up=up, source=source)
+        link_length = np.linalg.norm(pose.start[links] - pose.end[skeleton.parent[links]], axis=-1)
+        link_radius = figure.bone_radii(link_length, scale)
+        scene = cls(
+            skeleton,
+            name,
+            [],
+            scale,
+            bone_radius,
+            joint_radius,
+            up=up,
+            source=source,
+            links=links,
+            link_radius=link_radius,
+            link_joint_radius=figure.link_joint_radii(link_radius, skeleton.parent[links], links),
+        )
         return scene.with_up(up)
 
     def to_display(self, points: np.ndarray) -> np.ndarray:
@@ -203,6 +272,23 @@ class Scene:
         """
         pose = forward_kinematics(self.skeleton, posture)
         return BonePoints(self.to_display(pose.start), self.to_display(pose.end))
+
+    def segments(self, points: BonePoints) -> Segments:
+        """What is drawn of ``points``: the bones, then the links (see :class:`Segments`).
+
+        Parameters
+        ----------
+        points : BonePoints
+            From :meth:`display_points`.
+        """
+        links, parent = self.links, self.skeleton.parent[self.links]
+        return Segments(
+            np.concatenate([points.start, points.end[parent]]),
+            np.concatenate([points.end, points.start[links]]),
+            np.concatenate([self.bone_radius, self.link_radius]),
+            np.concatenate([self.joint_radius, self.link_joint_radius]),
+            np.concatenate([np.arange(self.skeleton.num_bones), links]),
+        )
 
     def floor_under(self, values: Posture | Motion) -> float:
         """Floor y in metres touching the lowest joint sphere of a posture or of all frames."""
@@ -350,7 +436,7 @@ def load_bvh(paths: list[Path], scene: Scene | None, up: str, others: list[Path]
                 raise FormatError(
                     path, None, f"its skeleton is not that of {first.name}: open them one at a time"
                 )
-            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh")
+            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh", motion=motion)
         first = first or path
         motion = replace(motion, skeleton=scene.skeleton)
         scene = scene.with_motion(path.name, motion, path.resolve())

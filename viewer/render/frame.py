@@ -95,20 +95,25 @@ def bone_colors(state: ViewerState) -> np.ndarray | None:
 
 
 def upload_points(renderer: Renderer, state: ViewerState, points: BonePoints | None) -> None:
-    """Write ``points`` (from :func:`current_points`) and the IK markers into the renderer."""
+    """Write ``points`` (from :func:`current_points`) and the IK markers into the renderer.
+
+    The bones and, for joints placed by position channels, the links to them
+    (:meth:`viewer.model.scene.Scene.segments`) are drawn.
+    """
     renderer.update_markers(*markers(state, points))
     if points is None:
         empty = np.zeros((0, 3))
         renderer.update_pose(empty, empty, np.zeros(0), np.zeros(0), 0.0)
         return
-    scene = state.scene
+    drawn = state.scene.segments(points)
+    color = bone_colors(state)
     renderer.update_pose(
-        points.start,
-        points.end,
-        scene.bone_radius,
-        scene.joint_radius,
+        drawn.start,
+        drawn.end,
+        drawn.radius,
+        drawn.joint_radius,
         state.floor_height(),
-        bone_colors(state),
+        None if color is None else color[drawn.bone],
     )
 
 
