@@ -4,7 +4,7 @@ Pure numpy computation; nothing here imports OpenGL or the viewer.
 """
 
 from .core.fk import Pose, forward_kinematics
-from .core.joints import joint_positions
+from .core.joints import joint_positions, up_axis
 from .core.motion import Motion, Posture
 from .core.skeleton import Skeleton
 from .edit.contacts import Contacts, detect_contacts
@@ -62,6 +62,7 @@ __all__ = [
     "sidecar_path",
     "solve_frames",
     "solve_ik",
+    "up_axis",
     "warm_start",
     "write_amc",
     "write_asf",

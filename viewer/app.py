@@ -109,8 +109,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--up",
         choices=UP_AXES,
-        default=UP_AXES[0],
-        help="the files' vertical axis, shown upright (default y; z for Z-up exports)",
+        help="the files' vertical axis, shown upright (default: found from the skeleton's "
+        "rest pose, z when it is taller along z than along y)",
     )
     parser.add_argument("--trace", type=Path, help="write one JSON line per rendered frame")
     add_video_options(parser)
@@ -246,8 +246,13 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
     state.history.clear()  # editing starts from what the command line set up
 
 
-def initial_state(files: list[Path], frame: int | None = None, up: str = "y") -> ViewerState:
+def initial_state(
+    files: list[Path], frame: int | None = None, up: str | None = None
+) -> ViewerState:
     """A state with ``files`` (or the defaults) opened, ``up`` upright, frame ``frame`` shown.
+
+    Without ``up`` the up axis is found from the skeleton, and the Files
+    message says when a file was found to be Z up (``Scene.up_note``).
 
     Raises
     ------
@@ -257,9 +262,9 @@ def initial_state(files: list[Path], frame: int | None = None, up: str = "y") ->
     state = ViewerState()
     paths = files or default_files()
     if paths:
-        switch_scene(
-            state, load_files(paths, None, up), "opened " + ", ".join(p.name for p in paths)
-        )
+        scene = load_files(paths, None, up)
+        opened = "opened " + ", ".join(p.name for p in paths)
+        switch_scene(state, scene, f"{opened}; {scene.up_note}" if scene.up_note else opened)
         state.select(0)
         if not files:  # the bundled examples: saves go to the current folder, not among them
             for loaded in state.scene.motions:
@@ -317,6 +322,8 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, ValueError) as error:  # FormatError is a ValueError
         print(f"kinematics-viewer: {error}", file=sys.stderr)
         return 2
+    if args.headless and state.scene is not None and state.scene.up_note:
+        print(f"kinematics-viewer: {state.scene.up_note}", file=sys.stderr)
     state.playback.playing = state.playback.playing and not args.paused
     state.panels.right_open = bool(state.ik.targets)
     if args.video is not None:

@@ -28,3 +28,28 @@ def joint_positions(skeleton: Skeleton, motion: Motion | Posture | Pose) -> np.n
     pose = motion if isinstance(motion, Pose) else forward_kinematics(skeleton, motion)
     bones, at_end = skeleton.joint_points[:, 0], skeleton.joint_points[:, 1] == 1
     return np.where(at_end[:, None], pose.end[..., bones, :], pose.start[..., bones, :])
+
+
+def up_axis(skeleton: Skeleton, posture: Posture | None = None) -> str:
+    """The file's vertical axis, found from a standing pose: y (ASF, most BVH) or z (Blender).
+
+    A person stands taller than they are deep, so the axis (y or z) along
+    which the joints spread the most is taken as up: the head is above the
+    feet along it. x is never up (it is the files' left-right axis).
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    posture : Posture, optional
+        The pose to look at (a first frame, when position channels place the
+        joints and the rest pose is a point); the rest pose by default.
+
+    Returns
+    -------
+    up : {"y", "z"}
+        ``"z"`` when the joints' extent along z exceeds that along y, else ``"y"``.
+    """
+    posture = Posture.rest(skeleton) if posture is None else posture
+    points = joint_positions(skeleton, posture)
+    extent = np.ptp(points, axis=0) if len(points) else np.zeros(3)
+    return "z" if extent[2] > extent[1] else "y"

@@ -31,6 +31,7 @@ from kinematics import (
     read_asf,
     read_bvh,
     read_joint_limits,
+    up_axis,
 )
 from kinematics.core.skeleton import TRANSLATION_DOFS
 from kinematics.edit.edits import Edits
@@ -48,6 +49,9 @@ from . import figure
 
 HISTORY_BYTES = 50 * 2**20
 """Most bytes a motion's undo history keeps (the oldest steps are dropped beyond it)."""
+
+Z_UP_NOTE = "Z-up file: shown with z up (--up y to override)"
+"""What the viewer says of a file it found to be Z up (:func:`kinematics.up_axis`)."""
 
 HISTORY_STEPS = 1000
 """Most steps the viewer's undo history keeps: a small step (a drag) holds about 5 KiB
@@ -176,6 +180,12 @@ class Scene:
         (:meth:`segments`).
     link_radius, link_joint_radius : ndarray, shape (L,)
         Display radius of each link and of the sphere at its end, metres.
+    up_given : bool
+        ``up`` was asked for (``--up``, the View panel), not found from the
+        skeleton: files opened into this scene's place keep it.
+    up_note : str
+        What to tell of the up axis found (:data:`Z_UP_NOTE` for a Z-up
+        file), "" when there is nothing to tell.
     """
 
     skeleton: Skeleton
@@ -191,13 +201,15 @@ class Scene:
     links: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
     link_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
     link_joint_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    up_given: bool = True
+    up_note: str = ""
 
     @classmethod
     def from_skeleton(
         cls,
         skeleton: Skeleton,
         name: str,
-        up: str = "y",
+        up: str | None = None,
         source: str = "asf",
         motion: Motion | None = None,
     ) -> Scene:
@@ -207,6 +219,8 @@ class Scene:
         skeleton :data:`viewer.model.figure.HUMAN_HEIGHT` tall: its rest
         pose, or the first frame of ``motion`` when position channels place
         its joints (their ``OFFSET`` may all be 0, the rest pose a point).
+        Without ``up`` the up axis is found from that pose
+        (:func:`kinematics.up_axis`), and a Z-up file gets :data:`Z_UP_NOTE`.
         """
         links = np.array(
             [
@@ -219,6 +233,7 @@ class Scene:
         posture = Posture.rest(skeleton)
         if len(links) and motion is not None and motion.num_frames:
             posture = motion.posture(0)
+        found = up_axis(skeleton, posture) if up is None else up
         pose = forward_kinematics(skeleton, posture)
         if source == "bvh":
             scale = figure.height_scale(np.concatenate([pose.start, pose.end]))
@@ -235,13 +250,13 @@ class Scene:
             scale,
             bone_radius,
             joint_radius,
-            up=up,
             source=source,
             links=links,
             link_radius=link_radius,
             link_joint_radius=figure.link_joint_radii(link_radius, skeleton.parent[links], links),
         )
-        return scene.with_up(up)
+        note = Z_UP_NOTE if up is None and found == "z" else ""
+        return replace(scene.with_up(found), up_given=up is not None, up_note=note)
 
     def to_display(self, points: np.ndarray) -> np.ndarray:
         """File points in display space.
@@ -317,10 +332,11 @@ class Scene:
         """This scene shown with ``up`` ("y" or "z") as the vertical axis, floors put under it.
 
         The motions are the same objects' copies (their changes and paths
-        kept); the skeleton is the same object, so IK targets stay.
+        kept); the skeleton is the same object, so IK targets stay. The axis
+        counts as asked for (``up_given``), for the files opened after too.
         """
         figure.up_rotation(up)  # checks ``up``
-        scene = replace(self, up=up)
+        scene = replace(self, up=up, up_given=True, up_note="")
         scene.rest_floor_height = scene.floor_under(Posture.rest(self.skeleton))
         scene.motions = [
             replace(loaded, floor_height=scene.floor_under(loaded.motion))
@@ -365,8 +381,9 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     scene : Scene or None
         What is loaded now; not modified.
     up : {"y", "z"}, optional
-        The vertical axis of a new scene; by default that of ``scene`` (y
-        without one).
+        The vertical axis of a new scene; by default that of ``scene`` when
+        it was asked for (``--up``, the View panel), else found from the
+        new skeleton (:func:`kinematics.up_axis`; see ``Scene.up_note``).
 
     Returns
     -------
@@ -402,7 +419,8 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
 
 def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) -> Scene:
     """The skeleton and motion part of :func:`load_files` (no joint-limit files)."""
-    up = up or (scene.up if scene is not None else "y")
+    if up is None and scene is not None and scene.up_given:
+        up = scene.up
     bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
     if bvh:
         return load_bvh(bvh, scene, up, others=[p for p in paths if p not in bvh])
@@ -421,7 +439,7 @@ def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) ->
     return scene
 
 
-def load_bvh(paths: list[Path], scene: Scene | None, up: str, others: list[Path]) -> Scene:
+def load_bvh(paths: list[Path], scene: Scene | None, up: str | None, others: list[Path]) -> Scene:
     """The BVH part of :func:`load_files`: ``paths`` joining ``scene`` or replacing it."""
     if others:
         raise FormatError(

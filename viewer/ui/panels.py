@@ -198,6 +198,12 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
         count = len(scene.skeleton.visible_bones)
         kind = "joints" if scene.source == "bvh" else "bones"
         imgui.text_wrapped(f"Skeleton: {scene.name} ({count} {kind})")
+        shown = state.messages.get("files")
+        if scene.up_note and (shown is None or scene.up_note not in shown.text):
+            # A Z-up file opened in the window: the open message does not say it.
+            imgui.push_style_color(imgui.Col_.text, MUTED_COLOR)
+            imgui.text_wrapped(scene.up_note)
+            imgui.pop_style_color()
     rows = min(len(scene.motions), VISIBLE_MOTIONS) if scene else 0
     height = (
         rows * imgui.get_text_line_height_with_spacing() + imgui.get_style().frame_padding.y * 2

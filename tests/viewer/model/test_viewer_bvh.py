@@ -357,7 +357,7 @@ def test_an_asf_motion_saves_as_bvh(assets, tmp_path):
 def test_a_z_up_file_turned_upright_matches_the_y_up_one(tmp_path):
     upright = opened(write_humanoid(tmp_path, "y.bvh", unit=1.0))
     turned = opened(write_humanoid(tmp_path, "z.bvh", unit=1.0, up="z"), up="z")
-    lying = opened(tmp_path / "z.bvh")
+    lying = opened(tmp_path / "z.bvh", up="y")
     for frame in range(3):
         posture = upright.motion().motion.posture(frame)
         expected = upright.scene.display_points(posture)
@@ -366,11 +366,11 @@ def test_a_z_up_file_turned_upright_matches_the_y_up_one(tmp_path):
         np.testing.assert_allclose(shown.start, expected.start, atol=1e-9)
     assert turned.floor_height() == pytest.approx(upright.floor_height())
     end = lying.scene.display_points(lying.posture()).end
-    assert np.ptp(end[:, 1]) < 0.3, "without --up z the figure lies on the floor"
+    assert np.ptp(end[:, 1]) < 0.3, "with --up y the figure lies on the floor"
 
 
 def test_the_up_switch_keeps_targets_and_maps_them(tmp_path):
-    state = opened(write_humanoid(tmp_path, "z.bvh", up="z"))
+    state = opened(write_humanoid(tmp_path, "z.bvh", up="z"), up="y")
     target = add_target(state, ARM)
     state.ik_controls.bake_range = [1, 1]
     bake_selected(state)
@@ -424,13 +424,15 @@ def test_headless_screenshot_of_a_bvh_frames_the_figure(tmp_path, options, up):
 def test_up_z_on_the_command_line_stands_a_z_up_file_upright(tmp_path):
     path = write_humanoid(tmp_path, "z.bvh", up="z")
     try:
-        lying = screenshot(tmp_path, "--frame", "2", str(path))
+        lying = screenshot(tmp_path, "--up", "y", "--frame", "2", str(path))
     except Exception as error:
         pytest.skip(f"no offscreen OpenGL context: {error}")
     _, _, width, height = warm_box(lying)
-    assert width > height, "y up: the z-up figure lies"
+    assert width > height, "--up y: the z-up figure lies"
     _, _, width, height = warm_box(screenshot(tmp_path, "--up", "z", "--frame", "2", str(path)))
     assert height > 1.8 * width, "--up z: it stands"
+    _, _, width, height = warm_box(screenshot(tmp_path, "--frame", "2", str(path)))
+    assert height > 1.8 * width, "found Z up: it stands"
 
 
 def test_a_bad_up_axis_is_an_error(capsys):

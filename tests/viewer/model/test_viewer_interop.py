@@ -104,3 +104,63 @@ def test_the_position_channel_bones_render(positioned):
             )
     finally:
         view.release()
+
+
+# -- the up axis ----------------------------------------------------------------
+
+Z_UP_NOTE = "Z-up file: shown with z up (--up y to override)"
+
+
+@pytest.mark.parametrize("positions", [False, True], ids=["offsets", "position-channels"])
+def test_the_up_axis_is_found_from_the_rest_pose(tmp_path, positions):
+    for up in ("y", "z"):
+        path = write_humanoid(tmp_path, f"{up}.bvh", up=up, positions=positions)
+        skeleton, motion = k.read_bvh(path)
+        assert k.up_axis(skeleton, motion.posture(0) if positions else None) == up
+
+
+def test_cmu_and_bundled_skeletons_are_y_up(mocap, assets):
+    for path in (mocap / "01.asf", mocap / "skeleton.asf", assets / "skeleton.asf"):
+        assert k.up_axis(k.read_asf(path)) == "y"
+    state = opened(mocap / "01.asf", mocap / "01_01.amc")
+    assert state.scene.up == "y" and Z_UP_NOTE not in state.message
+
+
+def test_a_z_up_file_opens_standing_and_says_so(tmp_path):
+    path = write_humanoid(tmp_path, "makehuman.bvh", up="z")
+    standing = opened(path)
+    assert standing.scene.up == "z" and standing.scene.up_note == Z_UP_NOTE
+    end = standing.scene.display_points(standing.motion().motion.posture(1)).end
+    assert np.ptp(end[:, 1]) > 1.5, "it stands"
+    lying = opened(path, up="y")
+    assert lying.scene.up == "y" and not lying.scene.up_note
+    upright = opened(write_humanoid(tmp_path, "y.bvh"))
+    assert upright.scene.up == "y" and not upright.scene.up_note
+
+
+def test_the_view_panel_choice_holds_for_the_files_opened_after(tmp_path):
+    path = write_humanoid(tmp_path, "z.bvh", up="z")
+    state = opened(path)
+    state.scene = state.scene.with_up("y")  # the View panel's "Y up"
+    assert not state.scene.up_note
+    again = load_files([write_humanoid(tmp_path, "other.bvh", up="z", scheme="cmu")], state.scene)
+    assert again.up == "y"
+
+
+def test_the_command_line_says_a_file_is_z_up(tmp_path, capsys):
+    from viewer.app import initial_state, main
+
+    path = write_humanoid(tmp_path, "z.bvh", up="z")
+    state = initial_state([path])
+    assert state.scene.up == "z" and Z_UP_NOTE in state.messages["files"].text
+    assert initial_state([path], up="y").scene.up == "y"
+    pytest.importorskip("moderngl")
+    out = tmp_path / "shot.png"
+    try:
+        code = main(["--headless", "--screenshot", str(out), "--size", "200x150", str(path)])
+    except Exception as error:  # no EGL driver on this machine
+        pytest.skip(f"no offscreen OpenGL context: {error}")
+    assert code == 0
+    assert Z_UP_NOTE in capsys.readouterr().err
+    main(["--headless", "--screenshot", str(out), "--size", "200x150", "--up", "z", str(path)])
+    assert Z_UP_NOTE not in capsys.readouterr().err
