@@ -92,7 +92,7 @@ def test_messages_stay_short(walk, tmp_path, old, new):
 
 
 def test_the_viewer_opens_the_motion_without_its_edits_and_says_why(walk, tmp_path):
-    from viewer.edit.editing import restore_sidecar
+    from viewer.edit.motion_document import restore_sidecar
 
     skeleton, motion = walk
     path = tmp_path / "walk.amc"
