@@ -31,7 +31,9 @@ from kinematics import (
     read_asf,
     read_bvh,
     read_joint_limits,
+    up_axis,
 )
+from kinematics.core.skeleton import TRANSLATION_DOFS
 from kinematics.edit.edits import Edits
 from kinematics.edit.history import History
 from kinematics.edit.warp import apply_keys
@@ -47,6 +49,9 @@ from . import figure
 
 HISTORY_BYTES = 50 * 2**20
 """Most bytes a motion's undo history keeps (the oldest steps are dropped beyond it)."""
+
+Z_UP_NOTE = "Z-up file: shown with z up (--up y to override)"
+"""What the viewer says of a file it found to be Z up (:func:`kinematics.up_axis`)."""
 
 HISTORY_STEPS = 1000
 """Most steps the viewer's undo history keeps: a small step (a drag) holds about 5 KiB
@@ -64,6 +69,33 @@ class BonePoints(NamedTuple):
 
     start: np.ndarray
     end: np.ndarray
+
+
+class Segments(NamedTuple):
+    """What is drawn of one posture: a cylinder per segment and a sphere at its end.
+
+    The bones, then a *link* from each bone's parent's end to where the
+    bone starts, for the bones whose translation dofs place them (BVH joints
+    with position channels, which Truebones and MakeHuman give every joint,
+    often with ``OFFSET 0 0 0``): the bone from a joint to its child joint.
+
+    Attributes
+    ----------
+    start, end : ndarray, shape (S, 3)
+        Segment ends, display space (metres, y up); the first B are the bones'.
+    radius : ndarray, shape (S,)
+        Cylinder radius at the start, metres.
+    joint_radius : ndarray, shape (S,)
+        Radius of the sphere at the end, metres.
+    bone : ndarray of int, shape (S,)
+        The bone each segment belongs to (a link: the bone it leads to).
+    """
+
+    start: np.ndarray
+    end: np.ndarray
+    radius: np.ndarray
+    joint_radius: np.ndarray
+    bone: np.ndarray
 
 
 @dataclass(eq=False)
@@ -142,6 +174,18 @@ class Scene:
     limited_from : Skeleton or None
         The skeleton this one is with other joint limits, when a limits file
         made it (:meth:`with_joint_limits`): the IK targets carry over.
+    links : ndarray of int, shape (L,)
+        The bones (not the root) with translation dofs, whose start is away
+        from their parent's end by them: each gets a link segment
+        (:meth:`segments`).
+    link_radius, link_joint_radius : ndarray, shape (L,)
+        Display radius of each link and of the sphere at its end, metres.
+    up_given : bool
+        ``up`` was asked for (``--up``, the View panel), not found from the
+        skeleton: files opened into this scene's place keep it.
+    up_note : str
+        What to tell of the up axis found (:data:`Z_UP_NOTE` for a Z-up
+        file), "" when there is nothing to tell.
     """
 
     skeleton: Skeleton
@@ -154,25 +198,65 @@ class Scene:
     up: str = "y"
     source: str = "asf"
     limited_from: Skeleton | None = field(default=None, repr=False)
+    links: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.intp))
+    link_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    link_joint_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    up_given: bool = True
+    up_note: str = ""
 
     @classmethod
     def from_skeleton(
-        cls, skeleton: Skeleton, name: str, up: str = "y", source: str = "asf"
+        cls,
+        skeleton: Skeleton,
+        name: str,
+        up: str | None = None,
+        source: str = "asf",
+        motion: Motion | None = None,
     ) -> Scene:
         """A scene with no motions, display sizes derived from the skeleton.
 
         An ASF skeleton is shown at its ``:units length`` (inches), a BVH
-        skeleton :data:`viewer.model.figure.HUMAN_HEIGHT` tall.
+        skeleton :data:`viewer.model.figure.HUMAN_HEIGHT` tall: its rest
+        pose, or the first frame of ``motion`` when position channels place
+        its joints (their ``OFFSET`` may all be 0, the rest pose a point).
+        Without ``up`` the up axis is found from that pose
+        (:func:`kinematics.up_axis`), and a Z-up file gets :data:`Z_UP_NOTE`.
         """
+        links = np.array(
+            [
+                b
+                for b in range(1, skeleton.num_bones)
+                if any(d in TRANSLATION_DOFS for d in skeleton.dofs[b])
+            ],
+            dtype=np.intp,
+        )
+        posture = Posture.rest(skeleton)
+        if len(links) and motion is not None and motion.num_frames:
+            posture = motion.posture(0)
+        found = up_axis(skeleton, posture) if up is None else up
+        pose = forward_kinematics(skeleton, posture)
         if source == "bvh":
-            rest = forward_kinematics(skeleton, Posture.rest(skeleton))
-            scale = figure.height_scale(np.concatenate([rest.start, rest.end]))
+            scale = figure.height_scale(np.concatenate([pose.start, pose.end]))
         else:
             scale = figure.display_scale(skeleton.length_unit)
         bone_radius = figure.bone_radii(skeleton.length, scale)
         joint_radius = figure.joint_radii(bone_radius, skeleton.parent)
-        scene = cls(skeleton, name, [], scale, bone_radius, joint_radius, up=up, source=source)
-        return scene.with_up(up)
+        link_length = np.linalg.norm(pose.start[links] - pose.end[skeleton.parent[links]], axis=-1)
+        link_radius = figure.bone_radii(link_length, scale)
+        scene = cls(
+            skeleton,
+            name,
+            [],
+            scale,
+            bone_radius,
+            joint_radius,
+            source=source,
+            links=links,
+            link_radius=link_radius,
+            link_joint_radius=figure.link_joint_radii(link_radius, skeleton.parent[links], links),
+        )
+        note = Z_UP_NOTE if up is None and found == "z" else ""
+        return replace(scene.with_up(found), up_given=up is not None, up_note=note)
 
     def to_display(self, points: np.ndarray) -> np.ndarray:
         """File points in display space.
@@ -204,6 +288,23 @@ class Scene:
         pose = forward_kinematics(self.skeleton, posture)
         return BonePoints(self.to_display(pose.start), self.to_display(pose.end))
 
+    def segments(self, points: BonePoints) -> Segments:
+        """What is drawn of ``points``: the bones, then the links (see :class:`Segments`).
+
+        Parameters
+        ----------
+        points : BonePoints
+            From :meth:`display_points`.
+        """
+        links, parent = self.links, self.skeleton.parent[self.links]
+        return Segments(
+            np.concatenate([points.start, points.end[parent]]),
+            np.concatenate([points.end, points.start[links]]),
+            np.concatenate([self.bone_radius, self.link_radius]),
+            np.concatenate([self.joint_radius, self.link_joint_radius]),
+            np.concatenate([np.arange(self.skeleton.num_bones), links]),
+        )
+
     def floor_under(self, values: Posture | Motion) -> float:
         """Floor y in metres touching the lowest joint sphere of a posture or of all frames."""
         end = self.to_display(forward_kinematics(self.skeleton, values).end)
@@ -231,10 +332,11 @@ class Scene:
         """This scene shown with ``up`` ("y" or "z") as the vertical axis, floors put under it.
 
         The motions are the same objects' copies (their changes and paths
-        kept); the skeleton is the same object, so IK targets stay.
+        kept); the skeleton is the same object, so IK targets stay. The axis
+        counts as asked for (``up_given``), for the files opened after too.
         """
         figure.up_rotation(up)  # checks ``up``
-        scene = replace(self, up=up)
+        scene = replace(self, up=up, up_given=True, up_note="")
         scene.rest_floor_height = scene.floor_under(Posture.rest(self.skeleton))
         scene.motions = [
             replace(loaded, floor_height=scene.floor_under(loaded.motion))
@@ -279,8 +381,9 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     scene : Scene or None
         What is loaded now; not modified.
     up : {"y", "z"}, optional
-        The vertical axis of a new scene; by default that of ``scene`` (y
-        without one).
+        The vertical axis of a new scene; by default that of ``scene`` when
+        it was asked for (``--up``, the View panel), else found from the
+        new skeleton (:func:`kinematics.up_axis`; see ``Scene.up_note``).
 
     Returns
     -------
@@ -316,7 +419,8 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
 
 def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) -> Scene:
     """The skeleton and motion part of :func:`load_files` (no joint-limit files)."""
-    up = up or (scene.up if scene is not None else "y")
+    if up is None and scene is not None and scene.up_given:
+        up = scene.up
     bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
     if bvh:
         return load_bvh(bvh, scene, up, others=[p for p in paths if p not in bvh])
@@ -335,7 +439,7 @@ def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) ->
     return scene
 
 
-def load_bvh(paths: list[Path], scene: Scene | None, up: str, others: list[Path]) -> Scene:
+def load_bvh(paths: list[Path], scene: Scene | None, up: str | None, others: list[Path]) -> Scene:
     """The BVH part of :func:`load_files`: ``paths`` joining ``scene`` or replacing it."""
     if others:
         raise FormatError(
@@ -350,7 +454,7 @@ def load_bvh(paths: list[Path], scene: Scene | None, up: str, others: list[Path]
                 raise FormatError(
                     path, None, f"its skeleton is not that of {first.name}: open them one at a time"
                 )
-            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh")
+            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh", motion=motion)
         first = first or path
         motion = replace(motion, skeleton=scene.skeleton)
         scene = scene.with_motion(path.name, motion, path.resolve())
