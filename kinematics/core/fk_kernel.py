@@ -110,7 +110,7 @@ def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame
             rotate_columns(frame, a, angles[b, a] * angle_scale)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def pose_bones(angles, angle_scale, translation, stretch, skeleton, bones, pose) -> None:
     """Forward kinematics of one frame, written into ``pose``.
 

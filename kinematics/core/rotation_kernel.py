@@ -14,7 +14,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def multiply(a, b, out) -> None:
     """``out = a · b`` for (3, 3) matrices."""
     for i in range(3):
@@ -22,7 +22,7 @@ def multiply(a, b, out) -> None:
             out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def multiply_transposed(a, b, out) -> None:
     """``out = a · b^T`` for (3, 3) matrices."""
     for i in range(3):
@@ -30,7 +30,7 @@ def multiply_transposed(a, b, out) -> None:
             out[i, j] = a[i, 0] * b[j, 0] + a[i, 1] * b[j, 1] + a[i, 2] * b[j, 2]
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def transform(matrix, vector):
     """``matrix · vector`` as three floats, for a (3, 3) matrix and a vector of 3."""
     return (

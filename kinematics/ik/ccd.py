@@ -89,7 +89,7 @@ def _orientation_sums(
     return sine, cosine
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def ccd_sweep(
     axes,
     pivots,

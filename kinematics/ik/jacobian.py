@@ -35,7 +35,7 @@ from .checks import check_chain
 from .codes import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
     """World axis and pivot of every dof, from a posed skeleton.
 
@@ -84,7 +84,7 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
         k = last
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def stack_jacobian(axes, pivots, points, reach, jacobian) -> None:
     """The stacked positional Jacobian of several effector points.
 
