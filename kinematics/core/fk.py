@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fk_kernel import PoseArrays, SkeletonArrays, pose_bones, pose_frames
+from .fk_kernel import PoseArrays, SkeletonArrays, pose_bones, pose_frames, pose_posture
 from .motion import Motion, Posture
 from .skeleton import Skeleton
 from .validation import DofArrays, check_dof_arrays, check_dof_values
@@ -117,6 +117,12 @@ def _pose(skeleton: Skeleton, values: DofArrays, scale: float) -> Pose:
     start = np.empty(lead + (count, 3))
     end = np.empty(lead + (count, 3))
     rotation = np.empty(lead + (count, 3, 3))
+    if not lead:
+        # One posture runs serially: waking the worker threads costs more than it saves.
+        angles, translation, stretch = values.angles, values.translation, values.stretch
+        arrays = skeleton.bone_arrays
+        pose_posture(angles, scale, translation, stretch, arrays, start, end, rotation)
+        return Pose(start, end, rotation)
     frames = values.angles.reshape(-1, count, 3)
     moves = values.translation.reshape(-1, count, 3)
     stretches = values.stretch.reshape(-1, count)

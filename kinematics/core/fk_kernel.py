@@ -110,7 +110,7 @@ def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame
             rotate_columns(frame, a, angles[b, a] * angle_scale)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def pose_bones(angles, angle_scale, translation, stretch, skeleton, bones, pose) -> None:
     """Forward kinematics of one frame, written into ``pose``.
 
@@ -157,6 +157,34 @@ def pose_bones(angles, angle_scale, translation, stretch, skeleton, bones, pose)
                     shift += placed[i, j] * translation[b, j]
             start[b, i] = end[p, i] + shift
             end[b, i] = start[b, i] + bone_length * pointing[i]
+
+
+pose_bones_inlined = numba.njit(cache=True, inline="always")(pose_bones.py_func)
+""":func:`pose_bones` inlined where it is called: the IK loop calls it every
+iteration, and an inlined call passes the bundles' arrays without counting
+references in and out (inlined into :func:`pose_frames`' parallel loop it
+trips numba's array analysis, so that one calls :func:`pose_bones`)."""
+
+
+@numba.njit(cache=True)
+def pose_posture(angles, angle_scale, translation, stretch, skeleton_arrays, start, end, rotation):
+    """:func:`pose_bones` of all bones of one posture, from Python.
+
+    ``skeleton_arrays`` is the plain tuple ``Skeleton.bone_arrays`` and the
+    outputs are plain arrays: numba's dispatcher types plain arrays and
+    tuples of them several microseconds faster than named tuples, a third of
+    a one-posture FK. The bundles are made here, in compiled code.
+    """
+    bones = np.arange(angles.shape[0])
+    pose_bones(
+        angles,
+        angle_scale,
+        translation,
+        stretch,
+        SkeletonArrays(*skeleton_arrays),
+        bones,
+        PoseArrays(start, end, rotation),
+    )
 
 
 @numba.njit(cache=True, parallel=True)

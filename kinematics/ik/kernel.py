@@ -14,7 +14,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..core.fk_kernel import PoseArrays, pose_bones
+from ..core.fk_kernel import PoseArrays, pose_bones_inlined
 from ..core.rotation_kernel import transform
 from .ccd import ccd_sweep
 from .codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
@@ -520,7 +520,7 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
         goal.directions,
     )
     angle_scale = goal.angle_scale
-    pose_bones(angles, 1.0, translation, stretch, skeleton, stacked.active, pose)
+    pose_bones_inlined(angles, 1.0, translation, stretch, skeleton, stacked.active, pose)
     worst = 0.0
     for t in range(effectors.shape[0]):
         total = 0.0
