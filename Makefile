@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test fuzz soak lint assets bench docs-gif clean clean-cache
+.PHONY: install run test fuzz soak monkey lint assets bench docs-gif clean clean-cache
 
 install: $(STAMP)
 
@@ -36,6 +36,18 @@ fuzz: install
 SOAK_MINUTES ?= 3
 soak: install
 	$(BIN)/python benchmarks/soak_viewer.py --minutes $(SOAK_MINUTES)
+
+# The viewer's GUI monkey (benchmarks/monkey_viewer.py): its own Xvfb, seeded random clicks, drags,
+# keys, typing, resizes and file opens; fails on a traceback, a crash, a frame over 2 s, a hang or
+# a NaN in the trace; the reports (figures, findings, every action) go to out/monkey-SEED.json.
+# Not part of `make test`.
+MONKEY_SEEDS ?= 1 2
+MONKEY_MINUTES ?= 5
+monkey: install
+	mkdir -p out; status=0; for seed in $(MONKEY_SEEDS); do \
+		$(BIN)/python benchmarks/monkey_viewer.py --seed $$seed --minutes $(MONKEY_MINUTES) \
+			--report out/monkey-$$seed.json || status=1; \
+	done; exit $$status
 
 lint: install
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
