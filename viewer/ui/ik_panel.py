@@ -217,6 +217,8 @@ def solver_section(state: ViewerState, requests: Requests) -> None:
 
     def edit(name: str, drawn, choices=None) -> None:
         changed, value = widget(name, drawn)
+        if changed and choices is None and not np.isfinite(value):
+            return  # "nan" typed after a Ctrl+click: always_clamp lets it through
         if changed:
             edits[name] = value if choices is None else choices[value]
 

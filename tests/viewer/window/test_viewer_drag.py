@@ -234,6 +234,26 @@ def test_typing_into_the_epsilon_slider_changes_the_solver(display, tmp_path, vi
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
 
 
+def test_nan_typed_into_the_step_slider_is_ignored(display, tmp_path, viewer_process):
+    """Found by the GUI monkey: Ctrl+click Step, type nan, Enter ended the viewer (ValueError)."""
+    process, trace, window = start_viewer(display, tmp_path, "--paused")
+    viewer_process.append(process)
+    first = latest(trace)
+    click_centre = np.add(first["widgets"]["step"][:2], np.divide(first["widgets"]["step"][2:], 2))
+    x, y = (round(v) for v in click_centre)
+    xdotool(display, "mousemove", "--window", window, str(x), str(y))
+    xdotool(display, "keydown", "ctrl", "click", "1", "keyup", "ctrl")
+    xdotool(display, "key", "ctrl+a")
+    xdotool(display, "type", "nan")
+    xdotool(display, "key", "Return")
+    xdotool(display, "mousemove", "--window", window, str(x + 200), str(y))
+    wait_idle(trace)
+    assert process.poll() is None, process.stderr.read()
+    assert latest(trace)["ik"]["step"] == first["ik"]["step"]
+    xdotool(display, "key", "Escape")
+    assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
+
+
 def test_bake_save_reload_and_the_unsaved_prompt(display, tmp_path, viewer_process):
     goal = rest_effector() + [0.5, 1.5, 0.5]
     process, trace, window = start_viewer(
