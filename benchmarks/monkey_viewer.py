@@ -378,7 +378,7 @@ class Monkey:
         self.window = ""
         self.size = size
         self.latest: dict = {}
-        self.quit_possible = False
+        self.quit_possible = self.killed = False
         self.rss_read = 0.0
         self.previous: dict | None = None
 
@@ -423,7 +423,9 @@ class Monkey:
         self.take_records()
         self.check_stderr()
         code = process.returncode
-        if code == 0 and self.quit_possible:
+        if self.killed:  # after a hang, already a finding
+            self.killed = False
+        elif code == 0 and self.quit_possible:
             self.report.clean_quits += 1
         elif code == 0:
             self.find("exit", "exit status 0 with no quit asked for")
@@ -499,7 +501,7 @@ class Monkey:
                 self.find("hang", f"no frame within {HANG_SECONDS:.0f} s after {self.recent[-1]}")
             if now > since + GIVE_UP_SECONDS:
                 self.find("hang", f"no frame within {GIVE_UP_SECONDS:.0f} s: the viewer killed")
-                self.quit_possible = False
+                self.killed = True
                 self.viewer.stop()
                 return
             time.sleep(0.02)
