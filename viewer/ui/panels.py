@@ -8,6 +8,7 @@ the window carries it out (the rule in :mod:`viewer.ui.requests`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
@@ -241,7 +242,8 @@ def playback_panel(state: ViewerState, requests: Requests) -> None:
     changed, speed = imgui.slider_float(
         "Speed", playback.speed, MIN_SPEED, MAX_SPEED, "%.2fx", imgui.SliderFlags_.logarithmic
     )
-    if changed:
+    requests.widget("speed")
+    if changed and math.isfinite(speed):  # "nan" typed after a Ctrl+click is ignored
         playback.speed = speed
     playback.loop = requests.widget("loop", imgui.checkbox("Loop", playback.loop))[1]
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -234,22 +235,28 @@ def test_typing_into_the_epsilon_slider_changes_the_solver(display, tmp_path, vi
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
 
 
-def test_nan_typed_into_the_step_slider_is_ignored(display, tmp_path, viewer_process):
+@pytest.mark.parametrize("slider, field", [("step", ("ik", "step")), ("speed", ("speed",))])
+def test_nan_typed_into_a_slider_is_ignored(display, tmp_path, viewer_process, slider, field):
     """Found by the GUI monkey: Ctrl+click Step, type nan, Enter ended the viewer (ValueError)."""
-    process, trace, window = start_viewer(display, tmp_path, "--paused")
+    process, trace, window = start_viewer(display, tmp_path, "--paused", motion="walk.amc")
     viewer_process.append(process)
     first = latest(trace)
-    click_centre = np.add(first["widgets"]["step"][:2], np.divide(first["widgets"]["step"][2:], 2))
-    x, y = (round(v) for v in click_centre)
+
+    def value(record):
+        return record[field[0]] if len(field) == 1 else record[field[0]][field[1]]
+
+    rect = first["widgets"][slider]
+    x, y = (round(v) for v in np.add(rect[:2], np.divide(rect[2:], 2)))
     xdotool(display, "mousemove", "--window", window, str(x), str(y))
     xdotool(display, "keydown", "ctrl", "click", "1", "keyup", "ctrl")
     xdotool(display, "key", "ctrl+a")
     xdotool(display, "type", "nan")
     xdotool(display, "key", "Return")
     xdotool(display, "mousemove", "--window", window, str(x + 200), str(y))
-    wait_idle(trace)
+    xdotool(display, "key", "space")  # play: a speed of nan would move to frame nan
+    time.sleep(1.5)
     assert process.poll() is None, process.stderr.read()
-    assert latest(trace)["ik"]["step"] == first["ik"]["step"]
+    assert value(latest(trace)) == value(first)
     xdotool(display, "key", "Escape")
     assert process.wait(timeout=PATIENCE) == 0, process.stderr.read()
 
