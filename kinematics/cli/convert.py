@@ -22,7 +22,7 @@ from ..formats.dispatch import (
     read_motion_files,
     write_motion,
 )
-from .options import plural
+from .options import add_frame_rate, plural
 
 
 def register(subparsers) -> None:
@@ -34,12 +34,7 @@ def register(subparsers) -> None:
         "beside it) or OUT.asf. Forward kinematics of the output equals the input's.",
     )
     convert.add_argument("files", nargs="+", type=Path, help="IN.bvh | IN.asf [IN.amc], then OUT")
-    convert.add_argument(
-        "--frame-rate",
-        type=float,
-        default=CMU_FRAME_RATE,
-        help=f"frames per second of an AMC input (default {CMU_FRAME_RATE:g}, CMU)",
-    )
+    add_frame_rate(convert)
     convert.set_defaults(run=run_convert)
 
 

@@ -7,7 +7,6 @@ import json
 import time
 from pathlib import Path
 
-from ..core.motion import CMU_FRAME_RATE
 from ..edit.contacts import UP_AXES, detect_contacts
 from ..edit.edits import Edits
 from ..edit.feet import lock_feet, plan_locks
@@ -15,6 +14,7 @@ from ..edit.sidecar import sidecar_path, write_sidecar
 from ..formats.atomic import check_writable
 from ..formats.dispatch import is_bvh, write_motion
 from .convert import motion_output, read_motion
+from .options import add_frame_rate
 
 
 def register(subparsers) -> None:
@@ -77,12 +77,7 @@ def register(subparsers) -> None:
         action="store_true",
         help="also write the locks to OUT.edits.json beside the output",
     )
-    feet.add_argument(
-        "--frame-rate",
-        type=float,
-        default=CMU_FRAME_RATE,
-        help=f"frames per second of an AMC motion (default {CMU_FRAME_RATE:g}, CMU)",
-    )
+    add_frame_rate(feet)
     feet.set_defaults(run=run_feet)
 
 

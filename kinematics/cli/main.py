@@ -17,7 +17,6 @@ import numpy as np
 from ..core.fk import forward_kinematics
 from ..core.frame_range import FrameRange
 from ..core.joints import joint_positions
-from ..core.motion import CMU_FRAME_RATE
 from ..core.skeleton import Skeleton
 from ..formats.atomic import atomic_write, check_writable
 from ..formats.dispatch import is_bvh, read_motion_files
@@ -26,7 +25,14 @@ from .convert import read_motion
 from .convert import register as register_convert
 from .feet import register as register_feet
 from .ik import register as register_ik
-from .options import ArgumentParser, add_version, frame_range, plural, target_arguments
+from .options import (
+    ArgumentParser,
+    add_frame_rate,
+    add_version,
+    frame_range,
+    plural,
+    target_arguments,
+)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,16 +95,6 @@ def build_parser() -> argparse.ArgumentParser:
     register_convert(commands)
     register_feet(commands)
     return parser
-
-
-def add_frame_rate(parser: argparse.ArgumentParser) -> None:
-    """Add the ``--frame-rate`` option (AMC files do not store their rate)."""
-    parser.add_argument(
-        "--frame-rate",
-        type=float,
-        default=CMU_FRAME_RATE,
-        help=f"frames per second of the motion (default {CMU_FRAME_RATE:g}, CMU)",
-    )
 
 
 def run_info(args: argparse.Namespace) -> int:

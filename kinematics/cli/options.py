@@ -15,6 +15,7 @@ from importlib import metadata
 from pathlib import Path
 
 from ..core.frame_range import FrameRange
+from ..core.motion import CMU_FRAME_RATE
 from ..ik.options import FAILURE_POLICIES, LIMIT_MODES, SOLVER_NAMES, IKOptions
 
 DEFAULTS = IKOptions()
@@ -274,3 +275,13 @@ def _three_numbers(text: str, what: str, written: str, parts: str) -> list[float
 def plural(count: int, noun: str, plural_noun: str | None = None) -> str:
     """``"1 frame"``, ``"2 frames"``: ``count`` and ``noun``, plural unless ``count`` is 1."""
     return f"{count} {noun if count == 1 else plural_noun or noun + 's'}"
+
+
+def add_frame_rate(parser: argparse.ArgumentParser) -> None:
+    """Add the ``--frame-rate`` option (AMC files do not store their rate)."""
+    parser.add_argument(
+        "--frame-rate",
+        type=float,
+        default=CMU_FRAME_RATE,
+        help=f"frames per second of an AMC motion (default {CMU_FRAME_RATE:g}, CMU)",
+    )
