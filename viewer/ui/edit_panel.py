@@ -6,6 +6,8 @@ are in :mod:`viewer.edit.motion_document` and :mod:`viewer.edit.undo`.
 
 from __future__ import annotations
 
+import math
+
 from imgui_bundle import imgui
 
 from ..model.edit_controls import MAX_FALLOFF
@@ -191,6 +193,6 @@ def feet_part(state: ViewerState, requests: Requests) -> None:
         "Speed##contact", controls.speed, 0.0, max(4.0 * controls.speed, 1.0), "%.3g"
     )
     changed |= moved
-    if changed:
+    if changed and math.isfinite(height) and math.isfinite(speed):  # "nan" typed: ignored
         controls.height, controls.speed = float(height), float(speed)
         requests.detect_contacts = True  # a live preview of the bands on the timeline

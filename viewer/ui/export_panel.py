@@ -7,6 +7,7 @@ it asks for (:class:`Requests`), and the window's
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from imgui_bundle import imgui
@@ -92,7 +93,7 @@ def form_rows(state: ViewerState, controls: ExportControls, requests: Requests) 
     rate = f"%.4g fps (0: {state.frame_rate():g}, a GIF's 25)"
     changed, fps = imgui.input_float("Rate", controls.fps, 0.0, 0.0, rate)
     requests.widget("export_fps")
-    if changed:
+    if changed and math.isfinite(fps):  # "nan" typed after a Ctrl+click is ignored
         controls.fps = max(fps, 0.0)
     for name in OVERLAYS:
         checked = imgui.checkbox(OVERLAY_LABELS[name], controls.overlays[name])
