@@ -1,71 +1,71 @@
 """Motion capture (Acclaim ASF/AMC and BVH): reading, writing, forward and inverse kinematics.
 
-Pure numpy computation; nothing here imports OpenGL or the viewer.
+Pure numpy computation; nothing here imports OpenGL or the viewer. The names
+below are imported when first used (PEP 562), so a program that needs only
+some of them (``kinematics --version``, a reader) does not pay for the
+compiled kernels (numba) or the study's figure (matplotlib).
 """
 
-from .core.fk import Pose, forward_kinematics
-from .core.joints import joint_positions, up_axis
-from .core.motion import Motion, Posture
-from .core.skeleton import Skeleton
-from .edit.contacts import Contacts, detect_contacts
-from .edit.edits import Edits
-from .edit.feet import Lock, LockResult, foot_skate, lock_feet, plan_locks
-from .edit.history import History
-from .edit.sidecar import read_sidecar, sidecar_path, write_sidecar
-from .edit.warp import DisplacementKeys, Key, apply_keys, key_from_posture
-from .formats.amc import read_amc, write_amc
-from .formats.asf import read_asf
-from .formats.asf_write import write_asf
-from .formats.bvh import read_bvh
-from .formats.bvh_write import write_bvh
-from .formats.errors import FormatError
-from .formats.joint_limits import read_joint_limits
-from .ik.chain import Chain
-from .ik.frames import FramesResult, solve_frames, warm_start
-from .ik.options import IKOptions
-from .ik.solve import IKResult, IKSolve, solve_ik
-from .ik.target import Target, hold_orientation
+from __future__ import annotations
 
-__all__ = [
-    "Chain",
-    "Contacts",
-    "DisplacementKeys",
-    "Edits",
-    "FormatError",
-    "FramesResult",
-    "History",
-    "IKOptions",
-    "IKResult",
-    "IKSolve",
-    "Key",
-    "Lock",
-    "LockResult",
-    "Motion",
-    "Pose",
-    "Posture",
-    "Skeleton",
-    "Target",
-    "apply_keys",
-    "detect_contacts",
-    "foot_skate",
-    "forward_kinematics",
-    "hold_orientation",
-    "joint_positions",
-    "key_from_posture",
-    "lock_feet",
-    "plan_locks",
-    "read_amc",
-    "read_asf",
-    "read_bvh",
-    "read_joint_limits",
-    "read_sidecar",
-    "sidecar_path",
-    "solve_frames",
-    "solve_ik",
-    "up_axis",
-    "warm_start",
-    "write_amc",
-    "write_asf",
-    "write_bvh",
-    "write_sidecar",
-]
+from importlib import import_module
+
+PUBLIC = {
+    "Chain": "ik.chain",
+    "Contacts": "edit.contacts",
+    "DisplacementKeys": "edit.warp",
+    "Edits": "edit.edits",
+    "FormatError": "formats.errors",
+    "FramesResult": "ik.frames",
+    "History": "edit.history",
+    "IKOptions": "ik.options",
+    "IKResult": "ik.solve",
+    "IKSolve": "ik.solve",
+    "Key": "edit.warp",
+    "Lock": "edit.feet",
+    "LockResult": "edit.feet",
+    "Motion": "core.motion",
+    "Pose": "core.fk",
+    "Posture": "core.motion",
+    "Skeleton": "core.skeleton",
+    "Target": "ik.target",
+    "apply_keys": "edit.warp",
+    "detect_contacts": "edit.contacts",
+    "foot_skate": "edit.feet",
+    "forward_kinematics": "core.fk",
+    "hold_orientation": "ik.target",
+    "joint_positions": "core.joints",
+    "key_from_posture": "edit.warp",
+    "lock_feet": "edit.feet",
+    "plan_locks": "edit.feet",
+    "read_amc": "formats.amc",
+    "read_asf": "formats.asf",
+    "read_bvh": "formats.bvh",
+    "read_joint_limits": "formats.joint_limits",
+    "read_sidecar": "edit.sidecar",
+    "sidecar_path": "edit.sidecar",
+    "solve_frames": "ik.frames",
+    "solve_ik": "ik.solve",
+    "up_axis": "core.joints",
+    "warm_start": "ik.frames",
+    "write_amc": "formats.amc",
+    "write_asf": "formats.asf_write",
+    "write_bvh": "formats.bvh_write",
+    "write_sidecar": "edit.sidecar",
+}
+"""Each public name and the module below this package that defines it."""
+
+__all__ = sorted(PUBLIC)
+
+
+def __getattr__(name: str):
+    """The public ``name``, imported from its module on first use."""
+    if name not in PUBLIC:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(import_module(f".{PUBLIC[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -117,7 +117,7 @@ def version() -> str:
     try:
         return metadata.version(DISTRIBUTION)
     except metadata.PackageNotFoundError:
-        pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+        pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
         found = re.search(r'^version = "(.+)"$', _read(pyproject), flags=re.M)
         return found.group(1) if found else "(unknown version)"
 

@@ -12,11 +12,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator, NullLocator
-from matplotlib.transforms import ScaledTranslation
-
 from ..formats.atomic import atomic_write
 
 PLOT_FORMATS = (".png", ".pdf", ".svg")
@@ -61,6 +56,9 @@ def draw_study(
     OSError
         When the file cannot be written (naming ``path``).
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # matplotlib only when drawn
+    from matplotlib.figure import Figure
+
     extension = Path(path).suffix.lower()
     if extension not in PLOT_FORMATS:
         raise ValueError(f"{path}: a plot is written as {', '.join(PLOT_FORMATS)}")
@@ -77,6 +75,8 @@ def draw_study(
 
 def _error_panel(axes, curves: dict, epsilon: float | None) -> None:
     """Distance to the target against iteration, log distance axis, one line per step."""
+    from matplotlib.ticker import MaxNLocator
+
     axes.set_title("Error per iteration")
     axes.set_xlabel("iteration")
     axes.set_ylabel("error: distance to the target (file length units)")
@@ -110,6 +110,8 @@ def _error_panel(axes, curves: dict, epsilon: float | None) -> None:
 
 def _epsilon_panel(axes, series: dict) -> None:
     """Median iterations against epsilon, log epsilon axis, one line per solver."""
+    from matplotlib.ticker import MaxNLocator, NullLocator
+
     axes.set_title("Iterations to converge per epsilon")
     axes.set_xlabel("epsilon (file length units)")
     axes.set_ylabel("median iterations (reachable targets)")
@@ -154,6 +156,8 @@ def _style(index: int) -> dict:
 
 def _shift(line, index: int, count: int) -> None:
     """Move series ``index`` of ``count`` sideways on the page (after the axes took its limits)."""
+    from matplotlib.transforms import ScaledTranslation
+
     shift = (index - (count - 1) / 2) * SHIFT / 72
     axes = line.axes
     line.set_transform(axes.transData + ScaledTranslation(shift, 0, axes.figure.dpi_scale_trans))

@@ -233,3 +233,17 @@ def test_readme_says_how_to_run_the_commands_and_shows_real_syntax():
 
     for value in re.findall(r"--solvers ([^\s\]`]+)", text):
         assert set(value.split(",")) <= set(SOLVER_NAMES), value
+
+
+def test_version_and_the_commands_start_without_what_they_do_not_use():
+    """``--version`` imports neither numba nor matplotlib; no command imports matplotlib
+    until ``study`` draws (the start-up time is measured in benchmarks/bench_startup.py)."""
+    code = (
+        "import sys; from kinematics.cli import main; main(['--version']); "
+        "print(sorted(m for m in ('numba', 'matplotlib') if m in sys.modules)); "
+        "import kinematics.cli.main; print('matplotlib' in sys.modules)"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    version, loaded, plotting = result.stdout.splitlines()
+    assert version.startswith("kinematics ") and loaded == "[]" and plotting == "False"
