@@ -67,17 +67,6 @@ def settled(records: list[dict]) -> bool:
     return all(place == places[0] for place in places)
 
 
-@pytest.fixture
-def viewer_process():
-    """Kills the viewer a test started if it is still running at the end."""
-    started: list[subprocess.Popen] = []
-    yield started
-    for process in started:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
-
-
 def latest(trace: Path) -> dict:
     return read_trace(trace)[-1]
 

@@ -9,10 +9,8 @@ it all from the events it has. Skips without Xvfb and xdotool.
 from __future__ import annotations
 
 import shutil
-import subprocess
 import time
 
-import pytest
 from test_viewer_drag import ASSETS, grab, latest, start_viewer
 from xwindow import (
     PATIENCE,
@@ -27,17 +25,6 @@ from xwindow import (
 
 QUICK = 5.0
 """Seconds within which quick input must have been taken (the viewer reacts in frames)."""
-
-
-@pytest.fixture
-def viewer_process():
-    """Kills the viewer a test started if it is still running at the end."""
-    started: list[subprocess.Popen] = []
-    yield started
-    for process in started:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
 
 
 def taken(trace, condition, what: str) -> dict:

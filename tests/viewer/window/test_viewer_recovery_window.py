@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
 import time
 from pathlib import Path
 
@@ -20,17 +19,6 @@ from xwindow import PATIENCE, after_frames, click, launch_viewer, wait_for, xdot
 
 AUTOSAVE_PATIENCE = 10.0
 """Seconds an edit may take to reach the autosave (2 s at most, and llvmpipe is slow)."""
-
-
-@pytest.fixture
-def processes():
-    """Kills the viewers a test started if they are still running at the end."""
-    started: list[subprocess.Popen] = []
-    yield started
-    for process in started:
-        if process.poll() is None:
-            process.kill()
-            process.wait()
 
 
 def launch(display: str, folder: Path, run: str, ready=settled):
@@ -74,11 +62,11 @@ def prompted(records: list[dict]) -> bool:
 
 
 def test_killed_viewer_offers_its_edits_back_and_recover_restores_them(
-    display, tmp_path, processes
+    display, tmp_path, viewer_process
 ):
     copies(tmp_path)
     process, trace, window = launch(display, tmp_path, "first")
-    processes.append(process)
+    viewer_process.append(process)
     x, y = grab(display, window, trace)
     xdotool(display, "mousemove", "--window", window, str(x - 40), str(y - 60))
     after_frames(trace, lambda r: r["targets"][0]["converged"], "the drag to be solved")
@@ -93,7 +81,7 @@ def test_killed_viewer_offers_its_edits_back_and_recover_restores_them(
     assert manifest.is_file(), "a killed viewer leaves its autosave"
 
     again, trace, window = launch(display, tmp_path, "second", prompted)
-    processes.append(again)
+    viewer_process.append(again)
     offered = latest(trace)
     assert "walk.amc: 1 key" in offered["prompt"] and f"{CHAIN} (character)" in offered["prompt"]
     assert offered["edit"]["keys"] == [] and offered["unsaved"] == []
@@ -113,10 +101,10 @@ def test_killed_viewer_offers_its_edits_back_and_recover_restores_them(
     assert not manifest.parent.exists(), "a clean quit leaves no autosave"
 
 
-def test_discard_removes_the_autosave(display, tmp_path, processes):
+def test_discard_removes_the_autosave(display, tmp_path, viewer_process):
     copies(tmp_path)
     process, trace, window = launch(display, tmp_path, "first")
-    processes.append(process)
+    viewer_process.append(process)
     click(display, window, steady_widget(trace, "key_pose"))
     after_frames(trace, lambda r: r["edit"]["keys"] == [1], "a key at frame 1")
     manifest = autosave_with_key(tmp_path)
@@ -124,7 +112,7 @@ def test_discard_removes_the_autosave(display, tmp_path, processes):
     process.wait(timeout=PATIENCE)
 
     again, trace, window = launch(display, tmp_path, "second", prompted)
-    processes.append(again)
+    viewer_process.append(again)
     click(display, window, steady_widget(trace, "discard_recovery"))
     gone = after_frames(trace, lambda r: r["prompt"] is None, "the prompt answered")
     assert gone["edit"]["keys"] == [] and gone["unsaved"] == []
