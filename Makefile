@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test fuzz soak monkey lint assets bench docs-gif clean clean-cache
+.PHONY: install run test fuzz soak monkey lint assets bench bench-fullbody docs-gif clean clean-cache
 
 install: $(STAMP)
 
@@ -64,6 +64,12 @@ docs-gif: install
 
 bench: install
 	for script in benchmarks/bench_*.py; do $(BIN)/python $$script || exit 1; done
+
+# Full-body posing on CMU 01 side by side with mink (benchmarks/bench_fullbody.py). The first run
+# makes the peer's own environment, out/peer-venv (pip install mink mujoco daqp): mink is never a
+# dependency of the project.
+bench-fullbody: install
+	$(BIN)/python benchmarks/bench_fullbody.py --install-peer
 
 # numba checks only the defining file's timestamp: after editing a kernel that
 # others inline (core/fk_kernel.py, ik/jacobian.py, ik/linalg.py, ik/rules.py, ik/ccd.py), drop the compiled cache.
