@@ -18,8 +18,8 @@ bones' lengths:
   (the wrist), so CMU's ``lradius`` and ``lwrist`` share it.
 - foot: from the foot bone's start through the toes to their end. The rigs
   have no heel, so the table's fraction from the heel is taken from the
-  ankle (the foot's centre of mass lands about 2 cm too far forward, some
-  0.3 mm of the whole body's).
+  ankle (the foot's centre of mass lands a few centimetres too far forward,
+  under a millimetre of the whole body's).
 - hand: from the hand bone's start to the fingers' start (CMU's
   ``lfingers``, Mixamo's ``LeftHandMiddle1``: the knuckles), or the hand
   bone's end when the rig has no fingers; the fingers and thumb carry no
