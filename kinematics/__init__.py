@@ -11,6 +11,7 @@ from __future__ import annotations
 from importlib import import_module
 
 PUBLIC = {
+    "Balance": "ik.balance",
     "Chain": "ik.chain",
     "Contacts": "edit.contacts",
     "DisplacementKeys": "edit.warp",
@@ -39,6 +40,7 @@ PUBLIC = {
     "joint_positions": "core.joints",
     "key_from_posture": "edit.warp",
     "lock_feet": "edit.feet",
+    "pin": "ik.target",
     "plan_locks": "edit.feet",
     "read_amc": "formats.amc",
     "read_asf": "formats.asf",

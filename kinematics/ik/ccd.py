@@ -158,7 +158,12 @@ def ccd_sweep(
     step : float
         Fraction of the best angle taken for the position terms (above).
     """
-    targets, weights, keeps, target_rotations, row_weights, directions, _ = goal
+    targets, weights, keeps = goal.points, goal.weights, goal.keeps
+    target_rotations, row_weights, directions = (
+        goal.target_rotations,
+        goal.row_weights,
+        goal.directions,
+    )
     count = points.shape[0]
     turn = np.empty(3)
     turned = np.empty((3, 3))

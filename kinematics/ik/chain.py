@@ -9,6 +9,7 @@ import numpy as np
 
 from ..core.rotations import AXIS_LETTERS
 from ..core.skeleton import Skeleton
+from .codes import SLIDE
 
 
 @dataclass(frozen=True, eq=False)
@@ -18,7 +19,10 @@ class Chain:
     The end point of the effector bone is the point that IK brings to the
     target. Every rotational dof of every bone on the path (``base`` and
     ``effector`` included) may move; bones without rotational dofs take part
-    in the geometry but add no Jacobian columns.
+    in the geometry but add no Jacobian columns. With ``translate`` the
+    root's three translation dofs (the posture's ``translation[root]``, file
+    length units along the world axes) are columns too, first: the chain
+    can move the hips as well as turn them.
 
     Parameters
     ----------
@@ -27,21 +31,28 @@ class Chain:
         The last bone (nearest the root) IK may move, e.g. ``"lowerback"``.
     effector : str
         The bone whose end point touches the target, e.g. ``"rfingers"``.
+    translate : bool
+        Whether the root's translation joins the chain's dofs; ``base`` must
+        be the root then. ``Chain(skeleton, "root", "root", translate=True)``
+        is the chain that moves the hips.
 
     Attributes
     ----------
     base, effector : str
-        The names given.
+    translate : bool
+        As given.
     bones : ndarray of int, shape (N,)
         Skeleton indices of the chain's bones, ``base`` first, ``effector`` last.
     effector_index : int
         Skeleton index of the effector bone.
     dof_bone, dof_axis : ndarray of int, shape (D,)
-        The chain's rotational dofs (Jacobian columns): bone index and axis
-        (0, 1, 2 for x, y, z), bones from ``base`` down, each bone's dofs in
-        the order they are applied.
+        The chain's dofs (Jacobian columns): bone index and axis (0, 1, 2
+        for rotations about x, y, z; :data:`SLIDE` + 0, 1, 2 for the root's
+        translation along x, y, z, first when ``translate``), bones from
+        ``base`` down, each bone's dofs in the order they are applied.
     dof_limits : ndarray, shape (D, 2)
-        Lower and upper limit of each dof in radians (-inf/inf for none).
+        Lower and upper limit of each dof in radians (-inf/inf for none, and
+        for the translation dofs).
     support : ndarray of int, shape (K,)
         The effector and all its ancestors, ascending: the bones forward
         kinematics must pose to place the effector.
@@ -54,13 +65,15 @@ class Chain:
     Raises
     ------
     ValueError
-        When a name is not a bone of ``skeleton`` or ``base`` is not
-        ``effector`` or one of its ancestors.
+        When a name is not a bone of ``skeleton``, ``base`` is not
+        ``effector`` or one of its ancestors, or ``translate`` is asked of a
+        chain whose base is not the root.
     """
 
     skeleton: Skeleton = field(repr=False)
     base: str
     effector: str
+    translate: bool = False
     bones: np.ndarray = field(init=False, repr=False)
     effector_index: int = field(init=False, repr=False)
     dof_bone: np.ndarray = field(init=False, repr=False)
@@ -80,30 +93,44 @@ class Chain:
                 f"(its ancestors are {', '.join(self.skeleton.bone_names[i] for i in path[1:])})"
             )
         bones = np.array(path[: path.index(base) + 1][::-1], dtype=np.intp)
-        dof_bone, dof_axis = chain_dofs(self.skeleton, bones)
+        if not isinstance(self.translate, (bool, np.bool_)):
+            raise ValueError(f"translate must be True or False; got {self.translate!r}")
+        if self.translate and self.skeleton.parent[base] >= 0:
+            root = self.skeleton.bone_names[path[-1]]
+            raise ValueError(
+                f"chain {self.base}:{self.effector} cannot translate: only a chain from the "
+                f"root ({root}) moves the root's translation"
+            )
+        object.__setattr__(self, "translate", bool(self.translate))
+        dof_bone, dof_axis = chain_dofs(self.skeleton, bones, self.translate)
         set_field = object.__setattr__
         set_field(self, "bones", bones)
         set_field(self, "effector_index", effector)
         set_field(self, "dof_bone", dof_bone)
         set_field(self, "dof_axis", dof_axis)
-        set_field(
-            self, "dof_limits", np.ascontiguousarray(self.skeleton.limits[dof_bone, dof_axis])
-        )
+        set_field(self, "dof_limits", dof_limits(self.skeleton, dof_bone, dof_axis))
         set_field(self, "support", np.array(sorted(path), dtype=np.intp))
         set_field(self, "sweep_order", sweep_order(dof_bone))
         set_field(self, "bone_names", self.skeleton.bone_names)
 
     @property
     def num_dofs(self) -> int:
-        """Number of rotational dofs D (Jacobian columns)."""
+        """Number of dofs D (Jacobian columns), the root's translation included."""
         return len(self.dof_bone)
 
     @property
+    def slides(self) -> int:
+        """How many of the first dofs are the root's translations: 3 with ``translate``, else 0."""
+        return 3 if self.translate else 0
+
+    @property
     def dof_names(self) -> list[str]:
-        """The dofs as ``"bone.rx"`` strings, in column order."""
+        """The dofs as ``"bone.rx"`` (or ``"root.tx"``) strings, in column order."""
         names = self.skeleton.bone_names
         return [
-            f"{names[b]}.r{AXIS_LETTERS[a]}"
+            f"{names[b]}.t{AXIS_LETTERS[a - SLIDE]}"
+            if a >= SLIDE
+            else f"{names[b]}.r{AXIS_LETTERS[a]}"
             for b, a in zip(self.dof_bone, self.dof_axis, strict=True)
         ]
 
@@ -151,14 +178,19 @@ class Chain:
         )
 
 
-def chain_dofs(skeleton: Skeleton, bones: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The rotational dofs of some bones, bone by bone, each in application order.
+def chain_dofs(
+    skeleton: Skeleton, bones: np.ndarray, translate: bool = False
+) -> tuple[np.ndarray, np.ndarray]:
+    """The dofs of some bones, bone by bone, each in application order.
 
     Parameters
     ----------
     skeleton : Skeleton
     bones : ndarray of int, shape (N,)
         Bone indices in the order their dofs should be listed.
+    translate : bool
+        Whether the first bone (the root) lists its three translation dofs
+        (axes ``SLIDE + 0, 1, 2``) before its rotations.
 
     Returns
     -------
@@ -166,8 +198,20 @@ def chain_dofs(skeleton: Skeleton, bones: np.ndarray) -> tuple[np.ndarray, np.nd
     """
     order = skeleton.rotation_order[bones]
     listed = skeleton.dof_mask[bones[:, None], order]
-    dof_bone = np.broadcast_to(bones[:, None], order.shape)[listed]
-    return dof_bone.astype(np.intp), order[listed].astype(np.intp)
+    dof_bone = np.broadcast_to(bones[:, None], order.shape)[listed].astype(np.intp)
+    dof_axis = order[listed].astype(np.intp)
+    if translate:
+        dof_bone = np.concatenate([np.full(3, bones[0], dtype=np.intp), dof_bone])
+        dof_axis = np.concatenate([SLIDE + np.arange(3, dtype=np.intp), dof_axis])
+    return dof_bone, dof_axis
+
+
+def dof_limits(skeleton: Skeleton, dof_bone: np.ndarray, dof_axis: np.ndarray) -> np.ndarray:
+    """Lower and upper limits (D, 2) of dofs, radians; -inf/inf for the translation dofs."""
+    rotations = np.minimum(dof_axis, SLIDE - 1)
+    limits = skeleton.limits[dof_bone, rotations].copy()
+    limits[dof_axis >= SLIDE] = [-np.inf, np.inf]
+    return np.ascontiguousarray(limits)
 
 
 def sweep_order(dof_bone: np.ndarray) -> np.ndarray:
@@ -211,6 +255,8 @@ class StackedChains(NamedTuple):
         Bones to pose: the effectors and their ancestors, ascending.
     sweep_order : ndarray of int, shape (D,)
         CCD's visiting order.
+    slides : int
+        How many of the first dofs are the root's translations (0 or 3).
     """
 
     dof_bone: np.ndarray
@@ -220,6 +266,7 @@ class StackedChains(NamedTuple):
     reach: np.ndarray
     active: np.ndarray
     sweep_order: np.ndarray
+    slides: int
 
 
 def stack_chains(skeleton: Skeleton, chains: list[Chain]) -> StackedChains:
@@ -236,15 +283,17 @@ def stack_chains(skeleton: Skeleton, chains: list[Chain]) -> StackedChains:
             reach,
             chain.support,
             chain.sweep_order,
+            chain.slides,
         )
     effectors = np.array([chain.effector_index for chain in chains], dtype=np.intp)
     movable = np.zeros(skeleton.num_bones, dtype=np.bool_)
     for chain in chains:
         movable[chain.bones] = True
-    dof_bone, dof_axis = chain_dofs(skeleton, np.flatnonzero(movable))
+    translate = any(chain.translate for chain in chains)
+    dof_bone, dof_axis = chain_dofs(skeleton, np.flatnonzero(movable), translate)
     above = skeleton.ancestry[effectors] > 0.0
     reach = np.ascontiguousarray(above[:, dof_bone])
-    limits = np.ascontiguousarray(skeleton.limits[dof_bone, dof_axis])
+    limits = dof_limits(skeleton, dof_bone, dof_axis)
     return StackedChains(
         dof_bone,
         dof_axis,
@@ -253,4 +302,5 @@ def stack_chains(skeleton: Skeleton, chains: list[Chain]) -> StackedChains:
         reach,
         np.flatnonzero(above.any(axis=0)),
         sweep_order(dof_bone),
+        3 if translate else 0,
     )

@@ -28,3 +28,7 @@ KEEP_TWIST = 3
 KEEP_CODES = {"rotation": KEEP_ROTATION, "direction": KEEP_DIRECTION, "twist": KEEP_TWIST}
 """Kernel codes of :data:`kinematics.ik.target.KEEP_MODES`; ``FREE`` for a target without
 rotation."""
+
+SLIDE = 3
+"""``dof_axis`` of the root's translation along x is ``SLIDE``, along y ``SLIDE + 1``, along z
+``SLIDE + 2`` (rotations are 0, 1, 2): the dofs a chain made with ``translate=True`` adds."""

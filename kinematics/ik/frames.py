@@ -57,9 +57,10 @@ def warm_start(frame_posture: Posture, previous: Posture | None, chains: list[Ch
     if previous.angles.shape != start.angles.shape:
         return start
     for chain in chains:
-        start.angles[chain.dof_bone, chain.dof_axis] = previous.angles[
-            chain.dof_bone, chain.dof_axis
-        ]
+        bones, axes = chain.dof_bone[chain.slides :], chain.dof_axis[chain.slides :]
+        start.angles[bones, axes] = previous.angles[bones, axes]
+        if chain.translate:
+            start.translation[chain.bones[0]] = previous.translation[chain.bones[0]]
     return start
 
 
@@ -272,7 +273,7 @@ class _RangeSolver:
     def solution(self, solve: PreparedSolve, angles: np.ndarray) -> np.ndarray:
         """The solved angles (B, 3), the motion's unit: the start ``angles`` with the chains'."""
         result = np.array(angles, dtype=np.float64)
-        solve.write_solution(result, self._degrees)
+        solve.write_solution(result, solve.translation.copy(), self._degrees)
         return result
 
     def _turn(self, solve: PreparedSolve, on: np.ndarray, here) -> None:
@@ -289,9 +290,13 @@ class _RangeSolver:
         key = on.tobytes()
         if key not in self._prepared:
             pairs = self._targets.pairs(on, points, here)
-            self._prepared[key] = PreparedSolve(
-                self._skeleton, *check_target_pairs(self._skeleton, pairs), self._options
-            )
+            chains, goals = check_target_pairs(self._skeleton, pairs)
+            if any(chain.translate for chain in chains):
+                raise ValueError(
+                    "solve_frames turns joints only: a chain that translates the root is "
+                    "solved frame by frame with solve_ik"
+                )
+            self._prepared[key] = PreparedSolve(self._skeleton, chains, goals, self._options)
         return self._prepared[key]
 
 

@@ -32,12 +32,15 @@ from ..core.skeleton import Skeleton
 from ..core.validation import check_posture
 from .chain import Chain
 from .checks import check_chain
-from .codes import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST
+from .codes import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST, SLIDE
 
 
 @numba.njit(cache=True, inline="always")
 def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
     """World axis and pivot of every dof, from a posed skeleton.
+
+    A translation dof of the root (``dof_axis`` ``SLIDE + i``) gets the
+    world axis ``e_i`` and the pivot 0.
 
     Parameters
     ----------
@@ -63,6 +66,11 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
     frame = np.empty((3, 3))
     k = 0
     count = dof_bone.shape[0]
+    for d in range(count):
+        if dof_axis[d] >= SLIDE:
+            for i in range(3):
+                axes[d, i] = 1.0 if i == dof_axis[d] - SLIDE else 0.0
+                pivots[d, i] = 0.0
     while k < count:
         b = dof_bone[k]
         # frame = G_p · C_b, then the elementary rotations last-applied first:
@@ -85,7 +93,7 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def stack_jacobian(axes, pivots, points, reach, jacobian) -> None:
+def stack_jacobian(axes, pivots, points, reach, slides, jacobian) -> None:
     """The stacked positional Jacobian of several effector points.
 
     Parameters
@@ -96,11 +104,17 @@ def stack_jacobian(axes, pivots, points, reach, jacobian) -> None:
         Effector points p_t.
     reach : ndarray of bool, shape (T, D)
         Whether dof k moves point t (its bone is the effector or above it).
+    slides : int
+        The first ``slides`` dofs are the root's translations (0 or 3).
     jacobian : ndarray, shape (3 T, D)
-        Output; rows ``3t:3t+3`` are ``a_k x (p_t - r_k)`` where ``reach``, else 0.
+        Output; rows ``3t:3t+3`` are ``a_k x (p_t - r_k)`` where ``reach``
+        (``a_k`` for a translation), else 0.
     """
     for t in range(points.shape[0]):
-        for k in range(axes.shape[0]):
+        for k in range(slides):
+            for i in range(3):
+                jacobian[3 * t + i, k] = axes[k, i] if reach[t, k] else 0.0
+        for k in range(slides, axes.shape[0]):
             if reach[t, k]:
                 dx = points[t, 0] - pivots[k, 0]
                 dy = points[t, 1] - pivots[k, 1]
@@ -115,7 +129,7 @@ def stack_jacobian(axes, pivots, points, reach, jacobian) -> None:
 
 
 @numba.njit(cache=True)
-def orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian) -> None:
+def orientation_rows(axes, reach, slides, keeps, pointing, row_weights, jacobian) -> None:
     """The orientation rows of the oriented targets, below the 3 T position rows.
 
     Parameters
@@ -123,6 +137,8 @@ def orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian) -> Non
     axes : ndarray, shape (D, 3)
         From :func:`dof_axes`.
     reach : ndarray of bool, shape (T, D)
+    slides : int
+        The first ``slides`` dofs are translations: no angular velocity.
     keeps : ndarray of int, shape (T,)
         Each target's :data:`kinematics.ik.target.KEEP_CODES` code, or ``FREE``.
     pointing : ndarray, shape (T, 3)
@@ -144,7 +160,7 @@ def orientation_rows(axes, reach, keeps, pointing, row_weights, jacobian) -> Non
         weight = row_weights[t]
         for k in range(axes.shape[0]):
             ax, ay, az = axes[k, 0], axes[k, 1], axes[k, 2]
-            if not reach[t, k]:
+            if not reach[t, k] or k < slides:
                 ax = ay = az = 0.0
             elif keep == KEEP_DIRECTION:
                 along = ax * ux + ay * uy + az * uz
@@ -176,7 +192,8 @@ def chain_jacobian(
     -------
     jacobian : ndarray, shape (3, D), or (6, D) with ``keep``
         Derivative of the effector's end point (file length units) with
-        respect to the chain's dofs in radians, columns in ``chain.dof_bone``
+        respect to the chain's dofs in radians (and file length units for
+        the root's translation), columns in ``chain.dof_bone``
         order; then the angular velocity of the effector bone per radian of
         each dof (world axes), projected as ``keep`` says.
 
@@ -202,10 +219,11 @@ def chain_jacobian(
     )
     reach = np.ones((1, count), dtype=np.bool_)
     jacobian = np.empty((3 if keep is None else 6, count))
-    stack_jacobian(axes, pivots, pose.end[chain.effector_index][None], reach, jacobian)
+    slides = 3 if chain.translate else 0
+    stack_jacobian(axes, pivots, pose.end[chain.effector_index][None], reach, slides, jacobian)
     if keep is not None:
         bone = chain.effector_index
         pointing = (pose.rotation[bone] @ skeleton.direction[bone])[None]
         keeps = np.array([KEEP_CODES[keep]], dtype=np.int64)
-        orientation_rows(axes, reach, keeps, pointing, np.ones(1), jacobian)
+        orientation_rows(axes, reach, slides, keeps, pointing, np.ones(1), jacobian)
     return jacobian

@@ -14,148 +14,29 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..core.fk_kernel import PoseArrays, pose_bones_inlined
+from ..core.fk_kernel import pose_bones_inlined
 from ..core.rotation_kernel import transform
+from .balance import NO_BALANCE, balance_rows, mass_moments
+from .bundles import BEST, DESCENT, ERROR, FINISHED, ITERATIONS, RESTARTED, RESUMED, STARTED
 from .ccd import ccd_sweep
-from .codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
+from .codes import CCD, DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .linalg import Workspace, workspace
+from .priority import (
+    PriorityWork,
+    closer_levels,
+    prioritized_resolve,
+    prioritized_update,
+    priority_work,
+)
+from .restarts import restart_angles, roberts_spacing, stalled
 from .rules import clamp_and_resolve, jacobian_update
 from .target import orientation_error
 
 KEEP_MARGIN = 1e-3
 """A pose is closer than the best so far when it gains this fraction of ``epsilon``."""
-STALL_WINDOW = 20
-"""Iterations over which a descent's rate of convergence is measured."""
-
-
-STARTED = 0
-ITERATIONS = 1
-RESTARTED = 2
-RESUMED = 3
-DESCENT = 4
-FINISHED = 5
-"""Places in a solve's ``counters`` (int64, shape (6,)): begun, iterations done, restarts
-used, gone back to the best pose after the last restart, the iteration the current
-descent started from, finished."""
-ERROR = 0
-BEST = 1
-"""Places in a solve's ``scores`` (float64, shape (2,)): the current and the best error."""
-
-
-class TargetArrays(NamedTuple):
-    """The targets of a solve as the kernel takes them (T targets).
-
-    Attributes
-    ----------
-    points : ndarray, shape (T, 3)
-        Target points, file length units.
-    weights : ndarray, shape (T,)
-        Factor of each target's position rows.
-    keeps : ndarray of int64, shape (T,)
-        :data:`kinematics.ik.target.KEEP_CODES` code of each target, ``FREE``
-        without rotation.
-    target_rotations : ndarray, shape (T, 3, 3)
-        Target rotations (the identity where ``FREE``).
-    row_weights : ndarray, shape (T,)
-        Factor of each target's orientation rows, length units per radian.
-    directions : ndarray, shape (T, 3)
-        Rest directions of the effector bones.
-    angle_scale : float
-        Length units per radian of orientation error in the error that
-        decides convergence: ``epsilon`` over the angle tolerance, so that
-        an orientation error counts as below ``epsilon`` exactly when it is
-        below the tolerance.
-    """
-
-    points: np.ndarray
-    weights: np.ndarray
-    keeps: np.ndarray
-    target_rotations: np.ndarray
-    row_weights: np.ndarray
-    directions: np.ndarray
-    angle_scale: float
-
-
-class SolveState(NamedTuple):
-    """The arrays a solve keeps between calls of :func:`solve_kernel` (:func:`solve_state`).
-
-    Attributes
-    ----------
-    theta, best_theta, start_theta : ndarray, shape (D,)
-        The dof angles now, of the best pose and at the start, radians.
-    errors : ndarray, shape (max_iterations + 1,)
-        The error history.
-    counters : ndarray of int64, shape (6,)
-        See :data:`ITERATIONS`.
-    scores : ndarray, shape (2,)
-        See :data:`ERROR`.
-    pose : kinematics.core.fk_kernel.PoseArrays
-        The posed bones of the current pose, arrays of shape (B, ...).
-    points : ndarray, shape (T, 3)
-        Its effector points.
-    turns : ndarray, shape (T, 3)
-        Its orientation errors (:func:`kinematics.ik.target.orientation_error`),
-        rotation vectors, radians; rows of targets without rotation unused.
-    held : ndarray of bool, shape (D,)
-        The dofs clamp-and-resolve took out in the last iteration
-        (:func:`kinematics.ik.rules.clamp_and_resolve`).
-    """
-
-    theta: np.ndarray
-    best_theta: np.ndarray
-    start_theta: np.ndarray
-    errors: np.ndarray
-    counters: np.ndarray
-    scores: np.ndarray
-    pose: PoseArrays
-    points: np.ndarray
-    turns: np.ndarray
-    held: np.ndarray
-
-
-def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> SolveState:
-    """A new, zeroed :class:`SolveState` for B bones, D dofs, T targets."""
-    return SolveState(
-        np.zeros(dofs),
-        np.zeros(dofs),
-        np.zeros(dofs),
-        np.zeros(max_iterations + 1),
-        np.zeros(6, dtype=np.int64),
-        np.zeros(2),
-        PoseArrays(np.zeros((bones, 3)), np.zeros((bones, 3)), np.zeros((bones, 3, 3))),
-        np.zeros((targets, 3)),
-        np.zeros((targets, 3)),
-        np.zeros(dofs, dtype=np.bool_),
-    )
-
-
-class SolveSettings(NamedTuple):
-    """The options of a solve as the kernel takes them.
-
-    Attributes
-    ----------
-    solver : int
-        :data:`kinematics.ik.rules.SOLVERS` code.
-    limit_mode : int
-        :data:`LIMIT_CODES` code.
-    step, epsilon : float
-        As :func:`kinematics.solve_ik` takes them (epsilon in file length units).
-    max_iterations, restarts : int
-    damping : float
-        Damped least squares lambda, file length units.
-    keep_best : bool
-        Return the closest pose when not converged (``on_failure="keep"``).
-    """
-
-    solver: int
-    limit_mode: int
-    step: float
-    epsilon: float
-    max_iterations: int
-    restarts: int
-    damping: float
-    keep_best: bool
+POLISH_ITERATIONS = 20
+"""Most Newton steps that make the first level of priority exact once a solve is over."""
 
 
 class _Scratch(NamedTuple):
@@ -166,7 +47,11 @@ class _Scratch(NamedTuple):
     changes, radians; ``free`` (D,) bool; ``pointing`` (T, 3) the effector
     bones' directions; ``effector_rotations`` (T, 3, 3) for CCD; ``work`` a
     :class:`kinematics.ik.linalg.Workspace`; ``spacing`` (D,) of the restarts
-    (:func:`roberts_spacing`); ``rotation`` (3, 3) for the orientation error.
+    (:func:`roberts_spacing`); ``rotation`` (3, 3) for the orientation error;
+    ``row_level`` (M,) the level of priority of each row and ``priority``
+    the :class:`kinematics.ik.priority.PriorityWork` of levels; ``moment``
+    (B, 3), ``mass`` (B,), ``centre`` (3,) of the balance task
+    (:func:`kinematics.ik.balance.mass_moments`).
     """
 
     axes: np.ndarray
@@ -182,17 +67,34 @@ class _Scratch(NamedTuple):
     work: Workspace
     spacing: np.ndarray
     rotation: np.ndarray
+    row_level: np.ndarray
+    priority: PriorityWork
+    moment: np.ndarray
+    mass: np.ndarray
+    centre: np.ndarray
 
 
 @numba.njit(cache=True)
-def _scratch(dofs, keeps):
-    """The :class:`_Scratch` of a solve of ``dofs`` dofs and targets of ``keeps`` codes (T,)."""
+def _scratch(dofs, goal):
+    """The :class:`_Scratch` of a solve of ``dofs`` dofs and the targets ``goal``."""
+    keeps, levels = goal.keeps, goal.levels
     targets = keeps.shape[0]
     oriented = 0
     for t in range(targets):
         if keeps[t] != FREE:
             oriented += 1
-    rows = 3 * (targets + oriented)
+    balanced = goal.balance.level != NO_BALANCE
+    rows = 3 * (targets + oriented) + (2 if balanced else 0)
+    row_level = np.zeros(rows, dtype=np.int64)
+    row = 3 * targets
+    for t in range(targets):
+        row_level[3 * t : 3 * t + 3] = levels[t]
+        if keeps[t] != FREE:
+            row_level[row : row + 3] = levels[t]
+            row += 3
+    if balanced:
+        row_level[row : row + 2] = goal.balance.level
+    bones = goal.balance.masses.shape[0]
     return _Scratch(
         np.empty((dofs, 3)),
         np.empty((dofs, 3)),
@@ -207,6 +109,11 @@ def _scratch(dofs, keeps):
         workspace(rows, dofs),
         roberts_spacing(dofs),
         np.empty((3, 3)),
+        row_level,
+        priority_work(rows if goal.level_count > 1 else 0, dofs),
+        np.empty((bones, 3)),
+        np.empty(bones),
+        np.empty(3),
     )
 
 
@@ -270,19 +177,24 @@ def solve_kernel(
         state.scores,
     )
     dofs = theta.shape[0]
-    scratch = _scratch(dofs, goal.keeps)
+    scratch = _scratch(dofs, goal)
     posture = (translation, stretch)
+    levels = goal.level_count
     if counters[FINISHED]:
         return True
     if not counters[STARTED]:
         dof_bone, dof_axis = stacked.dof_bone, stacked.dof_axis
         for k in range(dofs):
-            theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
-        _set_dofs(angles, stacked, theta)
+            if dof_axis[k] >= SLIDE:
+                theta[k] = translation[dof_bone[k], dof_axis[k] - SLIDE]
+            else:
+                theta[k] = min(max(angles[dof_bone[k], dof_axis[k]], lower[k]), upper[k])
+        _set_dofs(angles, translation, stacked, theta)
         best_theta[:] = theta
         state.start_theta[:] = theta
         scores[ERROR] = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
         scores[BEST] = scores[ERROR]
+        state.best_levels[:] = state.level_errors
         errors[0] = scores[ERROR]
         counters[STARTED] = 1
     epsilon, max_iterations, restarts = settings.epsilon, settings.max_iterations, settings.restarts
@@ -295,24 +207,34 @@ def solve_kernel(
         if (
             restarts > 0
             and not resumed
-            and _stalled(errors, iterations, descent, epsilon, max_iterations)
+            and stalled(errors, iterations, descent, epsilon, max_iterations)
         ):
             if restarted < restarts:
                 restarted += 1
                 restart_angles(state.start_theta, lower, upper, scratch.spacing, restarted, theta)
+                for k in range(stacked.slides):
+                    theta[k] = state.start_theta[k]
             else:  # the last descent stalled too: go on from the closest pose of all
                 resumed = True
                 theta[:] = best_theta
             descent = iterations + 1
         else:
-            _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch)
-        _set_dofs(angles, stacked, theta)
+            _update(
+                angles, skeleton, stacked, goal, lower, upper, settings, state, scratch,
+                settings.step, levels,
+            )  # fmt: skip
+        _set_dofs(angles, translation, stacked, theta)
         iterations += 1
         error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
         errors[iterations] = error
-        if error < best - KEEP_MARGIN * epsilon:
+        if levels == 1:
+            closer = error < best - KEEP_MARGIN * epsilon
+        else:
+            closer = closer_levels(state.level_errors, state.best_levels, epsilon, KEEP_MARGIN)
+        if closer:
             best = error
             best_theta[:] = theta
+            state.best_levels[:] = state.level_errors
     counters[ITERATIONS], counters[RESTARTED] = iterations, restarted
     counters[RESUMED], counters[DESCENT] = 1 if resumed else 0, descent
     scores[ERROR], scores[BEST] = error, best
@@ -322,22 +244,69 @@ def solve_kernel(
     if error < epsilon:
         scores[BEST] = error
     elif settings.keep_best:
-        _set_dofs(angles, stacked, best_theta)
+        _set_dofs(angles, translation, stacked, best_theta)
         _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+    if levels > 1 and (error < epsilon or settings.keep_best) and dofs > 0:
+        if error >= epsilon:
+            theta[:] = best_theta
+        scores[BEST] = _polish(
+            angles, posture, skeleton, stacked, goal, lower, upper, settings, state, scratch
+        )
+        state.best_levels[:] = state.level_errors
     return True
 
 
+@numba.njit(cache=True)
+def _polish(angles, posture, skeleton, stacked, goal, lower, upper, settings, state, scratch):
+    """Newton steps on the first level alone, down to ``settings.exact``.
+
+    The steps take whole displacements (step 1) of the first level's rows
+    and respect the limits; the other levels go along. At most
+    :data:`POLISH_ITERATIONS`, and a step that does not bring the first
+    level closer is undone and ends them. Returns the error of the pose
+    reached (its level errors in ``state.level_errors``).
+    """
+    translation, theta = posture[0], state.theta
+    kept = theta.copy()
+    error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+    for _ in range(POLISH_ITERATIONS):
+        first = state.level_errors[0]
+        if not first > settings.exact:
+            break
+        kept[:] = theta
+        _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch, 1.0, 1)
+        _set_dofs(angles, translation, stacked, theta)
+        error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+        if not state.level_errors[0] < first:
+            theta[:] = kept
+            _set_dofs(angles, translation, stacked, theta)
+            error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+            break
+    return error
+
+
 @numba.njit(cache=True, inline="always")
-def _set_dofs(angles, stacked, theta) -> None:
-    """Write ``theta`` (D,) into the stacked dofs of ``angles`` (B, 3), radians."""
+def _set_dofs(angles, translation, stacked, theta) -> None:
+    """Write ``theta`` (D,) into the stacked dofs of ``angles`` (B, 3), radians, and of
+    ``translation`` (B, 3), file length units, for the root's translation dofs."""
     dof_bone, dof_axis = stacked.dof_bone, stacked.dof_axis
-    for k in range(theta.shape[0]):
+    for k in range(stacked.slides):
+        translation[dof_bone[k], dof_axis[k] - SLIDE] = theta[k]
+    for k in range(stacked.slides, theta.shape[0]):
         angles[dof_bone[k], dof_axis[k]] = theta[k]
 
 
 @numba.njit(cache=True, inline="always")
-def _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch) -> None:
-    """One iteration's change of ``state.theta``: a CCD sweep or a Jacobian rule's step."""
+def _update(
+    angles, skeleton, stacked, goal, lower, upper, settings, state, scratch, step, levels
+) -> None:
+    """One iteration's change of ``state.theta``: a CCD sweep or a Jacobian rule's step.
+
+    ``step`` is the fraction of the error asked for; with ``levels`` > 1
+    the rows of the first ``levels`` levels are solved in strict priority
+    (:mod:`kinematics.ik.priority`, pseudo-inverse or damped), the others
+    left out.
+    """
     theta, pose = state.theta, state.pose
     dof_axes(
         angles, skeleton, pose, stacked.dof_bone, stacked.dof_axis, scratch.axes, scratch.pivots
@@ -363,12 +332,31 @@ def _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scra
             theta,
             lower,
             upper,
-            settings.step,
+            step,
         )
         return
-    _stack_rows(stacked, goal, settings.step, state, scratch)
+    _stack_rows(stacked, goal, step, state, scratch)
     delta = scratch.delta
-    if settings.limit_mode == LIMITS_RESOLVE:
+    if goal.level_count > 1:
+        damping = settings.damping if settings.solver == DLS else 0.0
+        if settings.limit_mode == LIMITS_RESOLVE:
+            prioritized_resolve(
+                scratch.jacobian, scratch.displacement, scratch.row_level, levels, damping,
+                theta, lower, upper, scratch.free, scratch.residual, scratch.change, delta,
+                scratch.priority,
+            )  # fmt: skip
+        else:
+            scratch.free[:] = True
+            prioritized_update(
+                scratch.jacobian, scratch.displacement, scratch.row_level, levels,
+                scratch.free, damping, scratch.priority, scratch.change,
+            )  # fmt: skip
+            for k in range(theta.shape[0]):
+                value = theta[k] + scratch.change[k]
+                if settings.limit_mode == LIMITS_CLAMP:
+                    value = min(max(value, lower[k]), upper[k])
+                delta[k] = value - theta[k]
+    elif settings.limit_mode == LIMITS_RESOLVE:
         clamp_and_resolve(
             settings.solver,
             scratch.jacobian,
@@ -426,7 +414,7 @@ def _stack_rows(stacked, goal, step, state, scratch) -> None:
     )
     targets, weights, keeps = goal.points, goal.weights, goal.keeps
     row_weights, directions = goal.row_weights, goal.directions
-    stack_jacobian(scratch.axes, scratch.pivots, points, stacked.reach, jacobian)
+    stack_jacobian(scratch.axes, scratch.pivots, points, stacked.reach, stacked.slides, jacobian)
     count = points.shape[0]
     for t in range(count):
         for i in range(3):
@@ -447,58 +435,15 @@ def _stack_rows(stacked, goal, step, state, scratch) -> None:
         for i in range(3):
             displacement[row + i] = step * row_weights[t] * turns[t, i]
         row += 3
-    orientation_rows(scratch.axes, stacked.reach, keeps, pointing, row_weights, jacobian)
-
-
-@numba.njit(cache=True)
-def _stalled(errors, iterations, descent, epsilon, max_iterations):
-    """Whether the descent begun at iteration ``descent`` will not reach ``epsilon`` in time.
-
-    Its error shrank by ``ratio`` over the last ``STALL_WINDOW`` iterations;
-    at that rate the ``max_iterations - iterations`` left would bring it to
-    ``error * ratio^(left / STALL_WINDOW)``.
-    """
-    if iterations - descent < STALL_WINDOW:
-        return False
-    error = errors[iterations]
-    ratio = error / errors[iterations - STALL_WINDOW]
-    if not ratio < 1.0:
-        return True
-    left = max_iterations - iterations
-    return np.log(error) + left / STALL_WINDOW * np.log(ratio) >= np.log(epsilon)
-
-
-@numba.njit(cache=True)
-def roberts_spacing(count):
-    """Steps, shape (count,), of Roberts' low-discrepancy sequence in ``count`` dimensions.
-
-    ``alpha_k = phi^-(k+1)`` with ``phi`` the positive root of
-    ``x^(count+1) = x + 1`` (M. Roberts 2018, "The unreasonable effectiveness
-    of quasirandom sequences"); point n is ``frac(0.5 + n alpha)``.
-    """
-    phi = 2.0
-    for _ in range(60 if count > 0 else 0):
-        phi -= (phi ** (count + 1) - phi - 1.0) / ((count + 1) * phi**count - 1.0)
-    spacing = np.empty(count)
-    for k in range(count):
-        spacing[k] = phi ** -(k + 1.0)
-    return spacing
-
-
-@numba.njit(cache=True)
-def restart_angles(start, lower, upper, spacing, attempt, theta):
-    """The angles, radians, a descent restarts from: ``theta`` (D,), in place.
-
-    Each dof goes halfway from its ``start`` angle to a point of its range
-    cut to ``start ± pi``: the centre for ``attempt`` 1, then point
-    ``attempt - 1`` of Roberts' sequence (:func:`roberts_spacing`). The
-    result lies within ``[lower, upper]``.
-    """
-    for k in range(start.shape[0]):
-        low = max(lower[k], start[k] - np.pi)
-        high = min(upper[k], start[k] + np.pi)
-        fraction = 0.5 if attempt == 1 else (0.5 + (attempt - 1) * spacing[k]) % 1.0
-        theta[k] = 0.5 * (start[k] + low + fraction * (high - low))
+    if row > 3 * count:
+        orientation_rows(
+            scratch.axes, stacked.reach, stacked.slides, keeps, pointing, row_weights, jacobian
+        )
+    if goal.balance.level != NO_BALANCE:
+        balance_rows(
+            scratch.axes, scratch.pivots, stacked.dof_bone, stacked.slides, goal.balance,
+            scratch.moment, scratch.mass, scratch.centre, step, row, jacobian, displacement,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always")
@@ -506,9 +451,11 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
     """Pose the active bones and measure how far the pose is from the targets.
 
     ``posture`` is ``(translation, stretch)``; the effector points and the
-    orientation errors go to ``state.points`` and ``state.turns``. Returns
-    the worst of the distances and the orientation angles times
-    ``goal.angle_scale``.
+    orientation errors go to ``state.points`` and ``state.turns``, the
+    worst error of each level of priority to ``state.level_errors`` (the
+    balance task's: the centre of mass's horizontal distance from its
+    point). Returns the worst of the distances and the orientation angles
+    times ``goal.angle_scale``.
     """
     translation, stretch = posture
     pose, points, turns, effectors = state.pose, state.points, state.turns, stacked.effectors
@@ -521,13 +468,17 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
     )
     angle_scale = goal.angle_scale
     pose_bones_inlined(angles, 1.0, translation, stretch, skeleton, stacked.active, pose)
+    levels, level_errors = goal.levels, state.level_errors
+    level_errors[:] = 0.0
     worst = 0.0
     for t in range(effectors.shape[0]):
         total = 0.0
         for i in range(3):
             points[t, i] = end[effectors[t], i]
             total += (targets[t, i] - points[t, i]) ** 2
-        worst = max(worst, np.sqrt(total))
+        distance = np.sqrt(total)
+        worst = max(worst, distance)
+        level_errors[levels[t]] = max(level_errors[levels[t]], distance)
         if keeps[t] != FREE:
             bone = effectors[t]
             angle = orientation_error(
@@ -539,4 +490,12 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
                 turns[t],
             )
             worst = max(worst, angle * angle_scale)
+            level_errors[levels[t]] = max(level_errors[levels[t]], angle * angle_scale)
+    balance = goal.balance
+    if balance.level != NO_BALANCE:
+        distance = mass_moments(
+            pose, skeleton.parent, balance, scratch.moment, scratch.mass, scratch.centre
+        )
+        worst = max(worst, distance)
+        level_errors[balance.level] = max(level_errors[balance.level], distance)
     return worst

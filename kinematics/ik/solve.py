@@ -76,26 +76,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
 from ..core.motion import Posture
-from ..core.skeleton import ROTATION_DOFS, Skeleton
-from ..core.validation import DofArrays, check_posture
-from .chain import Chain, stack_chains
+from ..core.skeleton import Skeleton
+from ..core.validation import check_posture
+from .balance import NO_BALANCE, Balance, balance_error
+from .bundles import RESTARTED
 from .checks import check_target_range
-from .codes import KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SOLVERS
-from .kernel import (
-    BEST,
-    ERROR,
-    ITERATIONS,
-    RESTARTED,
-    STARTED,
-    SolveSettings,
-    TargetArrays,
-    solve_kernel,
-    solve_state,
-)
 from .options import IKOptions
-from .target import Target, check_target_pairs, orientation_angles, rotation_weight
+from .prepared import PreparedSolve, effector_points
+from .target import check_target_pairs, orientation_angles
 
 _DEFAULTS = IKOptions()
 
@@ -138,6 +127,12 @@ class IKResult:
     orientation_errors : ndarray, shape (T,)
         Angle, degrees, between each effector's orientation and its target's
         (the part its ``keep`` holds); nan for a target without rotation.
+    priorities : ndarray of int, shape (L,)
+        The priorities of the levels, ascending (the targets' and the balance's).
+    level_errors : ndarray, shape (L,)
+        Worst error of each level in ``posture``, file length units, as
+        ``error`` counts it (the balance level's: the centre of mass's
+        horizontal distance from its point).
     """
 
     posture: Posture
@@ -151,6 +146,8 @@ class IKResult:
     rotations: np.ndarray
     position_errors: np.ndarray
     orientation_errors: np.ndarray
+    priorities: np.ndarray
+    level_errors: np.ndarray
 
 
 def solve_ik(
@@ -166,6 +163,7 @@ def solve_ik(
     damping: float = _DEFAULTS.damping,
     restarts: int = _DEFAULTS.restarts,
     angle_tolerance: float = _DEFAULTS.angle_tolerance,
+    balance: Balance | None = None,
 ) -> IKResult:
     """Move the chains' dofs so that each effector reaches its target.
 
@@ -219,6 +217,21 @@ def solve_ik(
         single descent.
     angle_tolerance : float
         Convergence angle of oriented targets, degrees, > 0.
+    balance : Balance, optional
+        Keep the centre of mass's horizontal coordinates at a point, at the
+        balance's priority (:mod:`kinematics.ik.balance`).
+
+    Targets of several priorities (:class:`kinematics.Target`'s
+    ``priority``), or a balance, are solved in strict priority
+    (:mod:`kinematics.ik.priority`), by the pseudo-inverse (``pinv``) or
+    damped least squares (``dls``): each level in the null space of the
+    levels before it, limits hard at every level. Converged means every
+    level is within ``epsilon``; with ``on_failure="keep"`` the pose
+    returned is the closest level by level, each as near as the levels
+    before it allow. The pose returned then has its first level made
+    exact (to 1e-10 of the skeleton's size) by Newton steps on it alone,
+    as long as they bring it closer. All targets of one priority and no balance solve exactly as
+    before priorities existed.
 
     Returns
     -------
@@ -243,7 +256,7 @@ def solve_ik(
         restarts=restarts,
         angle_tolerance=angle_tolerance,
     )
-    return IKSolve(skeleton, posture, targets, options, started).run()
+    return IKSolve(skeleton, posture, targets, options, started, balance).run()
 
 
 def check_solve(skeleton: Skeleton, posture: Posture, targets):
@@ -266,163 +279,6 @@ def check_solve(skeleton: Skeleton, posture: Posture, targets):
     values = check_posture(skeleton, posture)
     check_target_range(skeleton, values, chains, points)
     return chains, goals, values
-
-
-class PreparedSolve:
-    """Solves of the same chains, kinds of targets and options, set up once.
-
-    What a solve needs besides its start posture and its target points is
-    built here once: the stacked chains, the kernel's target arrays, the
-    limits (radians, and in each posture unit) and the solve state. Each
-    solve then writes its points (:meth:`aim`) and start posture
-    (:meth:`begin`) into those arrays and runs the compiled kernel
-    (:meth:`advance`). :class:`IKSolve` (so :func:`solve_ik`) solves through
-    one; :func:`kinematics.solve_frames` keeps one for a whole range of
-    frames, so that per frame only the kernel runs.
-
-    Parameters
-    ----------
-    skeleton : Skeleton
-    chains : list of Chain
-    goals : list of Target
-        Checked (:func:`kinematics.ik.target.check_target_pairs`), one per chain.
-    options : IKOptions
-
-    Attributes
-    ----------
-    stacked : StackedChains
-    goal : TargetArrays
-        Its ``points`` (T, 3) and ``target_rotations`` (T, 3, 3) are written by :meth:`aim`.
-    state : SolveState
-        The kernel's state of the current solve.
-    angles : ndarray, shape (B, 3)
-        The pose of the current solve, radians: the start posture after
-        :meth:`begin`, the pose reached as it advances.
-    start_theta : ndarray, shape (D,)
-        The stacked dofs' start angles, radians, before the limits.
-    """
-
-    def __init__(
-        self, skeleton: Skeleton, chains: list[Chain], goals: list[Target], options: IKOptions
-    ):
-        self.skeleton, self.options = skeleton, options
-        self.stacked = stack_chains(skeleton, chains)
-        self.goal = target_arrays(skeleton, chains, goals, options)
-        self.limit_code = LIMIT_CODES[options.limits]
-        self._bones = SkeletonArrays(*skeleton.bone_arrays)
-        self._settings = SolveSettings(
-            SOLVERS[options.solver],
-            self.limit_code,
-            float(options.step),
-            float(options.epsilon),
-            int(options.max_iterations),
-            int(options.restarts),
-            float(options.damping),
-            options.on_failure == "keep",
-        )
-        limits_of_dofs = self.stacked.limits
-        if self.limit_code == LIMITS_OFF:
-            limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
-        self._lower = limits_of_dofs[:, 0].copy()
-        self._upper = limits_of_dofs[:, 1].copy()
-        dofs = len(self.stacked.dof_bone)
-        self.state = solve_state(skeleton.num_bones, dofs, len(chains), options.max_iterations)
-        self.angles = np.zeros((skeleton.num_bones, 3))
-        self.start_theta = np.zeros(dofs)
-        self._translation = self._stretch = None
-        self._scale = 1.0
-        self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
-
-    def aim(self, points: np.ndarray) -> None:
-        """Set the target points, shape (T, 3), file length units, of the next solves."""
-        self.goal.points[:] = points
-
-    def begin(
-        self, angles: np.ndarray, translation: np.ndarray, stretch: np.ndarray, scale: float
-    ) -> None:
-        """Start a solve from the dof arrays of a posture (checked, float64 for the last two).
-
-        ``angles`` (B, 3) is in radians times ``1 / scale``; ``translation``
-        (B, 3) and ``stretch`` (B,) are kept, not copied, and must not change
-        during the solve.
-        """
-        stacked, state = self.stacked, self.state
-        # As new: the error history is zeroed only as far as the last solve wrote it.
-        state.errors[: int(state.counters[ITERATIONS]) + 1] = 0.0
-        for name, array in zip(state._fields, state, strict=True):
-            if name == "pose":
-                for part in array:
-                    part.fill(0)
-            elif name != "errors":
-                array.fill(0)
-        np.multiply(angles, scale, out=self.angles)
-        self.start_theta[:] = self.angles[stacked.dof_bone, stacked.dof_axis]
-        self._translation, self._stretch, self._scale = translation, stretch, scale
-
-    def advance(self, iterations: int) -> bool:
-        """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over."""
-        return bool(
-            solve_kernel(
-                self.angles,
-                self._translation,
-                self._stretch,
-                self._bones,
-                self.stacked,
-                self.goal,
-                self._lower,
-                self._upper,
-                self._settings,
-                self.state,
-                max(int(iterations), 1),
-            )
-        )
-
-    @property
-    def converged(self) -> bool:
-        """Whether the current pose is within ``epsilon`` of the targets (once finished)."""
-        return bool(self.state.scores[ERROR] < self.options.epsilon)
-
-    @property
-    def iterations(self) -> int:
-        """Iterations done so far, restarts included."""
-        return int(self.state.counters[ITERATIONS])
-
-    @property
-    def error(self) -> float:
-        """Error of the closest pose found, file length units (see :attr:`IKResult.error`)."""
-        return float(self.state.scores[BEST])
-
-    def write_solution(self, angles: np.ndarray, degrees: bool) -> None:
-        """Write the solved dofs into ``angles`` (B, 3), a copy of the start's, in its unit.
-
-        The dofs that moved take the reached angles; then the stacked dofs are
-        clamped exactly to the limits in that unit (:meth:`clamp`).
-        """
-        stacked = self.stacked
-        theta = self.angles[stacked.dof_bone, stacked.dof_axis]
-        moved = theta != self.start_theta
-        angles[stacked.dof_bone[moved], stacked.dof_axis[moved]] = theta[moved] / self._scale
-        self.clamp(angles, degrees)
-
-    def write_best(self, angles: np.ndarray, degrees: bool) -> None:
-        """Write the closest pose found so far into ``angles`` (B, 3), in its unit (for display)."""
-        stacked, state = self.stacked, self.state
-        best = state.best_theta if state.counters[STARTED] else self.start_theta
-        angles[stacked.dof_bone, stacked.dof_axis] = best / self._scale
-        self.clamp(angles, degrees)
-
-    def clamp(self, angles: np.ndarray, degrees: bool) -> None:
-        """Clamp the stacked dofs of ``angles`` (B, 3) to the limits in its unit, unless off."""
-        if self.limit_code == LIMITS_OFF:
-            return
-        stacked = self.stacked
-        limits = self._unit_limits.get(bool(degrees))
-        if limits is None:
-            limits = limits_in_unit(self.skeleton, stacked.dof_bone, stacked.dof_axis, degrees)
-            self._unit_limits[bool(degrees)] = limits
-        angles[stacked.dof_bone, stacked.dof_axis] = np.clip(
-            angles[stacked.dof_bone, stacked.dof_axis], *limits
-        )
 
 
 class IKSolve:
@@ -449,12 +305,15 @@ class IKSolve:
         targets,
         options: IKOptions | None = None,
         started: float | None = None,
+        balance: Balance | None = None,
     ):
         started = time.perf_counter() if started is None else started
         self.options = options or IKOptions()
         chains, goals, values = check_solve(skeleton, posture, targets)
+        if balance is not None and not isinstance(balance, Balance):
+            raise ValueError(f"balance must be a kinematics.Balance or None; got {balance!r}")
         self._skeleton, self._posture, self._values = skeleton, posture, values
-        self._prepared = PreparedSolve(skeleton, chains, goals, self.options)
+        self._prepared = PreparedSolve(skeleton, chains, goals, self.options, balance)
         self._scale = math.pi / 180.0 if posture.degrees else 1.0
         self._prepared.begin(values.angles, values.translation, values.stretch, self._scale)
         self._finished = False
@@ -487,7 +346,7 @@ class IKSolve:
     def best_posture(self) -> Posture:
         """The closest pose found so far, a new posture in the input's unit (for display)."""
         shown = self._copy_of_input()
-        self._prepared.write_best(shown.angles, shown.degrees)
+        self._prepared.write_best(shown.angles, shown.translation, shown.degrees)
         return shown
 
     def result(self) -> IKResult:
@@ -502,12 +361,16 @@ class IKSolve:
         reached = state.points.copy()
         turned = state.pose.rotation[stacked.effectors]
         if converged or options.on_failure == "keep":
-            prepared.write_solution(result.angles, result.degrees)
+            prepared.write_solution(result.angles, result.translation, result.degrees)
         else:
             reached, turned = effector_points(
                 self._skeleton, self._values, stacked.active, stacked.effectors, self._scale
             )
         goal = prepared.goal
+        position_errors = np.sqrt(((goal.points - reached) ** 2).sum(axis=1))
+        orientation_errors = orientation_angles(
+            goal.keeps, goal.target_rotations, turned, goal.directions
+        )
         return IKResult(
             posture=result,
             converged=converged,
@@ -518,11 +381,23 @@ class IKSolve:
             seconds=self._seconds,
             effectors=reached,
             rotations=turned,
-            position_errors=np.sqrt(((goal.points - reached) ** 2).sum(axis=1)),
-            orientation_errors=orientation_angles(
-                goal.keeps, goal.target_rotations, turned, goal.directions
-            ),
+            position_errors=position_errors,
+            orientation_errors=orientation_errors,
+            priorities=np.array(prepared.priorities, dtype=np.int64),
+            level_errors=self._level_errors(result, position_errors, orientation_errors),
         )
+
+    def _level_errors(self, posture, position_errors, orientation_errors) -> np.ndarray:
+        """The worst error (L,) of each level in ``posture``, as :attr:`IKResult.error` counts."""
+        goal = self._prepared.goal
+        angles = np.nan_to_num(np.radians(orientation_errors)) * goal.angle_scale
+        worst = np.maximum(position_errors, angles)
+        errors = np.zeros(goal.level_count)
+        np.maximum.at(errors, goal.levels, worst)
+        if goal.balance.level != NO_BALANCE:
+            level = goal.balance.level
+            errors[level] = max(errors[level], balance_error(self._skeleton, posture, goal.balance))
+        return errors
 
     def _copy_of_input(self) -> Posture:
         values = self._values
@@ -532,63 +407,3 @@ class IKSolve:
             translation=values.translation.copy(),
             stretch=values.stretch.copy(),
         )
-
-
-def limits_in_unit(
-    skeleton: Skeleton, dof_bone: np.ndarray, dof_axis: np.ndarray, degrees: bool
-) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper limits, shape (D,), of some dofs in degrees (``degrees``) or radians.
-
-    In the ASF's own unit these are the numbers it wrote (``skeleton.dof_limits``),
-    not the radian limits converted back, which can be a rounding step off
-    (90.00000000000001 for 90).
-    """
-    if degrees != skeleton.degrees:
-        limits = skeleton.limits[dof_bone, dof_axis]
-        limits = np.degrees(limits) if degrees else limits
-        return limits[:, 0], limits[:, 1]
-    lower, upper = [], []
-    for bone, axis in zip(dof_bone.tolist(), dof_axis.tolist(), strict=True):
-        written = skeleton.dof_limits[bone]
-        listed = skeleton.dofs[bone].index(ROTATION_DOFS[axis]) if written else None
-        low, high = (-math.inf, math.inf) if listed is None else written[listed]
-        lower.append(low)
-        upper.append(high)
-    return np.array(lower, dtype=np.float64), np.array(upper, dtype=np.float64)
-
-
-def target_arrays(
-    skeleton: Skeleton, chains: list[Chain], goals: list[Target], options: IKOptions
-) -> TargetArrays:
-    """The kernel's arrays of checked targets (:func:`kinematics.ik.target.check_target_pairs`)."""
-    count = len(goals)
-    target_rotations = np.tile(np.eye(3), (count, 1, 1))
-    keeps = np.zeros(count, dtype=np.int64)
-    row_weights = np.zeros(count)
-    for t, (chain, goal) in enumerate(zip(chains, goals, strict=True)):
-        if goal.oriented:
-            target_rotations[t] = goal.rotation
-            keeps[t] = KEEP_CODES[goal.keep]
-            row_weights[t] = rotation_weight(skeleton, chain, goal)
-    effectors = [chain.effector_index for chain in chains]
-    return TargetArrays(
-        np.array([goal.position for goal in goals]),
-        np.array([goal.weight for goal in goals]),
-        keeps,
-        target_rotations,
-        row_weights,
-        np.ascontiguousarray(skeleton.direction[effectors]),
-        options.epsilon / math.radians(options.angle_tolerance),
-    )
-
-
-def effector_points(
-    skeleton: Skeleton, values: DofArrays, active, effectors, scale: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (FK of ``active``)."""
-    count = skeleton.num_bones
-    start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
-    pose = PoseArrays(start, end, rotation)
-    bones = SkeletonArrays(*skeleton.bone_arrays)
-    pose_bones(values.angles, scale, values.translation, values.stretch, bones, active, pose)
-    return end[effectors], rotation[effectors]

@@ -73,6 +73,11 @@ class Target:
         the target's chain (the sum of its bones' lengths; 1 when that is 0).
     keep : {"rotation", "direction", "twist"}
         What part of ``rotation`` is kept (:data:`KEEP_MODES`).
+    priority : int
+        Level of strict priority, >= 0, 0 first: the targets of one
+        priority form a level, weighted within it by ``weight``; each later
+        level is solved in the null space of the levels before it, so it
+        never moves their effectors (see :mod:`kinematics.ik.priority`).
 
     Attributes
     ----------
@@ -82,6 +87,7 @@ class Target:
     weight : float
     rotation_weight : float or None
     keep : str
+    priority : int
 
     Raises
     ------
@@ -94,6 +100,7 @@ class Target:
     weight: float = 1.0
     rotation_weight: float | None = None
     keep: str = "rotation"
+    priority: int = 0
 
     def __post_init__(self) -> None:
         set_field = object.__setattr__
@@ -107,6 +114,7 @@ class Target:
             )
         if not isinstance(self.keep, str) or self.keep not in KEEP_MODES:
             raise ValueError(f"keep must be one of {', '.join(KEEP_MODES)}; got {self.keep!r}")
+        set_field(self, "priority", check_priority(self.priority))
 
     @property
     def oriented(self) -> bool:
@@ -236,6 +244,51 @@ def hold_orientation(
     pose = forward_kinematics(skeleton, posture)
     bone = chain.effector_index
     return Target(pose.end[bone], pose.rotation[bone], keep=keep)
+
+
+def pin(skeleton: Skeleton, posture: Posture, bone: str, priority: int = 0) -> Target:
+    """The target that holds ``bone``'s end point and global rotation where they are in ``posture``.
+
+    Solve it with a chain whose effector is ``bone`` (a pinned foot:
+    ``(Chain(skeleton, "root", "lfoot", translate=True), pin(skeleton, posture, "lfoot"))``);
+    at priority 0, before every other target, no other target moves it.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    posture : Posture
+    bone : str
+        The pinned bone's name.
+    priority : int
+        The pin's level of priority, >= 0.
+
+    Returns
+    -------
+    target : Target
+        Position (3,) in file length units and rotation (3, 3), keeping the whole rotation.
+
+    Raises
+    ------
+    ValueError
+        For an unknown bone (the message lists the bones) or a bad priority.
+    """
+    try:
+        index = skeleton.bone_index(bone)
+    except KeyError:
+        raise ValueError(
+            f"unknown bone {bone!r} to pin; bones are {', '.join(skeleton.bone_names)}"
+        ) from None
+    pose = forward_kinematics(skeleton, posture)
+    return Target(pose.end[index], pose.rotation[index], priority=priority)
+
+
+def check_priority(priority) -> int:
+    """``priority`` as an int >= 0; ``ValueError`` otherwise (bools are refused)."""
+    if isinstance(priority, (bool, np.bool_)) or not isinstance(priority, (int, np.integer)):
+        raise ValueError(f"priority must be an integer >= 0; got {priority!r}")
+    if priority < 0:
+        raise ValueError(f"priority must be an integer >= 0; got {priority}")
+    return int(priority)
 
 
 def _finite_point(name: str, value) -> np.ndarray:

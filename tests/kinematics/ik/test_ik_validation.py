@@ -270,6 +270,8 @@ def test_non_finite_numbers_are_printed_as_null(synthetic):
         np.eye(3)[None],
         np.array([np.inf]),
         np.array([np.nan]),
+        np.array([0]),
+        np.array([np.inf]),
     )
     summary = _strict_json(summary_json(result, [chain], [[1.0, 2.0, 3.0]]))
     assert summary["error"] is None and summary["seconds"] is None

@@ -1,0 +1,167 @@
+"""The arrays the compiled IK loop takes and keeps, bundled by subject.
+
+:func:`kinematics.ik.kernel.solve_kernel` takes the targets
+(:class:`TargetArrays`), the options (:class:`SolveSettings`) and what a
+solve keeps between its calls (:class:`SolveState`), besides the skeleton's
+and the chains' bundles (:class:`kinematics.core.fk_kernel.SkeletonArrays`,
+:class:`kinematics.ik.chain.StackedChains`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..core.fk_kernel import PoseArrays
+from .balance import BalanceArrays
+
+STARTED = 0
+ITERATIONS = 1
+RESTARTED = 2
+RESUMED = 3
+DESCENT = 4
+FINISHED = 5
+"""Places in a solve's ``counters`` (int64, shape (6,)): begun, iterations done, restarts
+used, gone back to the best pose after the last restart, the iteration the current
+descent started from, finished."""
+ERROR = 0
+BEST = 1
+"""Places in a solve's ``scores`` (float64, shape (2,)): the current and the best error."""
+
+
+class TargetArrays(NamedTuple):
+    """The targets of a solve as the kernel takes them (T targets).
+
+    Attributes
+    ----------
+    points : ndarray, shape (T, 3)
+        Target points, file length units.
+    weights : ndarray, shape (T,)
+        Factor of each target's position rows.
+    keeps : ndarray of int64, shape (T,)
+        :data:`kinematics.ik.target.KEEP_CODES` code of each target, ``FREE``
+        without rotation.
+    target_rotations : ndarray, shape (T, 3, 3)
+        Target rotations (the identity where ``FREE``).
+    row_weights : ndarray, shape (T,)
+        Factor of each target's orientation rows, length units per radian.
+    directions : ndarray, shape (T, 3)
+        Rest directions of the effector bones.
+    angle_scale : float
+        Length units per radian of orientation error in the error that
+        decides convergence: ``epsilon`` over the angle tolerance, so that
+        an orientation error counts as below ``epsilon`` exactly when it is
+        below the tolerance.
+    levels : ndarray of int64, shape (T,)
+        Each target's level of strict priority, 0 first (:mod:`kinematics.ik.priority`).
+    level_count : int
+        L, the number of levels, the balance task's included; 1 is the
+        solve of all targets weighted together.
+    balance : kinematics.ik.balance.BalanceArrays
+        The balance task (level ``NO_BALANCE`` for none).
+    """
+
+    points: np.ndarray
+    weights: np.ndarray
+    keeps: np.ndarray
+    target_rotations: np.ndarray
+    row_weights: np.ndarray
+    directions: np.ndarray
+    angle_scale: float
+    levels: np.ndarray
+    level_count: int
+    balance: BalanceArrays
+
+
+class SolveState(NamedTuple):
+    """The arrays a solve keeps between calls of :func:`solve_kernel` (:func:`solve_state`).
+
+    Attributes
+    ----------
+    theta, best_theta, start_theta : ndarray, shape (D,)
+        The dof angles now, of the best pose and at the start, radians.
+    errors : ndarray, shape (max_iterations + 1,)
+        The error history.
+    counters : ndarray of int64, shape (6,)
+        See :data:`ITERATIONS`.
+    scores : ndarray, shape (2,)
+        See :data:`ERROR`.
+    pose : kinematics.core.fk_kernel.PoseArrays
+        The posed bones of the current pose, arrays of shape (B, ...).
+    points : ndarray, shape (T, 3)
+        Its effector points.
+    turns : ndarray, shape (T, 3)
+        Its orientation errors (:func:`kinematics.ik.target.orientation_error`),
+        rotation vectors, radians; rows of targets without rotation unused.
+    held : ndarray of bool, shape (D,)
+        The dofs clamp-and-resolve took out in the last iteration
+        (:func:`kinematics.ik.rules.clamp_and_resolve`).
+    level_errors, best_levels : ndarray, shape (L,)
+        The error of each level of priority now and in the best pose.
+    """
+
+    theta: np.ndarray
+    best_theta: np.ndarray
+    start_theta: np.ndarray
+    errors: np.ndarray
+    counters: np.ndarray
+    scores: np.ndarray
+    pose: PoseArrays
+    points: np.ndarray
+    turns: np.ndarray
+    held: np.ndarray
+    level_errors: np.ndarray
+    best_levels: np.ndarray
+
+
+def solve_state(
+    bones: int, dofs: int, targets: int, max_iterations: int, levels: int = 1
+) -> SolveState:
+    """A new, zeroed :class:`SolveState` for B bones, D dofs, T targets, L levels."""
+    return SolveState(
+        np.zeros(dofs),
+        np.zeros(dofs),
+        np.zeros(dofs),
+        np.zeros(max_iterations + 1),
+        np.zeros(6, dtype=np.int64),
+        np.zeros(2),
+        PoseArrays(np.zeros((bones, 3)), np.zeros((bones, 3)), np.zeros((bones, 3, 3))),
+        np.zeros((targets, 3)),
+        np.zeros((targets, 3)),
+        np.zeros(dofs, dtype=np.bool_),
+        np.zeros(levels),
+        np.zeros(levels),
+    )
+
+
+class SolveSettings(NamedTuple):
+    """The options of a solve as the kernel takes them.
+
+    Attributes
+    ----------
+    solver : int
+        :data:`kinematics.ik.rules.SOLVERS` code.
+    limit_mode : int
+        :data:`LIMIT_CODES` code.
+    step, epsilon : float
+        As :func:`kinematics.solve_ik` takes them (epsilon in file length units).
+    max_iterations, restarts : int
+    damping : float
+        Damped least squares lambda, file length units.
+    keep_best : bool
+        Return the closest pose when not converged (``on_failure="keep"``).
+    exact : float
+        With levels of priority, the error, file length units, to which the
+        first level is polished once the solve is over (:func:`_polish`).
+    """
+
+    solver: int
+    limit_mode: int
+    step: float
+    epsilon: float
+    max_iterations: int
+    restarts: int
+    damping: float
+    keep_best: bool
+    exact: float

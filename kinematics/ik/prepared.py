@@ -1,0 +1,332 @@
+"""Solves of the same chains and kinds of targets, set up once: :class:`PreparedSolve`.
+
+:class:`kinematics.IKSolve` (so :func:`kinematics.solve_ik`) solves through
+one; :func:`kinematics.solve_frames` and a viewer's drag keep one, so that
+per solve only the compiled loop (:mod:`kinematics.ik.kernel`) runs.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
+from ..core.skeleton import ROTATION_DOFS, Skeleton
+from ..core.validation import DofArrays
+from .balance import NO_BALANCE, Balance, balance_arrays
+from .bundles import BEST, ERROR, ITERATIONS, STARTED, SolveSettings, TargetArrays, solve_state
+from .chain import Chain, stack_chains
+from .codes import KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
+from .kernel import solve_kernel
+from .options import IKOptions
+from .target import Target, rotation_weight
+
+PRIORITY_SOLVERS = ("pinv", "dls")
+"""The solvers of targets in several levels of priority (:mod:`kinematics.ik.priority`)."""
+EXACT_FRACTION = 1e-10
+"""The first level of a solve in priorities is made exact to this fraction of the skeleton's
+size (the total length of its bones) once the solve is over."""
+
+
+class PreparedSolve:
+    """Solves of the same chains, kinds of targets and options, set up once.
+
+    What a solve needs besides its start posture and its target points is
+    built here once: the stacked chains, the kernel's target arrays, the
+    limits (radians, and in each posture unit) and the solve state. Each
+    solve then writes its points (:meth:`aim`) and start posture
+    (:meth:`begin`) into those arrays and runs the compiled kernel
+    (:meth:`advance`). :class:`IKSolve` (so :func:`solve_ik`) solves through
+    one; :func:`kinematics.solve_frames` keeps one for a whole range of
+    frames, so that per frame only the kernel runs.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    chains : list of Chain
+    goals : list of Target
+        Checked (:func:`kinematics.ik.target.check_target_pairs`), one per chain.
+    options : IKOptions
+    balance : Balance, optional
+
+    Raises
+    ------
+    ValueError
+        When priorities or a balance are asked of a solver other than
+        ``pinv`` and ``dls``, or the root's translation of ``ccd``.
+
+    Attributes
+    ----------
+    stacked : StackedChains
+    goal : TargetArrays
+        Its ``points`` (T, 3) and ``target_rotations`` (T, 3, 3) are written by :meth:`aim`.
+    state : SolveState
+        The kernel's state of the current solve.
+    angles : ndarray, shape (B, 3)
+        The pose of the current solve, radians: the start posture after
+        :meth:`begin`, the pose reached as it advances.
+    start_theta : ndarray, shape (D,)
+        The stacked dofs' start angles, radians, before the limits.
+    """
+
+    def __init__(
+        self,
+        skeleton: Skeleton,
+        chains: list[Chain],
+        goals: list[Target],
+        options: IKOptions,
+        balance: Balance | None = None,
+    ):
+        self.skeleton, self.options, self.balance = skeleton, options, balance
+        self.priorities = level_priorities(goals, balance)
+        check_solver(options.solver, chains, len(self.priorities))
+        stacked = stack_chains(skeleton, chains)
+        if balance is not None:  # the centre of mass needs every bone posed
+            stacked = stacked._replace(active=np.arange(skeleton.num_bones))
+        self.stacked = stacked
+        self.goal = target_arrays(skeleton, chains, goals, options, balance, self.priorities)
+        self.limit_code = LIMIT_CODES[options.limits]
+        self._bones = SkeletonArrays(*skeleton.bone_arrays)
+        self._settings = SolveSettings(
+            SOLVERS[options.solver],
+            self.limit_code,
+            float(options.step),
+            float(options.epsilon),
+            int(options.max_iterations),
+            int(options.restarts),
+            float(options.damping),
+            options.on_failure == "keep",
+            EXACT_FRACTION * max(float(skeleton.length.sum()), 1.0),
+        )
+        limits_of_dofs = self.stacked.limits
+        if self.limit_code == LIMITS_OFF:
+            limits_of_dofs = np.full(limits_of_dofs.shape, np.inf) * [-1.0, 1.0]
+        self._lower = limits_of_dofs[:, 0].copy()
+        self._upper = limits_of_dofs[:, 1].copy()
+        dofs = len(self.stacked.dof_bone)
+        self.state = solve_state(
+            skeleton.num_bones, dofs, len(chains), options.max_iterations, len(self.priorities)
+        )
+        self.angles = np.zeros((skeleton.num_bones, 3))
+        self.start_theta = np.zeros(dofs)
+        self._translation = self._stretch = None
+        self._scale = 1.0
+        self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+
+    def aim(self, points: np.ndarray) -> None:
+        """Set the target points, shape (T, 3), file length units, of the next solves."""
+        self.goal.points[:] = points
+
+    def begin(
+        self, angles: np.ndarray, translation: np.ndarray, stretch: np.ndarray, scale: float
+    ) -> None:
+        """Start a solve from the dof arrays of a posture (checked, float64 for the last two).
+
+        ``angles`` (B, 3) is in radians times ``1 / scale``; ``translation``
+        (B, 3) and ``stretch`` (B,) are kept, not copied, and must not change
+        during the solve (the translation is copied when the chains move the
+        root's: :attr:`translation` is the pose's then).
+        """
+        stacked, state = self.stacked, self.state
+        # As new: the error history is zeroed only as far as the last solve wrote it.
+        state.errors[: int(state.counters[ITERATIONS]) + 1] = 0.0
+        for name, array in zip(state._fields, state, strict=True):
+            if name == "pose":
+                for part in array:
+                    part.fill(0)
+            elif name != "errors":
+                array.fill(0)
+        np.multiply(angles, scale, out=self.angles)
+        if stacked.slides:
+            translation = translation.copy()
+        if self.balance is not None and self.balance.point is None:
+            self.goal.balance.point[:] = np.nan  # the kernel takes the start's centre of mass
+        self._translation, self._stretch, self._scale = translation, stretch, scale
+        self.start_theta[:] = self._dofs(self.angles, translation)
+
+    def advance(self, iterations: int) -> bool:
+        """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over."""
+        return bool(
+            solve_kernel(
+                self.angles,
+                self._translation,
+                self._stretch,
+                self._bones,
+                self.stacked,
+                self.goal,
+                self._lower,
+                self._upper,
+                self._settings,
+                self.state,
+                max(int(iterations), 1),
+            )
+        )
+
+    @property
+    def translation(self) -> np.ndarray:
+        """The translation dofs (B, 3) of the current pose, file length units."""
+        return self._translation
+
+    def _dofs(self, angles: np.ndarray, translation: np.ndarray) -> np.ndarray:
+        """The stacked dofs (D,) of ``angles`` (B, 3) and ``translation`` (B, 3)."""
+        stacked, slides = self.stacked, self.stacked.slides
+        turns = angles[stacked.dof_bone[slides:], stacked.dof_axis[slides:]]
+        if not slides:
+            return turns
+        moves = translation[stacked.dof_bone[:slides], stacked.dof_axis[:slides] - SLIDE]
+        return np.concatenate([moves, turns])
+
+    @property
+    def converged(self) -> bool:
+        """Whether the current pose is within ``epsilon`` of the targets (once finished)."""
+        return bool(self.state.scores[ERROR] < self.options.epsilon)
+
+    @property
+    def iterations(self) -> int:
+        """Iterations done so far, restarts included."""
+        return int(self.state.counters[ITERATIONS])
+
+    @property
+    def error(self) -> float:
+        """Error of the closest pose found, file length units (see :attr:`IKResult.error`)."""
+        return float(self.state.scores[BEST])
+
+    def write_solution(self, angles: np.ndarray, translation: np.ndarray, degrees: bool) -> None:
+        """Write the solved dofs into ``angles`` (B, 3) and ``translation`` (B, 3), copies of the
+        start's, in their units.
+
+        The dofs that moved take the reached values; then the stacked
+        rotational dofs are clamped exactly to the limits in that unit (:meth:`clamp`).
+        """
+        theta = self._dofs(self.angles, self._translation)
+        moved = theta != self.start_theta
+        theta[self.stacked.slides :] /= self._scale
+        self._write(angles, translation, theta, moved)
+        self.clamp(angles, degrees)
+
+    def write_best(self, angles: np.ndarray, translation: np.ndarray, degrees: bool) -> None:
+        """Write the closest pose found so far into ``angles`` and ``translation`` (for display)."""
+        state = self.state
+        best = (state.best_theta if state.counters[STARTED] else self.start_theta).copy()
+        best[self.stacked.slides :] /= self._scale
+        self._write(angles, translation, best, np.ones(len(best), dtype=bool))
+        self.clamp(angles, degrees)
+
+    def _write(self, angles, translation, theta, moved) -> None:
+        """Write the stacked dofs ``theta`` (D,) that ``moved`` into ``angles``, ``translation``."""
+        bones, axes, values = (
+            self.stacked.dof_bone[moved],
+            self.stacked.dof_axis[moved],
+            theta[moved],
+        )
+        sliding = axes >= SLIDE
+        translation[bones[sliding], axes[sliding] - SLIDE] = values[sliding]
+        angles[bones[~sliding], axes[~sliding]] = values[~sliding]
+
+    def clamp(self, angles: np.ndarray, degrees: bool) -> None:
+        """Clamp the stacked rotational dofs of ``angles`` (B, 3) to the limits in its unit,
+        unless off."""
+        if self.limit_code == LIMITS_OFF:
+            return
+        stacked, slides = self.stacked, self.stacked.slides
+        bones, axes = stacked.dof_bone[slides:], stacked.dof_axis[slides:]
+        limits = self._unit_limits.get(bool(degrees))
+        if limits is None:
+            limits = limits_in_unit(self.skeleton, bones, axes, degrees)
+            self._unit_limits[bool(degrees)] = limits
+        angles[bones, axes] = np.clip(angles[bones, axes], *limits)
+
+
+def limits_in_unit(
+    skeleton: Skeleton, dof_bone: np.ndarray, dof_axis: np.ndarray, degrees: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper limits, shape (D,), of some dofs in degrees (``degrees``) or radians.
+
+    In the ASF's own unit these are the numbers it wrote (``skeleton.dof_limits``),
+    not the radian limits converted back, which can be a rounding step off
+    (90.00000000000001 for 90).
+    """
+    if degrees != skeleton.degrees:
+        limits = skeleton.limits[dof_bone, dof_axis]
+        limits = np.degrees(limits) if degrees else limits
+        return limits[:, 0], limits[:, 1]
+    lower, upper = [], []
+    for bone, axis in zip(dof_bone.tolist(), dof_axis.tolist(), strict=True):
+        written = skeleton.dof_limits[bone]
+        listed = skeleton.dofs[bone].index(ROTATION_DOFS[axis]) if written else None
+        low, high = (-math.inf, math.inf) if listed is None else written[listed]
+        lower.append(low)
+        upper.append(high)
+    return np.array(lower, dtype=np.float64), np.array(upper, dtype=np.float64)
+
+
+def level_priorities(goals: list[Target], balance: Balance | None) -> list[int]:
+    """The distinct priorities of the targets and the balance, ascending: one per level."""
+    priorities = {goal.priority for goal in goals}
+    if balance is not None:
+        priorities.add(balance.priority)
+    return sorted(priorities)
+
+
+def check_solver(solver: str, chains: list[Chain], levels: int) -> None:
+    """``ValueError`` when ``solver`` cannot solve these chains in ``levels`` levels of priority."""
+    if levels > 1 and solver not in PRIORITY_SOLVERS:
+        raise ValueError(
+            f"targets of several priorities, or a balance, are solved by "
+            f"{' or '.join(PRIORITY_SOLVERS)}; got solver {solver!r}"
+        )
+    if solver == "ccd" and any(chain.translate for chain in chains):
+        raise ValueError(
+            "solver 'ccd' turns joints only: a chain that translates the root needs another solver"
+        )
+
+
+def target_arrays(
+    skeleton: Skeleton,
+    chains: list[Chain],
+    goals: list[Target],
+    options: IKOptions,
+    balance: Balance | None = None,
+    priorities: list[int] | None = None,
+) -> TargetArrays:
+    """The kernel's arrays of checked targets (:func:`kinematics.ik.target.check_target_pairs`)
+    and of the balance, in the levels of ``priorities`` (:func:`level_priorities`)."""
+    priorities = level_priorities(goals, balance) if priorities is None else priorities
+    level_of = {priority: level for level, priority in enumerate(priorities)}
+    count = len(goals)
+    target_rotations = np.tile(np.eye(3), (count, 1, 1))
+    keeps = np.zeros(count, dtype=np.int64)
+    row_weights = np.zeros(count)
+    for t, (chain, goal) in enumerate(zip(chains, goals, strict=True)):
+        if goal.oriented:
+            target_rotations[t] = goal.rotation
+            keeps[t] = KEEP_CODES[goal.keep]
+            row_weights[t] = rotation_weight(skeleton, chain, goal)
+    effectors = [chain.effector_index for chain in chains]
+    return TargetArrays(
+        np.array([goal.position for goal in goals]),
+        np.array([goal.weight for goal in goals]),
+        keeps,
+        target_rotations,
+        row_weights,
+        np.ascontiguousarray(skeleton.direction[effectors]),
+        options.epsilon / math.radians(options.angle_tolerance),
+        np.array([level_of[goal.priority] for goal in goals], dtype=np.int64),
+        len(priorities),
+        balance_arrays(
+            skeleton, balance, level_of[balance.priority] if balance is not None else NO_BALANCE
+        ),
+    )
+
+
+def effector_points(
+    skeleton: Skeleton, values: DofArrays, active, effectors, scale: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """End points (T, 3) and rotations (T, 3, 3) of bones ``effectors`` (FK of ``active``)."""
+    count = skeleton.num_bones
+    start, end, rotation = np.zeros((count, 3)), np.zeros((count, 3)), np.zeros((count, 3, 3))
+    pose = PoseArrays(start, end, rotation)
+    bones = SkeletonArrays(*skeleton.bone_arrays)
+    pose_bones(values.angles, scale, values.translation, values.stretch, bones, active, pose)
+    return end[effectors], rotation[effectors]
