@@ -1,4 +1,4 @@
-"""Motion capture (Acclaim ASF/AMC and BVH): reading, writing, forward and inverse kinematics.
+"""Motion capture (Acclaim ASF/AMC, BVH and glTF): reading, writing, forward and inverse kinematics.
 
 Pure numpy computation; nothing here imports OpenGL or the viewer. The names
 below are imported when first used (PEP 562), so a program that needs only
@@ -41,6 +41,7 @@ PUBLIC = {
     "read_amc": "formats.amc",
     "read_asf": "formats.asf",
     "read_bvh": "formats.bvh",
+    "read_gltf": "formats.gltf.read",
     "read_joint_limits": "formats.joint_limits",
     "read_sidecar": "edit.sidecar",
     "sidecar_path": "edit.sidecar",
@@ -51,6 +52,7 @@ PUBLIC = {
     "write_amc": "formats.amc",
     "write_asf": "formats.asf_write",
     "write_bvh": "formats.bvh_write",
+    "write_gltf": "formats.gltf.write",
     "write_sidecar": "edit.sidecar",
 }
 """Each public name and the module below this package that defines it."""

@@ -12,7 +12,7 @@ from ..edit.edits import Edits
 from ..edit.feet import lock_feet, plan_locks
 from ..edit.sidecar import sidecar_path, write_sidecar
 from ..formats.atomic import check_writable
-from ..formats.dispatch import is_bvh, write_motion
+from ..formats.dispatch import holds_skeleton, write_motion
 from .convert import motion_output, read_motion
 from .options import add_frame_rate
 
@@ -29,10 +29,14 @@ def register(subparsers) -> None:
         "per second), frames not reached, seconds. Exit status 0 when every pinned frame is "
         "reached, 1 when some are not.",
     )
-    feet.add_argument("skeleton", type=Path, help="ASF skeleton, or a BVH file")
+    feet.add_argument("skeleton", type=Path, help="ASF skeleton, or a BVH or glTF file")
     feet.add_argument("motion", type=Path, nargs="?", help="AMC motion (with an ASF)")
     feet.add_argument(
-        "-o", "--output", required=True, type=motion_output, help="file to write: .amc or .bvh"
+        "-o",
+        "--output",
+        required=True,
+        type=motion_output,
+        help="file to write: .amc, .bvh, .glb or .gltf",
     )
     feet.add_argument(
         "--feet",
@@ -98,7 +102,7 @@ def run_feet(args: argparse.Namespace) -> int:
     )
     locks = plan_locks(skeleton, motion, contacts)
     result = lock_feet(skeleton, motion, locks, args.blend, up=args.up)
-    write_motion(args.output, skeleton, result.motion, is_bvh(args.skeleton))
+    write_motion(args.output, skeleton, result.motion, holds_skeleton(args.skeleton))
     if args.sidecar:
         write_sidecar(sidecar_path(args.output), Edits(locks=locks), skeleton, result.motion)
     number = motion.first_frame

@@ -14,7 +14,7 @@ from ..core.rotations import euler_rotation
 from ..core.skeleton import Skeleton
 from ..edit.warp import DisplacementKeys, apply_keys, key_from_posture
 from ..formats.atomic import check_writable
-from ..formats.dispatch import is_bvh, write_motion
+from ..formats.dispatch import holds_skeleton, write_motion
 from ..formats.joint_limits import read_joint_limits
 from ..ik.chain import Chain
 from ..ik.options import SOLVER_NAMES, IKOptions
@@ -100,7 +100,8 @@ def register(subparsers) -> None:
         "--output",
         required=True,
         type=motion_output,
-        help="file to write: .bvh, or .amc (for a BVH input its .asf is written beside it)",
+        help="file to write: .bvh, .glb, .gltf, or .amc (for a BVH or glTF input its .asf is "
+        "written beside it)",
     )
     ik.set_defaults(run=run_ik)
 
@@ -151,7 +152,7 @@ def register(subparsers) -> None:
 
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("skeleton", type=Path, help="ASF skeleton, or a BVH file")
+    parser.add_argument("skeleton", type=Path, help="ASF skeleton, or a BVH or glTF file")
     parser.add_argument(
         "motion", type=Path, nargs="?", help="AMC motion holding the start posture (with an ASF)"
     )
@@ -208,7 +209,7 @@ def run_ik(args: argparse.Namespace) -> int:
         frame = posture_index(args, motion)
         key = key_from_posture(motion, frame, result.posture, args.blend)
         written = apply_keys(motion, DisplacementKeys((key,)))
-    write_motion(args.output, skeleton, written, is_bvh(args.skeleton))
+    write_motion(args.output, skeleton, written, holds_skeleton(args.skeleton))
     print(summary_json(result, chains, args.target))
     return 0 if result.converged else 1
 

@@ -19,7 +19,7 @@ from ..core.frame_range import FrameRange
 from ..core.joints import joint_positions
 from ..core.skeleton import Skeleton
 from ..formats.atomic import atomic_write, check_writable
-from ..formats.dispatch import is_bvh, read_motion_files
+from ..formats.dispatch import holds_skeleton, read_named_motions
 from ..formats.errors import FormatError
 from .convert import read_motion
 from .convert import register as register_convert
@@ -68,13 +68,13 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     info = commands.add_parser("info", help="summarise a skeleton and optionally a motion")
-    info.add_argument("skeleton", type=Path, help="ASF or BVH file")
+    info.add_argument("skeleton", type=Path, help="ASF, BVH or glTF (.glb, .gltf) file")
     info.add_argument("motion", type=Path, nargs="?", help="AMC file (with an ASF)")
     add_frame_rate(info)
     info.set_defaults(run=run_info)
 
     fk = commands.add_parser("fk", help="write bone start/end positions of a motion")
-    fk.add_argument("skeleton", type=Path, help="ASF or BVH file")
+    fk.add_argument("skeleton", type=Path, help="ASF, BVH or glTF (.glb, .gltf) file")
     fk.add_argument("motion", type=Path, nargs="?", help="AMC file (with an ASF)")
     fk.add_argument("-o", "--output", type=Path, required=True, help="output .npz (or .csv)")
     fk.add_argument(
@@ -98,14 +98,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run_info(args: argparse.Namespace) -> int:
-    """Print bones, dofs, limits and (with a motion) frames, rate and duration."""
-    skeleton, motion = read_motion_files(args.skeleton, args.motion, args.frame_rate)
+    """Print bones, dofs, limits and (with motions) their frames, rate and duration."""
+    skeleton, motions = read_named_motions(args.skeleton, args.motion, args.frame_rate)
     print(describe_skeleton(args.skeleton, skeleton))
-    if motion is not None:
+    for name, motion in motions.items():
         unit = "degrees" if motion.degrees else "radians"
         last = motion.first_frame + motion.num_frames - 1
+        where = args.motion or args.skeleton
+        label = f"{where} [{name}]" if len(motions) > 1 or name != Path(where).name else where
         print(
-            f"\nmotion {args.motion or args.skeleton}: {plural(motion.num_frames, 'frame')} "
+            f"\nmotion {label}: {plural(motion.num_frames, 'frame')} "
             f"({motion.first_frame}..{last}) at {motion.frame_rate:g} Hz, "
             f"{motion.duration:.3f} s, angles in {unit}"
         )
@@ -139,13 +141,13 @@ def describe_skeleton(path: Path, skeleton: Skeleton) -> str:
 
 
 def run_fk(args: argparse.Namespace) -> int:
-    """Write ``bones``, ``frames``, ``start``, ``end`` (ASF) or ``joints``, ``positions`` (BVH)."""
+    """Write ``bones``, ``frames``, ``start``, ``end`` (ASF), or ``joints``, ``positions``."""
     check_writable(args.output)
     skeleton, motion = read_motion(args.skeleton, args.motion, "fk", args.frame_rate)
     indices = args.frames.indices(motion, str(args.motion or args.skeleton))
     pose = forward_kinematics(skeleton, motion)
     frames = motion.first_frame + indices
-    if is_bvh(args.skeleton):
+    if holds_skeleton(args.skeleton):
         return write_joint_positions(
             args, skeleton, frames, joint_positions(skeleton, pose)[indices]
         )

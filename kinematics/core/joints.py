@@ -53,3 +53,30 @@ def up_axis(skeleton: Skeleton, posture: Posture | None = None) -> str:
     points = joint_positions(skeleton, posture)
     extent = np.ptp(points, axis=0) if len(points) else np.zeros(3)
     return "z" if extent[2] > extent[1] else "y"
+
+
+UP_TURNS = {
+    "y": np.eye(3),
+    "z": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]]),
+}
+"""For each vertical axis of a file, the rotation that stands it on y (``y_up = turn @ file``):
+the identity for y up; for z up a quarter turn about x taking z to y (and y to -z), so a
+right-handed file stays right-handed."""
+
+
+def up_turn(up: str) -> np.ndarray:
+    """The rotation, shape (3, 3), that turns points of a file whose vertical axis is ``up`` y up.
+
+    Parameters
+    ----------
+    up : {"y", "z"}
+
+    Raises
+    ------
+    ValueError
+        For another axis.
+    """
+    try:
+        return UP_TURNS[up].copy()
+    except KeyError:
+        raise ValueError(f"the up axis is one of {', '.join(UP_TURNS)}; got {up!r}") from None

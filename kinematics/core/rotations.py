@@ -156,6 +156,78 @@ def matrix_to_quaternion(matrix) -> np.ndarray:
     return -q if q[0] < 0.0 else q
 
 
+def quaternions_to_matrices(quaternions: np.ndarray) -> np.ndarray:
+    """Rotation matrices of unit quaternions ``(w, x, y, z)``, many at once.
+
+    Parameters
+    ----------
+    quaternions : array_like, shape (..., 4)
+        Scalar first; normalised here (so any non-zero length will do).
+
+    Returns
+    -------
+    rotation : ndarray, shape (..., 3, 3)
+    """
+    q = np.asarray(quaternions, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    rows = (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
+        (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
+        (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)),
+    )
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def matrices_to_quaternions(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(w, x, y, z)``, ``w >= 0``, of rotation matrices, many at once.
+
+    Parameters
+    ----------
+    rotation : array_like, shape (..., 3, 3)
+
+    Returns
+    -------
+    quaternions : ndarray, shape (..., 4)
+        Each from the largest of ``w, x, y, z`` (the well-conditioned branch,
+        as :func:`matrix_to_quaternion` takes it), normalised.
+
+    Notes
+    -----
+    Shepperd, "Quaternion from rotation matrix", J. Guidance and Control 1
+    (1978): ``4 w² = 1 + trace``, ``4 x² = 1 + m00 - m11 - m22`` and so on;
+    the other components come from sums and differences of the off-diagonal
+    elements divided by the largest.
+    """
+    m = np.asarray(rotation, dtype=np.float64)
+    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    squares = np.stack(
+        [1 + m00 + m11 + m22, 1 + m00 - m11 - m22, 1 - m00 + m11 - m22, 1 - m00 - m11 + m22],
+        axis=-1,
+    )
+    largest = np.argmax(squares, axis=-1)
+    big = np.sqrt(np.maximum(np.take_along_axis(squares, largest[..., None], -1)[..., 0], 0.0))
+    sums = {
+        (0, 1): m[..., 2, 1] - m[..., 1, 2],
+        (0, 2): m[..., 0, 2] - m[..., 2, 0],
+        (0, 3): m[..., 1, 0] - m[..., 0, 1],
+        (1, 2): m[..., 0, 1] + m[..., 1, 0],
+        (1, 3): m[..., 0, 2] + m[..., 2, 0],
+        (2, 3): m[..., 1, 2] + m[..., 2, 1],
+    }
+    quaternions = np.zeros(m.shape[:-2] + (4,))
+    for k in range(4):
+        chosen = largest == k
+        quaternions[..., k] = np.where(chosen, 0.5 * big, quaternions[..., k])
+        for other in range(4):
+            if other != k:
+                pair = sums[(min(k, other), max(k, other))]
+                value = np.divide(0.5 * pair, big, out=np.zeros_like(big), where=big > 0)
+                quaternions[..., other] = np.where(chosen, value, quaternions[..., other])
+    quaternions /= np.linalg.norm(quaternions, axis=-1, keepdims=True)
+    return np.where(quaternions[..., :1] < 0.0, -quaternions, quaternions)
+
+
 def euler_rotation(degrees) -> np.ndarray:
     """The world rotation ``Rz · Ry · Rx``, shape (3, 3), of angles ``(rx, ry, rz)`` in degrees.
 

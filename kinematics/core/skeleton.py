@@ -10,6 +10,7 @@ import numpy as np
 ROTATION_DOFS = ("rx", "ry", "rz")
 TRANSLATION_DOFS = ("tx", "ty", "tz")
 ALL_DOFS = ROTATION_DOFS + TRANSLATION_DOFS + ("l",)
+METRES_PER_INCH = 0.0254
 
 
 @dataclass(eq=False)
@@ -71,6 +72,11 @@ class Skeleton:
         is ``root_position``; other rows the BVH ``OFFSET`` of joints with
         position channels (kept for writing); for a BVH root its whole
         ``OFFSET``. Default: zeros but row 0.
+    unit_declared : bool
+        Whether the file declares its length unit, as ``length_unit`` holds
+        it: an ASF file's ``:units length`` (one file unit is ``1 /
+        length_unit`` inches), a glTF file's metres (``length_unit`` 0.0254).
+        BVH files declare none. Default: no.
     """
 
     name: str
@@ -93,6 +99,7 @@ class Skeleton:
     helper: np.ndarray | None = None
     end_site: np.ndarray | None = None
     rest_translation: np.ndarray | None = None
+    unit_declared: bool = False
     _index: dict[str, int] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -107,6 +114,18 @@ class Skeleton:
         if self.rest_translation is None:
             self.rest_translation = np.zeros((count, 3))
             self.rest_translation[0] = self.root_position
+
+    @property
+    def metres_per_unit(self) -> float | None:
+        """Metres per file length unit as the file declares it, ``None`` when it does not.
+
+        ``0.0254 / length_unit`` (``length_unit`` <= 0 counts as 1): a CMU
+        skeleton (``length 0.45``) has 0.0564 m per unit and stands about
+        1.5-1.9 m tall.
+        """
+        if not self.unit_declared:
+            return None
+        return METRES_PER_INCH / (self.length_unit if self.length_unit > 0 else 1.0)
 
     @property
     def num_bones(self) -> int:

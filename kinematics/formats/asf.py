@@ -400,6 +400,7 @@ class _AsfReader:
             dof_limits=tuple(dof_limits),
             root_position=np.array(self.root["position"], dtype=np.float64),
             length_unit=float(self.units["length"]),
+            unit_declared=True,
             mass_unit=float(self.units["mass"]),
             degrees=self.units["angle"] == "deg",
             version=self.meta["version"],

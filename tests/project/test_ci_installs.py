@@ -14,7 +14,7 @@ from pathlib import Path
 
 TESTS = Path(__file__).resolve().parents[1]
 CI_RUN = TESTS.parent / ".ci" / "run"
-PACKAGES = {"Xvfb": "xvfb", "xdotool": "xdotool"}
+PACKAGES = {"Xvfb": "xvfb", "xdotool": "xdotool", "blender": "blender", "node": "nodejs"}
 """Program -> the Debian package that provides it."""
 ESSENTIAL = {"bash", "head"}
 """Programs of Debian's essential packages (bash, coreutils), on every machine."""

@@ -2,7 +2,7 @@
 
 A folder holds ``autosave.json``, which names everything else, and for each
 edited motion its base (the motion before its keys) as an AMC file (a BVH
-file for a BVH skeleton) with its keys and locks in a sidecar beside it
+file for a BVH skeleton; AMC, exact, for a glTF one) with its keys and locks in a sidecar beside it
 (:mod:`kinematics.edit.sidecar`)::
 
     {"format": "kinematics-viewer-autosave", "version": 1, "written": 1718000000.5,
@@ -164,7 +164,7 @@ def _snapshot(folder: Path, manifest, files: tuple[str, ...], skeleton: Skeleton
     if manifest.get("files") != list(files):
         raise FormatError(path, None, "the autosave of other files")
     source = manifest["source"]
-    _expect(source in ("asf", "bvh"), f"source {source!r}")
+    _expect(source in ("asf", "bvh", "gltf"), f"source {source!r}")
     motions = tuple(_motion(folder, item, source, skeleton) for item in manifest["motions"])
     targets = tuple(_target(item, skeleton) for item in manifest["targets"])
     selected, frame, written = manifest["selected"], manifest["frame"], manifest["written"]

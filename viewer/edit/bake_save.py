@@ -1,9 +1,11 @@
-"""Baking IK into the selected motion and saving motions as AMC or BVH.
+"""Baking IK into the selected motion and saving motions as AMC, BVH or glTF.
 
-The format is the save path's extension: ``.amc`` (from a BVH skeleton also
-the ``.asf`` beside it, as ``kinematics convert`` writes it) or ``.bvh``.
+The format is the save path's extension: ``.amc`` (from a BVH or glTF
+skeleton also the ``.asf`` beside it, as ``kinematics convert`` writes it),
+``.bvh``, or ``.glb`` / ``.gltf`` (metres, y up: :func:`kinematics.write_gltf`).
 By default a motion is saved in its own format next to its file,
-``walk.amc`` as ``walk-ik.amc`` and ``run.bvh`` as ``run-ik.bvh``.
+``walk.amc`` as ``walk-ik.amc``, ``run.bvh`` as ``run-ik.bvh`` and
+``jump.glb`` as ``jump-ik.glb``.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ def bake_selected(state: ViewerState) -> None:
 def default_save_name(motion_name: str) -> str:
     """``walk.amc`` -> ``walk-ik.amc``, ``run.bvh`` -> ``run-ik.bvh``: the file for a baked motion.
 
-    A name without either extension gets ``-ik.amc``.
+    A name without the extension of a motion file gets ``-ik.amc``.
     """
     path = Path(motion_name)
     suffix = path.suffix if path.suffix.lower() in MOTION_SUFFIXES else ""
@@ -63,13 +65,13 @@ def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
 
 
 def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
-    """Save ``loaded`` (atomically) to :func:`save_path`, AMC or BVH by its extension.
+    """Save ``loaded`` (atomically) to :func:`save_path`, AMC, BVH or glTF by its extension.
 
     Its keys and locks go to the sidecar beside it (``walk-ik.amc.edits.json``,
     :mod:`kinematics.edit.sidecar`), so that reopening it restores them; a motion
     without edits removes a stale sidecar there. The message next to the save
     button names the files written, or why
-    nothing was (an extension that is neither, a folder that cannot be
+    nothing was (an extension of none of them, a folder that cannot be
     written, a skeleton that BVH cannot hold).
 
     Returns
@@ -79,15 +81,15 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     path = save_path(state, loaded)
     if path.suffix.lower() not in MOTION_SUFFIXES:
         state.report(
-            f"cannot save {path}: the motion is saved as AMC (.amc) or BVH (.bvh); "
-            "end the file name with one of them",
+            f"cannot save {path}: the motion is saved as AMC (.amc), BVH (.bvh) or glTF "
+            "(.glb, .gltf); end the file name with one of them",
             error=True,
             place="bake",
         )
         return False
     scene = state.scene
     try:
-        asf = write_motion(path, scene.skeleton, loaded.motion, asf_beside=scene.source == "bvh")
+        asf = write_motion(path, scene.skeleton, loaded.motion, asf_beside=scene.source != "asf")
         beside = sidecar_path(path)
         if len(loaded.edits.keys) or loaded.edits.locks:
             write_sidecar(beside, loaded.edits, scene.skeleton, loaded.motion)

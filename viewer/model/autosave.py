@@ -120,7 +120,7 @@ class Snapshot:
         The absolute paths the viewer was started with (the folder's key).
     skeleton : str
         The scene's name (its skeleton file's name).
-    source : {"asf", "bvh"}
+    source : {"asf", "bvh", "gltf"}
         The format of the skeleton: motions are kept as AMC or BVH.
     motions : tuple of MotionSnapshot
     targets : tuple of TargetSnapshot

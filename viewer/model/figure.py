@@ -12,17 +12,21 @@ from __future__ import annotations
 
 import numpy as np
 
-METRES_PER_INCH = 0.0254
+from kinematics.core.joints import up_turn
+from kinematics.core.skeleton import METRES_PER_INCH
+
+# The capsules are those of a glTF file's mesh (defined once, there).
+from kinematics.formats.gltf.mesh import BONE_COLOR as BONE_COLOR
+from kinematics.formats.gltf.mesh import MAX_BONE_RADIUS as MAX_BONE_RADIUS
+from kinematics.formats.gltf.mesh import MIN_BONE_RADIUS as MIN_BONE_RADIUS
+from kinematics.formats.gltf.mesh import bone_radii as bone_radii
+
 HUMAN_HEIGHT = 1.7  # metres: how tall a BVH skeleton is shown, whatever its unit
 UP_AXES = ("y", "z")
 """The vertical axis of the files, as ``--up`` and the View panel choose it."""
-BONE_RADIUS_PER_LENGTH = 0.1
-MIN_BONE_RADIUS = 0.011
-MAX_BONE_RADIUS = 0.026
 END_RADIUS_RATIO = 0.7
 JOINT_MARGIN = 1.3
 ROOT_JOINT_RADIUS = 0.04
-BONE_COLOR = np.array([0.90, 0.45, 0.13])
 JOINT_COLOR = np.array([0.97, 0.80, 0.55])
 
 
@@ -75,29 +79,7 @@ def up_rotation(up: str) -> np.ndarray:
         quarter turn about x taking z to y (and y to -z), so a right-handed
         file stays right-handed.
     """
-    if up == "y":
-        return np.eye(3)
-    if up == "z":
-        return np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
-    raise ValueError(f"the up axis is one of {', '.join(UP_AXES)}; got {up!r}")
-
-
-def bone_radii(length: np.ndarray, scale: float) -> np.ndarray:
-    """Display radius of each bone at its start.
-
-    Parameters
-    ----------
-    length : ndarray, shape (B,)
-        Bone lengths, file units.
-    scale : float
-        Metres per file unit.
-
-    Returns
-    -------
-    radius : ndarray, shape (B,)
-        Metres; thin bones stay visible and long ones do not get fat.
-    """
-    return np.clip(length * scale * BONE_RADIUS_PER_LENGTH, MIN_BONE_RADIUS, MAX_BONE_RADIUS)
+    return up_turn(up)
 
 
 def joint_radii(bone_radius: np.ndarray, parent: np.ndarray) -> np.ndarray:

@@ -10,10 +10,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from kinematics.formats.dispatch import AMC_SUFFIX, ASF_SUFFIX, BVH_SUFFIX, JOINT_LIMITS_SUFFIXES
+from kinematics.formats.dispatch import (
+    AMC_SUFFIX,
+    ASF_SUFFIX,
+    BVH_SUFFIX,
+    GLTF_SUFFIXES,
+    JOINT_LIMITS_SUFFIXES,
+)
 
 FILTERS = {
-    "Motion capture (.asf, .amc, .bvh)": (ASF_SUFFIX, AMC_SUFFIX, BVH_SUFFIX),
+    "Motion capture (.asf, .amc, .bvh, .glb, .gltf)": (
+        ASF_SUFFIX,
+        AMC_SUFFIX,
+        BVH_SUFFIX,
+        *GLTF_SUFFIXES,
+    ),
     "Joint limits (.json, .toml)": JOINT_LIMITS_SUFFIXES,
     "All files": (),
 }

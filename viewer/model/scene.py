@@ -4,9 +4,10 @@ A :class:`Scene` is replaced, never edited, when files are opened, so a file
 that fails to load leaves the previous scene untouched.
 
 Files: an ASF starts a scene with its skeleton, AMC files are read against
-it. A BVH file holds its own skeleton: it starts a scene with it, unless
-the scene shown comes from a BVH with the same skeleton (joint names,
-hierarchy, channels and offsets), which it then joins as another motion.
+it. A BVH or glTF file holds its own skeleton: it starts a scene with it,
+unless the scene shown comes from a file of its format with the same
+skeleton (joint names, hierarchy, channels and offsets), which it then
+joins with its motions (a glTF file's animations).
 
 Display space is metres with y up: file points are turned by the scene's
 up axis (:func:`viewer.model.figure.up_rotation`) and scaled to metres
@@ -30,6 +31,7 @@ from kinematics import (
     read_amc,
     read_asf,
     read_bvh,
+    read_gltf,
     read_joint_limits,
     up_axis,
 )
@@ -40,9 +42,10 @@ from kinematics.edit.warp import apply_keys
 from kinematics.formats.dispatch import (
     AMC_SUFFIX,
     ASF_SUFFIX,
-    BVH_SUFFIX,
     JOINT_LIMITS_SUFFIXES,
     SUFFIXES,
+    holds_skeleton,
+    is_bvh,
 )
 
 from . import figure
@@ -162,9 +165,9 @@ class Scene:
         Metres per file length unit.
     up : {"y", "z"}
         The files' vertical axis, turned to the display's y.
-    source : {"asf", "bvh"}
-        The format the skeleton was read from (a BVH skeleton saved as AMC
-        needs its ASF written beside it).
+    source : {"asf", "bvh", "gltf"}
+        The format the skeleton was read from (a BVH or glTF skeleton saved
+        as AMC needs its ASF written beside it).
     bone_radius : ndarray, shape (B,)
         Display radius of each bone, metres.
     joint_radius : ndarray, shape (B,)
@@ -368,16 +371,18 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     An ASF among ``paths`` starts a new scene with that skeleton (its old
     motions are dropped); joint-limit files (``.json``, ``.toml``) are applied
     last, to the resulting scene's skeleton; AMC files are read against the resulting skeleton
-    and appended to its motions. BVH files are opened on their own (not with
-    ASF or AMC files): each joins the current scene when that holds a BVH
-    skeleton the same as its own (:func:`same_skeleton`), and otherwise
-    starts a new scene with its skeleton; BVH files opened together must
-    share one skeleton.
+    and appended to its motions. BVH and glTF files are opened on their own
+    (not with ASF or AMC files): each joins the current scene when that holds
+    a skeleton of its format the same as its own (:func:`same_skeleton`), and
+    otherwise starts a new scene with its skeleton; such files opened
+    together must share one skeleton. A glTF file brings each of its
+    animations, as ``walk.glb`` for one, ``walk-Run.glb`` for an animation
+    called Run among several.
 
     Parameters
     ----------
     paths : list of str or Path
-        ASF and AMC files in any order, or BVH files.
+        ASF and AMC files in any order, or BVH or glTF files.
     scene : Scene or None
         What is loaded now; not modified.
     up : {"y", "z"}, optional
@@ -394,8 +399,8 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     ------
     FormatError
         A file is malformed, has an unknown suffix, motions come without
-        any skeleton, BVH files come with ASF/AMC files or with different
-        skeletons.
+        any skeleton, BVH or glTF files come with ASF/AMC files or with
+        different skeletons.
     ValueError
         ``paths`` is empty.
     OSError
@@ -405,7 +410,7 @@ def load_files(paths: list[str | Path], scene: Scene | None, up: str | None = No
     for path in paths:
         if path.suffix.lower() not in SUFFIXES:
             raise FormatError(
-                path, None, "not an ASF skeleton, AMC motion, BVH or joint-limits file"
+                path, None, "not an ASF skeleton, AMC motion, BVH, glTF or joint-limits file"
             )
     limits = [p for p in paths if p.suffix.lower() in JOINT_LIMITS_SUFFIXES]
     paths = [p for p in paths if p not in limits]
@@ -421,9 +426,9 @@ def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) ->
     """The skeleton and motion part of :func:`load_files` (no joint-limit files)."""
     if up is None and scene is not None and scene.up_given:
         up = scene.up
-    bvh = [p for p in paths if p.suffix.lower() == BVH_SUFFIX]
-    if bvh:
-        return load_bvh(bvh, scene, up, others=[p for p in paths if p not in bvh])
+    whole = [p for p in paths if holds_skeleton(p)]
+    if whole:
+        return load_whole(whole, scene, up, others=[p for p in paths if p not in whole])
     skeletons = [p for p in paths if p.suffix.lower() == ASF_SUFFIX]
     for path in skeletons:
         scene = Scene.from_skeleton(read_asf(path), path.name, up)
@@ -431,31 +436,51 @@ def load_motion_files(paths: list[Path], scene: Scene | None, up: str | None) ->
         if path.suffix.lower() == AMC_SUFFIX:
             if scene is None:
                 raise FormatError(path, None, "open a skeleton (ASF) before its motions")
-            if scene.source == "bvh":
-                raise FormatError(path, None, "open its ASF first: the skeleton shown is a BVH's")
+            if scene.source != "asf":
+                raise FormatError(
+                    path,
+                    None,
+                    f"open its ASF first: the skeleton shown is a {scene.source.upper()}'s",
+                )
             scene = scene.with_motion(path.name, read_amc(path, scene.skeleton), path.resolve())
     if scene is None:
         raise ValueError("no skeleton or motion files given")
     return scene
 
 
-def load_bvh(paths: list[Path], scene: Scene | None, up: str | None, others: list[Path]) -> Scene:
-    """The BVH part of :func:`load_files`: ``paths`` joining ``scene`` or replacing it."""
+def load_whole(paths: list[Path], scene: Scene | None, up: str | None, others: list[Path]) -> Scene:
+    """The BVH and glTF part of :func:`load_files`: ``paths`` joining ``scene`` or replacing it."""
     if others:
         raise FormatError(
-            others[0], None, "open BVH files apart from ASF/AMC files (a BVH holds its skeleton)"
+            others[0],
+            None,
+            "open BVH and glTF files apart from ASF/AMC files (they hold their skeletons)",
         )
     first = None
     for path in paths:
-        skeleton, motion = read_bvh(path)
-        joins = scene is not None and scene.source == "bvh"
+        source = "bvh" if is_bvh(path) else "gltf"
+        skeleton, motions = _read_whole(path)
+        joins = scene is not None and scene.source == source
         if not (joins and same_skeleton(scene.skeleton, skeleton)):
             if first is not None:
                 raise FormatError(
                     path, None, f"its skeleton is not that of {first.name}: open them one at a time"
                 )
-            scene = Scene.from_skeleton(skeleton, path.name, up, source="bvh", motion=motion)
+            start = next(iter(motions.values()), None)
+            scene = Scene.from_skeleton(skeleton, path.name, up, source=source, motion=start)
         first = first or path
-        motion = replace(motion, skeleton=scene.skeleton)
-        scene = scene.with_motion(path.name, motion, path.resolve())
+        for name, motion in motions.items():
+            motion = replace(motion, skeleton=scene.skeleton)
+            scene = scene.with_motion(name, motion, path.resolve())
     return scene
+
+
+def _read_whole(path: Path) -> tuple[Skeleton, dict[str, Motion]]:
+    """A BVH or glTF file's skeleton and its motions, named for the motion list."""
+    if is_bvh(path):
+        skeleton, motion = read_bvh(path)
+        return skeleton, {path.name: motion}
+    skeleton, motions = read_gltf(path)
+    if len(motions) == 1:
+        return skeleton, {path.name: next(iter(motions.values()))}
+    return skeleton, {f"{path.stem}-{name}{path.suffix}": m for name, m in motions.items()}

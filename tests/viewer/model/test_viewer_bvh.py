@@ -333,7 +333,7 @@ def test_save_names_and_refusals(mixamo, tmp_path, assets):
     bake_selected(state)
     state.ik_controls.save_path = str(tmp_path / "run.txt")
     assert not save_selected(state) and state.message_is_error
-    assert "saved as AMC (.amc) or BVH (.bvh)" in state.messages["bake"].text
+    assert "saved as AMC (.amc), BVH (.bvh) or glTF (.glb, .gltf)" in state.messages["bake"].text
     assert state.unsaved() == ["run.bvh"] and not (tmp_path / "run.txt").exists()
 
 
