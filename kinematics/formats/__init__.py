@@ -1,1 +1,1 @@
-"""File formats: ASF, AMC and BVH readers and writers, errors, atomic writes."""
+"""File formats: ASF, AMC, BVH and glTF readers and writers, errors, atomic writes."""
