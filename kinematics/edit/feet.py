@@ -366,7 +366,7 @@ def _blend_legs(
         leg = [t for t, chain in enumerate(chains) if chain.base == base]
         dofs = np.zeros(motion.angles.shape[1:], dtype=bool)
         for t in leg:
-            dofs[chains[t].dof_bone, chains[t].dof_axis] = True
+            dofs[chains[t].rotation_dofs] = True
         frames = np.flatnonzero(active[:, leg].any(axis=1)) + first
         change = np.where(
             dofs,

@@ -124,6 +124,11 @@ class Chain:
         return 3 if self.translate else 0
 
     @property
+    def rotation_dofs(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bone and axis (0, 1, 2) of the rotational dofs alone, shape (D - slides,) each."""
+        return self.dof_bone[self.slides :], self.dof_axis[self.slides :]
+
+    @property
     def dof_names(self) -> list[str]:
         """The dofs as ``"bone.rx"`` (or ``"root.tx"``) strings, in column order."""
         names = self.skeleton.bone_names

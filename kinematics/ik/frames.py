@@ -57,8 +57,8 @@ def warm_start(frame_posture: Posture, previous: Posture | None, chains: list[Ch
     if previous.angles.shape != start.angles.shape:
         return start
     for chain in chains:
-        bones, axes = chain.dof_bone[chain.slides :], chain.dof_axis[chain.slides :]
-        start.angles[bones, axes] = previous.angles[bones, axes]
+        turns = chain.rotation_dofs
+        start.angles[turns] = previous.angles[turns]
         if chain.translate:
             start.translation[chain.bones[0]] = previous.translation[chain.bones[0]]
     return start

@@ -305,7 +305,8 @@ def _update(
     ``step`` is the fraction of the error asked for; with ``levels`` > 1
     the rows of the first ``levels`` levels are solved in strict priority
     (:mod:`kinematics.ik.priority`, pseudo-inverse or damped), the others
-    left out.
+    left out, and the first level asks for its whole error (it holds what
+    it has: pins drift only by the curvature of the later levels' steps).
     """
     theta, pose = state.theta, state.pose
     dof_axes(
@@ -339,6 +340,10 @@ def _update(
     delta = scratch.delta
     if goal.level_count > 1:
         damping = settings.damping if settings.solver == DLS else 0.0
+        if step != 1.0:  # the first level is held: whole Newton steps, the later ones move by step
+            for i in range(scratch.row_level.shape[0]):
+                if scratch.row_level[i] == 0:
+                    scratch.displacement[i] /= step
         if settings.limit_mode == LIMITS_RESOLVE:
             prioritized_resolve(
                 scratch.jacobian, scratch.displacement, scratch.row_level, levels, damping,

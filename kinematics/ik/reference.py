@@ -184,10 +184,10 @@ class RangeTargets:
         return cls(chains, paths, goals, following, headings)
 
     def dofs(self, shape: tuple[int, int]) -> np.ndarray:
-        """Which dofs the chains move: booleans of ``shape`` (B, 3)."""
+        """Which rotational dofs the chains move: booleans of ``shape`` (B, 3)."""
         dofs = np.zeros(shape, dtype=bool)
         for chain in self.chains:
-            dofs[chain.dof_bone, chain.dof_axis] = True
+            dofs[chain.rotation_dofs] = True
         return dofs
 
     def heading(self, row: int) -> tuple[np.ndarray, np.ndarray] | None:
