@@ -33,6 +33,7 @@ from .options import (
     plural,
     target_arguments,
 )
+from .retarget import register as register_retarget
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -94,6 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     register_ik(commands)
     register_convert(commands)
     register_feet(commands)
+    register_retarget(commands)
     return parser
 
 

@@ -163,3 +163,123 @@ def euler_rotation(degrees) -> np.ndarray:
     """
     angles = np.radians(np.asarray(degrees, dtype=np.float64).reshape(1, 3))
     return euler_to_matrix(angles, (0, 1, 2))[0]
+
+
+def rotation_between(start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """The smallest rotations turning directions ``start`` onto directions ``end``.
+
+    Parameters
+    ----------
+    start, end : array_like, shape (..., 3)
+        Directions (any non-zero length; broadcast against each other).
+
+    Returns
+    -------
+    rotation : ndarray, shape (..., 3, 3)
+        Rotations about ``start x end`` by the angle between them, so that
+        ``rotation @ start`` points along ``end``; a half turn about an axis
+        across ``start`` for opposite directions; the identity where either
+        is zero.
+    """
+    start, end = np.broadcast_arrays(
+        np.asarray(start, dtype=np.float64), np.asarray(end, dtype=np.float64)
+    )
+    a, b = _unit(start), _unit(end)
+    cosine = np.einsum("...i,...i->...", a, b)
+    axis = np.cross(a, b)
+    cross = _cross_matrix(axis)
+    factor = 1.0 / np.maximum(1.0 + cosine, 1e-300)
+    rotation = np.eye(3) + cross + cross @ cross * factor[..., None, None]
+    opposite = cosine < -1.0 + 1e-12
+    if np.any(opposite):
+        # Any axis across ``a`` will do: the coordinate axis least along it, made square to it.
+        least = np.eye(3)[np.argmin(np.abs(a), axis=-1)]
+        across = _unit(np.cross(a, least))
+        half = 2.0 * across[..., :, None] * across[..., None, :] - np.eye(3)
+        rotation = np.where(opposite[..., None, None], half, rotation)
+    zero = ~(np.any(a != 0.0, axis=-1) & np.any(b != 0.0, axis=-1))
+    return np.where(zero[..., None, None], np.eye(3), rotation)
+
+
+def rotation_power(rotation: np.ndarray, fraction: float) -> np.ndarray:
+    """Rotations by ``fraction`` of their angle about the same axes (``R^t``).
+
+    Parameters
+    ----------
+    rotation : array_like, shape (..., 3, 3)
+    fraction : float
+        0 gives the identity, 1 the rotation itself; angles are taken in
+        [0, pi], so a half turn's axis is either of its two.
+
+    Returns
+    -------
+    rotation : ndarray, shape (..., 3, 3)
+    """
+    quaternion = quaternions_from_matrices(rotation)
+    sine = np.linalg.norm(quaternion[..., 1:], axis=-1)
+    angle = 2.0 * np.arctan2(sine, quaternion[..., 0])
+    axis = quaternion[..., 1:] / np.maximum(sine, 1e-300)[..., None]
+    half = 0.5 * fraction * angle
+    scaled = np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * axis], axis=-1)
+    return matrices_from_quaternions(scaled)
+
+
+def quaternions_from_matrices(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(w, x, y, z)``, ``w >= 0``, shape (..., 4), of rotation matrices.
+
+    Shepperd's method ("Quaternion from rotation matrix", J. Guidance and
+    Control 1, 1978): from the largest of the four squared components, so
+    accurate for every rotation. The batched :func:`matrix_to_quaternion`.
+    """
+    m = np.asarray(rotation, dtype=np.float64)
+    trace = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    squares = np.stack([trace, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], axis=-1)
+    squares = 1.0 + 2.0 * squares - trace[..., None]  # 4 w^2, 4 x^2, 4 y^2, 4 z^2
+    largest = np.argmax(squares, axis=-1)
+    size = np.sqrt(np.maximum(np.take_along_axis(squares, largest[..., None], -1)[..., 0], 1e-300))
+    sums = {
+        (0, 1): m[..., 2, 1] - m[..., 1, 2],
+        (0, 2): m[..., 0, 2] - m[..., 2, 0],
+        (0, 3): m[..., 1, 0] - m[..., 0, 1],
+        (1, 2): m[..., 0, 1] + m[..., 1, 0],
+        (1, 3): m[..., 0, 2] + m[..., 2, 0],
+        (2, 3): m[..., 1, 2] + m[..., 2, 1],
+    }
+    quaternion = np.empty(m.shape[:-2] + (4,))
+    for pick in range(4):
+        chosen = largest == pick
+        for other in range(4):
+            if other == pick:
+                value = 0.5 * size
+            else:
+                value = sums[(min(pick, other), max(pick, other))] * 0.5 / size
+            quaternion[..., other] = np.where(chosen, value, quaternion[..., other])
+    quaternion /= np.linalg.norm(quaternion, axis=-1, keepdims=True)
+    return np.where(quaternion[..., :1] < 0.0, -quaternion, quaternion)
+
+
+def matrices_from_quaternions(quaternion: np.ndarray) -> np.ndarray:
+    """Rotation matrices, shape (..., 3, 3), of unit quaternions ``(w, x, y, z)`` (..., 4)."""
+    w, x, y, z = np.moveaxis(np.asarray(quaternion, dtype=np.float64), -1, 0)
+    rows = [
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ]
+    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+
+
+def _unit(vectors: np.ndarray) -> np.ndarray:
+    """``vectors`` (..., 3) scaled to unit length; zero vectors stay zero."""
+    length = np.linalg.norm(vectors, axis=-1, keepdims=True)
+    return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0.0)
+
+
+def _cross_matrix(vectors: np.ndarray) -> np.ndarray:
+    """The matrices ``[v]x`` (..., 3, 3) with ``[v]x @ u = v x u``."""
+    x, y, z = np.moveaxis(vectors, -1, 0)
+    zero = np.zeros_like(x)
+    return np.stack(
+        [np.stack([zero, -z, y], -1), np.stack([z, zero, -x], -1), np.stack([-y, x, zero], -1)],
+        axis=-2,
+    )

@@ -1,70 +1,16 @@
 """IK chain presets of a skeleton, found by the joint names common rigs use.
 
-Acclaim (CMU ASF) bones (``lclavicle``, ``lhumerus``, ``lfemur``...) and the
-BVH naming schemes of CMU's BVH conversions and LAFAN1 (``LeftShoulder``,
-``LeftArm``, ``LeftForeArm``, ``LeftHand``, ``LeftUpLeg``, ``LeftLeg``,
-``LeftFoot``), Mixamo (the same with a ``mixamorig:`` prefix), SMPL
-(``L_Collar``, ``L_Shoulder``, ``L_Elbow``, ``L_Wrist``), Blender
-(``upperarm.L``, ``forearm.L``, ``thigh.L``, ``shin.L``) and the like are
-recognised. Names are compared without case, without a namespace before the
-last ``:`` and without punctuation, the side as a ``left``/``l`` (``right``/``r``)
-prefix or suffix of the body part.
+The body parts are found by :func:`kinematics.core.body.find_joints`: CMU's
+ASF bones, the BVH names of CMU's conversions, LAFAN1, Mixamo, SMPL, Blender
+and the like (see :mod:`kinematics.core.body`).
 """
 
 from __future__ import annotations
 
-import re
 from functools import lru_cache
 
 from kinematics import Chain, Skeleton
-
-PARTS = {
-    "clavicle": ("clavicle", "collar", "shoulder"),
-    "upper arm": ("humerus", "arm", "upperarm", "uparm", "shoulder"),
-    "forearm": ("radius", "forearm", "lowerarm", "elbow"),
-    "hand": ("hand", "wrist"),
-    "fingers": ("fingers",),
-    "thigh": ("femur", "upleg", "upperleg", "thigh", "hip"),
-    "foot": ("foot", "ankle"),
-}
-"""Body parts of one side by role, the names they go by (the first found wins)."""
-SPINE = ("lowerback", "spine", "spine0", "spine1", "abdomen", "torso")
-"""Names of the lowest spine joint, the base of the spine-to-hand chain."""
-SIDES = {"left": ("left", "l"), "right": ("right", "r")}
-"""The prefixes and suffixes naming a side."""
-
-
-def compact(name: str) -> str:
-    """``mixamorig:Left_Fore-Arm`` -> ``leftforearm``: no namespace, lower case, no punctuation."""
-    return re.sub(r"[^a-z0-9]", "", name.rsplit(":", 1)[-1].lower())
-
-
-def find_joints(skeleton: Skeleton) -> dict[str, int]:
-    """The joints of the roles of :data:`PARTS` on both sides, and the spine.
-
-    Returns
-    -------
-    found : dict of str to int
-        Bone index by role, ``"left hand"``, ``"right thigh"``, ``"spine"``...;
-        roles without a joint are left out. A joint fills one role only
-        (so that ``LeftShoulder`` is a clavicle beside ``LeftArm`` but SMPL's
-        ``L_Shoulder`` an upper arm beside ``L_Collar``).
-    """
-    by_name: dict[str, int] = {}
-    for bone in skeleton.visible_bones:
-        by_name.setdefault(compact(skeleton.bone_names[bone]), bone)
-    found, used = {}, set()
-    for side, words in SIDES.items():
-        for role, parts in PARTS.items():
-            names = [w + p for p in parts for w in words] + [p + w for p in parts for w in words]
-            bones = [by_name[n] for n in names if n in by_name and by_name[n] not in used]
-            if bones:
-                found[f"{side} {role}"] = bones[0]
-                used.add(bones[0])
-    spine = [by_name[name] for name in SPINE if name in by_name]
-    if spine:
-        found["spine"] = spine[0]
-    return found
+from kinematics.core.body import SIDES, find_joints
 
 
 def presets(skeleton: Skeleton) -> dict[str, str]:

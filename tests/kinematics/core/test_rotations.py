@@ -11,8 +11,13 @@ from hypothesis.extra.numpy import arrays
 from kinematics.core.rotations import (
     axis_rotation,
     euler_to_matrix,
+    matrices_from_quaternions,
     matrix_to_euler,
+    matrix_to_quaternion,
     order_from_letters,
+    quaternions_from_matrices,
+    rotation_between,
+    rotation_power,
 )
 
 ORDERS = list(itertools.permutations(range(3)))
@@ -77,3 +82,41 @@ def test_order_from_letters():
     for bad in ("XXY", "XY", "ABC", "XYZW"):
         with pytest.raises(ValueError, match="permutation"):
             order_from_letters(bad)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_rotation_between_turns_one_direction_onto_the_other_by_the_least(seed):
+    rng = np.random.default_rng(seed)
+    start, end = rng.normal(size=(200, 3)), rng.normal(size=(200, 3))
+    end[:5] = -3.0 * start[:5]  # opposite: a half turn about an axis across
+    end[5:10] = 2.0 * start[5:10]  # the same way: no turn
+    rotation = rotation_between(start, end)
+    unit = end / np.linalg.norm(end, axis=1, keepdims=True)
+    turned = np.einsum("fij,fj->fi", rotation, start / np.linalg.norm(start, axis=1)[:, None])
+    assert np.allclose(turned, unit, atol=1e-9)
+    assert np.allclose(rotation @ np.swapaxes(rotation, 1, 2), np.eye(3), atol=1e-9)
+    assert np.allclose(np.linalg.det(rotation), 1.0)
+    assert np.allclose(rotation[5:10], np.eye(3), atol=1e-12)
+    cosine = (
+        np.sum(start * end, axis=1) / np.linalg.norm(start, axis=1) / np.linalg.norm(end, axis=1)
+    )
+    angle = np.arccos(np.clip((np.trace(rotation, axis1=1, axis2=2) - 1) / 2, -1, 1))
+    assert np.allclose(angle, np.arccos(np.clip(cosine, -1, 1)), atol=1e-6), "the least turn"
+    assert np.array_equal(rotation_between(np.zeros(3), end[0]), np.eye(3))
+
+
+def test_rotation_power_takes_a_share_of_the_angle_about_the_same_axis():
+    rng = np.random.default_rng(4)
+    rotation = euler_to_matrix(rng.uniform(-3, 3, size=(100, 1, 3)), (0, 1, 2))[:, 0]
+    half = rotation_power(rotation, 0.5)
+    assert np.allclose(half @ half, rotation, atol=1e-12)
+    third = rotation_power(rotation, 1 / 3)
+    assert np.allclose(third @ third @ third, rotation, atol=1e-12)
+    assert np.allclose(rotation_power(rotation, 0.0), np.eye(3))
+    assert np.allclose(rotation_power(rotation, 1.0), rotation, atol=1e-12)
+    quaternions = quaternions_from_matrices(rotation)
+    assert np.allclose(matrices_from_quaternions(quaternions), rotation, atol=1e-12)
+    assert all(
+        np.allclose(quaternions[i], matrix_to_quaternion(rotation[i]), atol=1e-12)
+        for i in range(10)
+    )
