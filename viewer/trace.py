@@ -49,9 +49,11 @@ def frame_record(
         frame's time since the previous one; 0 after a wait), ``waits`` (times
         the window waited for input instead of drawing) and ``waited``
         (seconds waited before this frame), ``playing``, ``speed``, ``loop``,
-        ``motion`` (name or None), ``message`` (the latest), ``messages`` (by
-        place, see :data:`viewer.model.state.PLACES`), ``camera`` (``target`` in
-        metres, ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
+        ``motion`` (name or None), ``beside`` (the names of the figures drawn
+        beside the character, retargets of the motion shown), ``message``
+        (the latest), ``messages`` (by place, see
+        :data:`viewer.model.state.PLACES`), ``camera`` (``target`` in metres,
+        ``yaw`` and ``pitch`` in radians, ``distance`` in metres,
         ``center_shift``), ``up`` (the files' vertical axis, ``"y"`` or ``"z"``),
         ``dragging`` (bool), ``hovered``, ``selected`` and ``dragged``
         (target indices or None), ``ik`` (``enabled``, the solver parameters
@@ -84,6 +86,7 @@ def frame_record(
         "speed": state.playback.speed,
         "loop": state.playback.loop,
         "motion": loaded.name if loaded else None,
+        "beside": [] if state.scene is None else [f.name for f in state.scene.beside_of(loaded)],
         "message": state.message,
         "messages": {place: shown.text for place, shown in state.messages.items()},
         "camera": {

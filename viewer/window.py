@@ -31,6 +31,7 @@ from .edit.commands import (
     open_scene,
     remove_target,
     reset_posture,
+    retarget_onto,
     set_orientation,
     set_reference,
     target_to_effector,
@@ -74,6 +75,8 @@ FILE_FILTERS = [
     "All files",
     "*",
 ]
+SKELETON_FILTERS = ["Skeletons (ASF, BVH)", "*.asf *.bvh *.ASF *.BVH", "All files", "*"]
+"""What the dialog of "Retarget onto..." offers."""
 LINUX_DIALOG_TOOLS = ("zenity", "kdialog", "matedialog", "qarma")
 MAX_CENTER_SHIFT = 0.5  # never push the character further right than this (NDC)
 INPUT_CALLBACKS = (
@@ -154,6 +157,8 @@ class ViewerWindow:
         self.screenshot_path = screenshot_path
         self._dropped: list[str] = []
         self._dialog: pfd.open_file | None = None
+        self._retarget_dialog: pfd.open_file | None = None
+        self._retargets: list[str] = []  # skeletons picked to retarget onto, for the next frame
         self._followed_root: np.ndarray | None = None
         self._covered = (0.0, 0.0)  # what the docked panels hide, left and right, window points
         if not glfw.init():
@@ -262,7 +267,8 @@ class ViewerWindow:
             or (state.ik.active() and state.ik.solving)
             or any(glfw.get_mouse_button(self.window, b) for b in MOUSE_BUTTONS)
             or self._dialog is not None
-            or bool(self._dropped)
+            or self._retarget_dialog is not None
+            or bool(self._dropped or self._retargets)
             or self.exporter.running
             or state.edit.lock is not None
             or not imgui.get_current_context().input_events_queue.empty()
@@ -326,7 +332,15 @@ class ViewerWindow:
         glfw.swap_buffers(self.window)
 
     def _take_files(self) -> None:
-        """Open what was dropped or picked in the dialog since the last frame."""
+        """Open what was dropped or picked in the dialog since the last frame; retarget onto
+        the skeleton picked for it."""
+        if self._retarget_dialog is not None and self._retarget_dialog.ready(0):
+            self._retargets += self._retarget_dialog.result()[:1]
+            self._retarget_dialog = None
+        for path in self._retargets[:1]:
+            if retarget_onto(self.state, path):
+                frame_camera(self.state)
+        self._retargets = []
         paths, self._dropped = self._dropped, []
         if self._dialog is not None and self._dialog.ready(0):
             paths, self._dialog = paths + self._dialog.result(), None
@@ -382,6 +396,14 @@ class ViewerWindow:
                 pfd.opt.multiselect,
             )
         self._dropped.extend(str(path) for path in requests.open_paths)
+        if requests.retarget_dialog and not file_dialog_available():
+            folder = output_folder(self.state)
+            self.state.browser = self.state.browser or FileBrowser(folder, purpose="retarget")
+        elif requests.retarget_dialog and self._retarget_dialog is None:
+            self._retarget_dialog = pfd.open_file(
+                "Retarget onto a skeleton", str(output_folder(self.state)), SKELETON_FILTERS
+            )
+        self._retargets.extend(str(path) for path in requests.retarget_paths)
         if requests.up is not None and self.state.scene is not None:
             self.state.scene = self.state.scene.with_up(requests.up)
             self.state.ik.up = requests.up

@@ -112,6 +112,12 @@ class RetargetPlan:
     turn : ndarray, shape (3, 3)
         From the source's axes to the target's (y up or z up).
     source_up, target_up : {"y", "z"}
+    up : ndarray, shape (3,)
+        The target's up axis, a unit vector.
+    source_rest, target_rest : Pose
+        The two skeletons' rest poses.
+    source_parts, target_parts : dict of str to tuple of int
+        Their body segments (:func:`kinematics.core.body.body_segments`).
     scale : float
         Target length units per source unit: the ratio of the legs' lengths
         (hip to knee to ankle at rest; of the standing heights when either

@@ -1,5 +1,5 @@
-"""The undoable commands on the viewer's session: opening files, adding and removing chains,
-changing targets. No GL.
+"""The undoable commands on the viewer's session: opening files, retargeting, adding and removing
+chains, changing targets. No GL.
 
 Each is one step of the viewer's undo history (:mod:`viewer.edit.undo`),
 named as the Edit section lists it ("Open walk.amc", "Add chain
@@ -10,9 +10,15 @@ lhumerus:lhand"). The edits of a motion (keys, foot locks, bakes) are
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
+
+from kinematics.edit.retarget import retarget_motion
+from kinematics.edit.retarget_plan import RetargetPlan
+from kinematics.formats.dispatch import AMC_SUFFIX, ASF_SUFFIX, read_motion_files
+from kinematics.formats.errors import FormatError, failure_text
 
 from ..model.ik_session import IKTarget
-from ..model.scene import Scene
+from ..model.scene import Scene, figure_beside
 from ..model.state import ViewerState
 from .motion_document import restore_sidecar
 from .undo import capture, record, same_targets
@@ -59,6 +65,51 @@ def open_scene(state: ViewerState, scene: Scene, message: str, name: str) -> Non
     before = capture(state, opened=True)
     switch_scene(state, scene, message)
     record(state, name, before)
+
+
+def retarget_onto(state: ViewerState, path: str | Path) -> bool:
+    """Play the selected motion on the skeleton of ``path`` beside the character, as a step.
+
+    The motion as it is shown (with its keys) is retargeted
+    (:func:`kinematics.retarget`, bones paired by their names, feet locked)
+    onto the skeleton of ``path`` (an ASF, or any file holding a skeleton;
+    its motion is ignored), and the result drawn beside the character,
+    playing with that motion: the undoable step "Retarget onto NAME". A file
+    that cannot be read or a skeleton that cannot be paired is reported
+    under the files, and nothing changes.
+
+    Returns
+    -------
+    done : bool
+    """
+    loaded, path = state.motion(), Path(path)
+    if loaded is None:
+        state.report("open a motion before retargeting it", error=True)
+        return False
+    try:
+        if path.suffix.lower() == AMC_SUFFIX:
+            raise FormatError(path, None, "an AMC holds a motion: choose a skeleton (ASF, BVH)")
+        skeleton, _ = read_motion_files(path, None)
+        motion = retarget_motion(RetargetPlan(state.scene.skeleton, skeleton), loaded.motion)
+    except (FormatError, OSError) as error:
+        state.report(failure_text(error, [path]), error=True)
+        return False
+    except ValueError as error:  # the skeletons cannot be paired
+        state.report(f"cannot retarget onto {path.name}: {error}", error=True)
+        return False
+    except Exception as error:  # a defect: the session and its edits stay, as for an open
+        state.report(failure_text(error, [path]), error=True)
+        return False
+    name = f"{loaded.name} on {path.name}"
+    source = "asf" if path.suffix.lower() == ASF_SUFFIX else "bvh"
+    other = Scene.from_skeleton(skeleton, path.name, source=source, motion=motion)
+    before = capture(state, opened=True)
+    state.scene = state.scene.with_beside(
+        figure_beside(state.scene, loaded, name, other.with_motion(name, motion))
+    )
+    record(state, f"Retarget onto {path.name}", before)
+    state.report(f"retargeted {loaded.name} onto {path.name}, shown beside it")
+    return True
 
 
 def change_targets(state: ViewerState, name: str, change: Callable[[], object]) -> None:

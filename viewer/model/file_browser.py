@@ -19,6 +19,8 @@ FILTERS = {
 }
 """The file-type choices, by label: the extensions shown (none: every file)."""
 MAX_RECENT = 8
+PURPOSES = {"open": "Open skeleton or motions", "retarget": "Retarget onto a skeleton"}
+"""The browser's title for each purpose."""
 
 
 @dataclass
@@ -39,6 +41,9 @@ class FileBrowser:
         Folders visited, latest first.
     error : str
         Why the last step failed ("" when it did not).
+    purpose : {"open", "retarget"}
+        What the files picked are for: to open, or the skeleton to retarget
+        the selected motion onto (:data:`PURPOSES` titles it).
     """
 
     folder: Path
@@ -47,6 +52,7 @@ class FileBrowser:
     selected: list[str] = field(default_factory=list)
     recent: list[Path] = field(default_factory=list)
     error: str = ""
+    purpose: str = "open"
 
     def __post_init__(self) -> None:
         self.folder = Path(self.folder).expanduser().absolute()

@@ -53,6 +53,9 @@ HISTORY_BYTES = 50 * 2**20
 Z_UP_NOTE = "Z-up file: shown with z up (--up y to override)"
 """What the viewer says of a file it found to be Z up (:func:`kinematics.up_axis`)."""
 
+BESIDE_MARGIN = 0.4
+"""Metres between a figure drawn beside the character and the character, at rest."""
+
 HISTORY_STEPS = 1000
 """Most steps the viewer's undo history keeps: a small step (a drag) holds about 5 KiB
 of Python objects beside the arrays its bytes count."""
@@ -186,6 +189,8 @@ class Scene:
     up_note : str
         What to tell of the up axis found (:data:`Z_UP_NOTE` for a Z-up
         file), "" when there is nothing to tell.
+    beside : tuple of Beside
+        Other characters drawn beside this scene's (retargets of its motions).
     """
 
     skeleton: Skeleton
@@ -203,6 +208,7 @@ class Scene:
     link_joint_radius: np.ndarray = field(default_factory=lambda: np.zeros(0))
     up_given: bool = True
     up_note: str = ""
+    beside: tuple[Beside, ...] = ()
 
     @classmethod
     def from_skeleton(
@@ -315,6 +321,14 @@ class Scene:
         loaded = LoadedMotion(name, motion, self.floor_under(motion), path=path)
         return replace(self, motions=[*self.motions, loaded])
 
+    def with_beside(self, figure: Beside) -> Scene:
+        """A new scene with ``figure`` drawn beside the character too."""
+        return replace(self, beside=(*self.beside, figure))
+
+    def beside_of(self, loaded: LoadedMotion | None) -> list[Beside]:
+        """The figures made from ``loaded``, drawn while it is the motion shown."""
+        return [f for f in self.beside if loaded is not None and f.made_from is loaded.history]
+
     def with_joint_limits(self, path: Path) -> Scene:
         """This scene with the joint limits of ``path`` on its skeleton (and its motions')."""
         skeleton = read_joint_limits(path, self.skeleton)
@@ -343,6 +357,56 @@ class Scene:
             for loaded in self.motions
         ]
         return scene
+
+
+@dataclass(frozen=True, eq=False)
+class Beside:
+    """Another character drawn beside the scene's, playing a motion made from one of its motions.
+
+    Attributes
+    ----------
+    name : str
+        What the Files panel calls it ("walk.amc on mixamo.bvh").
+    scene : Scene
+        Its skeleton and its one motion, with its own display scale and up axis.
+    made_from : History
+        The undo history of the scene's motion it was made from, which stays
+        that motion's whatever else changes: the figure plays frame for frame
+        with it, while it is the motion shown.
+    shift : float
+        How far to the side (display x) of the character it stands, metres.
+    """
+
+    name: str
+    scene: Scene
+    made_from: History
+    shift: float
+
+    def points(self, frame: int, floor: float) -> BonePoints:
+        """Its bones at ``frame`` (0-based, held at its last), display space, on ``floor`` (m)."""
+        loaded = self.scene.motions[0]
+        posture = loaded.motion.posture(min(frame, loaded.motion.num_frames - 1))
+        points = self.scene.display_points(posture)
+        offset = np.array([self.shift, floor - loaded.floor_height, 0.0])
+        return BonePoints(points.start + offset, points.end + offset)
+
+
+def figure_beside(scene: Scene, loaded: LoadedMotion, name: str, other: Scene) -> Beside:
+    """``other`` (a scene of one motion) as a figure beside ``scene``'s character.
+
+    It stands to the side (display x) of the character and of the figures
+    already beside it, clear of their rest poses (half of each one's width
+    across, plus :data:`BESIDE_MARGIN`), and plays with ``loaded``.
+    """
+    last = scene.beside[-1] if scene.beside else None
+    start = _half_width(scene) if last is None else last.shift + _half_width(last.scene)
+    return Beside(name, other, loaded.history, start + _half_width(other) + BESIDE_MARGIN)
+
+
+def _half_width(scene: Scene) -> float:
+    """Half the width across (display x) of ``scene``'s skeleton at rest, metres."""
+    rest = scene.display_points(Posture.rest(scene.skeleton))
+    return 0.5 * float(np.ptp(np.concatenate([rest.start, rest.end])[:, 0]))
 
 
 def same_skeleton(one: Skeleton, other: Skeleton) -> bool:

@@ -23,6 +23,8 @@ EFFECTOR_RADIUS = 0.026  # metres
 HIGHLIGHT = 0.35  # how far a hovered or dragged target's colour goes towards white
 HIGHLIGHT_GROWTH = 1.3
 CHAIN_TINT = 0.45  # how far a chain's bones take their target's colour
+SEGMENT_PARTS = ("start", "end", "radius", "joint_radius")
+"""The arrays of :class:`viewer.model.scene.Segments` the renderer takes, in its order."""
 
 
 def update_ik(state: ViewerState, budget: float | None = None) -> None:
@@ -98,27 +100,36 @@ def upload_points(renderer: Renderer, state: ViewerState, points: BonePoints | N
     """Write ``points`` (from :func:`current_points`) and the IK markers into the renderer.
 
     The bones and, for joints placed by position channels, the links to them
-    (:meth:`viewer.model.scene.Scene.segments`) are drawn.
+    (:meth:`viewer.model.scene.Scene.segments`) are drawn; then those of the
+    figures beside the character made from the motion shown (retargets), at
+    the same frame, standing on its floor.
     """
     renderer.update_markers(*markers(state, points))
     if points is None:
         empty = np.zeros((0, 3))
         renderer.update_pose(empty, empty, np.zeros(0), np.zeros(0), 0.0)
         return
-    drawn = state.scene.segments(points)
+    floor = state.floor_height()
+    drawn = [state.scene.segments(points)]
+    for figure in state.scene.beside_of(state.motion()):
+        drawn.append(figure.scene.segments(figure.points(state.playback.frame, floor)))
     color = bone_colors(state)
+    if color is not None:
+        color = np.concatenate(
+            [color[drawn[0].bone], *(np.tile(BONE_COLOR, (len(d.bone), 1)) for d in drawn[1:])]
+        )
     renderer.update_pose(
-        drawn.start,
-        drawn.end,
-        drawn.radius,
-        drawn.joint_radius,
-        state.floor_height(),
-        None if color is None else color[drawn.bone],
+        *(np.concatenate([getattr(d, name) for d in drawn]) for name in SEGMENT_PARTS),
+        floor,
+        color,
     )
 
 
 def frame_camera(state: ViewerState) -> None:
-    """Aim the camera at the shown frame's character from the default angles."""
+    """Aim the camera at the shown frame's character (and the figures beside it) from the
+    default angles."""
     points = current_points(state)
     if points is not None:
-        state.camera.reset(points.end)
+        floor, frame = state.floor_height(), state.playback.frame
+        beside = [f.points(frame, floor).end for f in state.scene.beside_of(state.motion())]
+        state.camera.reset(np.concatenate([points.end, *beside]))

@@ -3,19 +3,19 @@
 Click a file to pick it (Ctrl+click to pick several), double-click a folder
 to enter it or a file to open it, type a path and press Enter, or choose a
 recent folder. The picked files are handed to the window through
-``Requests.open_paths``.
+``Requests.open_paths`` (``Requests.retarget_paths`` for the skeleton of
+"Retarget onto...").
 """
 
 from __future__ import annotations
 
 from imgui_bundle import imgui
 
-from ..model.file_browser import FILTERS, FileBrowser
+from ..model.file_browser import FILTERS, PURPOSES, FileBrowser
 from ..model.state import ViewerState
 from .panels import ERROR_COLOR, button_width
 from .requests import Requests
 
-TITLE = "Open skeleton or motions"
 SIZE_SHARE = 0.8  # of the window, at most
 MAX_SIZE = (720.0, 560.0)
 
@@ -33,12 +33,14 @@ def draw_browser(state: ViewerState, requests: Requests) -> None:
     )
     imgui.set_next_window_size(imgui.ImVec2(width, height), imgui.Cond_.always)
     flags = imgui.WindowFlags_.no_collapse | imgui.WindowFlags_.no_saved_settings
-    expanded, still_open = imgui.begin(TITLE, True, flags)
+    expanded, still_open = imgui.begin(PURPOSES[browser.purpose], True, flags)
     if expanded:
         chosen = browser_contents(browser, requests)
-        if chosen:
+        if chosen and browser.purpose == "retarget":
+            requests.retarget_paths = chosen[:1]
+        elif chosen:
             requests.open_paths = chosen
-            still_open = False
+        still_open = still_open and not chosen
         if requests.widget("browser_cancel", imgui.button("Cancel")):
             still_open = False
     imgui.end()

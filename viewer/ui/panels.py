@@ -166,7 +166,8 @@ def draw_panels(state: ViewerState) -> Requests:
 
 
 def file_menu(state: ViewerState, requests: Requests) -> None:
-    """The menu bar's File menu: open, save, screenshot, quit (each also a button or key)."""
+    """The menu bar's File menu: open, save, retarget, screenshot, quit (each also a button
+    or key)."""
     opened = imgui.begin_menu("File")
     requests.widget("menu_file")
     if not opened:
@@ -176,6 +177,9 @@ def file_menu(state: ViewerState, requests: Requests) -> None:
     saving = state.motion() is not None
     if requests.widget("menu_save", imgui.menu_item_simple("Save motion", None, False, saving)):
         requests.save_motion = True
+    retargeting = imgui.menu_item_simple("Retarget onto...", None, False, saving)
+    if requests.widget("menu_retarget", retargeting):
+        requests.retarget_dialog = True
     if requests.widget("menu_screenshot", imgui.menu_item_simple("Screenshot", "F12")):
         requests.screenshot = True
     imgui.separator()
@@ -215,8 +219,24 @@ def files_panel(state: ViewerState, requests: Requests) -> None:
             if imgui.selectable(label, index == state.motion_index)[0]:
                 state.select(index)
         imgui.end_list_box()
+    retarget_row(state, requests)
     export_section(state, requests)
     show_message(state, "files")
+
+
+def retarget_row(state: ViewerState, requests: Requests) -> None:
+    """ "Retarget onto..." (a skeleton chosen in the file dialog) and the figures beside."""
+    imgui.begin_disabled(state.motion() is None)
+    if requests.widget("retarget", imgui.button("Retarget onto...")):
+        requests.retarget_dialog = True
+    imgui.end_disabled()
+    if imgui.is_item_hovered(imgui.HoveredFlags_.allow_when_disabled):
+        imgui.set_tooltip(
+            "Play the selected motion on another skeleton (ASF or BVH): its bones paired by their "
+            "names, its feet locked, shown beside the character (Ctrl+Z takes it away)"
+        )
+    for figure in state.scene.beside_of(state.motion()) if state.scene else ():
+        imgui.text_colored(MUTED_COLOR, f"beside: {figure.name}")
 
 
 def playback_panel(state: ViewerState, requests: Requests) -> None:

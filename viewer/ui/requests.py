@@ -45,6 +45,10 @@ class Requests:
         Show the files with this vertical axis (and frame the character).
     open_paths : list of Path
         Files picked in the in-window browser, to open.
+    retarget_dialog : bool
+        Show the file dialog choosing a skeleton to retarget the selected motion onto.
+    retarget_paths : list of Path
+        The skeleton picked in the in-window browser to retarget onto.
     undo, redo : bool
         Undo the latest edit, or redo the latest undone one.
     history_step : int or None
@@ -95,6 +99,8 @@ class Requests:
     save_motion: bool = False
     up: str | None = None
     open_paths: list = field(default_factory=list)
+    retarget_dialog: bool = False
+    retarget_paths: list = field(default_factory=list)
     undo: bool = False
     redo: bool = False
     history_step: int | None = None

@@ -28,6 +28,7 @@ from kinematics import (
     write_retarget_map,
 )
 from kinematics.core.body import body_segments
+from kinematics.core.rotations import rotation_between
 from kinematics.edit.retarget_plan import RetargetPlan
 
 
@@ -382,3 +383,32 @@ def test_body_segments_by_names_and_hierarchy(course, rigs):
     assert named(smpl)["left foot"] == ["L_Ankle"] and named(smpl)["left toes"] == ["L_Foot"]
     assert named(smpl)["right upper arm"] == ["R_Shoulder"]
     assert named(smpl)["hips"] == ["Pelvis"] and named(smpl)["head"] == ["Head"]
+
+
+def twist(rotation: np.ndarray, direction: np.ndarray) -> float:
+    """The angle (degrees) of ``rotation``'s turn about ``direction``, its swing taken out."""
+    swing = rotation_between(direction, rotation @ direction)
+    rest = swing.T @ rotation  # a turn about ``direction`` alone
+    return float(np.degrees(np.arccos(np.clip((np.trace(rest) - 1.0) / 2.0, -1.0, 1.0))))
+
+
+def test_the_twist_about_a_segment_is_kept_on_another_rest_pose(course, rigs):
+    source, motion = course
+    mixamo = rigs[0]
+    posture = replace(
+        motion,
+        angles=np.zeros_like(motion.angles[:2]),
+        translation=motion.translation[:2],
+        stretch=motion.stretch[:2],
+    )
+    arm = source.bone_index("lhumerus")
+    posture.angles[1, source.bone_index("lradius"), 0] = 90.0  # the elbow bent, to show it
+    axis = source.axis[arm].T @ source.direction[arm]  # the bone's own axis, in its C frame
+    assert np.allclose(np.abs(axis), np.eye(3)[1]), "lhumerus turns about its length with ry"
+    posture.angles[1, arm, 1] = 40.0
+    pose = forward_kinematics(mixamo, retarget(source, posture, mixamo, feet=False))
+    bone = mixamo.bone_index("mixamorig:LeftArm")
+    change = pose.rotation[1, bone] @ pose.rotation[0, bone].T  # from the source's rest on
+    along = pose.rotation[0, bone] @ mixamo.direction[bone]
+    assert np.allclose(change @ along, along), "the arm keeps its direction: no swing"
+    assert twist(change, along) == pytest.approx(40.0), "turned about itself as the source"
