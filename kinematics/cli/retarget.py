@@ -24,19 +24,27 @@ def register(subparsers) -> None:
         "retarget",
         help="play a motion on another skeleton (other proportions, rest pose, names)",
         description="Retarget SRC's motion onto the skeleton of TARGET (its motion, if any, is "
-        "ignored) and write it as OUT.amc (with OUT.asf beside it unless TARGET is an ASF) or "
-        "OUT.bvh. Bones are paired by their names (CMU ASF and BVH, Mixamo, LAFAN1, SMPL, "
-        "Blender); each target segment points the source's way from its own rest pose, the root "
-        "moves scaled by the ratio of leg lengths, and the source's foot contacts are locked on "
-        "the target's feet.",
+        "ignored) and write it as OUT.amc (with OUT.asf beside it unless TARGET is an ASF), "
+        "OUT.bvh or OUT.glb. Bones are paired by their names (CMU ASF and BVH, Mixamo, LAFAN1, "
+        "SMPL, Blender); each target segment points the source's way from its own rest pose, "
+        "the root moves scaled by the ratio of leg lengths, and the source's foot contacts are "
+        "locked on the target's feet.",
     )
-    command.add_argument("source", type=Path, help="SRC.asf (then SRC.amc) or SRC.bvh")
+    command.add_argument("source", type=Path, help="SRC.asf (then SRC.amc), SRC.bvh or SRC.glb")
     command.add_argument("motion", type=Path, nargs="?", help="SRC.amc (with an ASF)")
     command.add_argument(
-        "--to", required=True, type=Path, metavar="TARGET", help="TARGET.asf or TARGET.bvh"
+        "--to",
+        required=True,
+        type=Path,
+        metavar="TARGET",
+        help="TARGET.asf, TARGET.bvh or TARGET.glb",
     )
     command.add_argument(
-        "-o", "--output", type=motion_output, metavar="OUT", help="OUT.amc or OUT.bvh to write"
+        "-o",
+        "--output",
+        type=motion_output,
+        metavar="OUT",
+        help="OUT.amc, OUT.bvh or OUT.glb to write",
     )
     command.add_argument(
         "--map",
@@ -68,7 +76,9 @@ def run_retarget(args: argparse.Namespace) -> int:
     if showing and args.output is not None:
         raise ValueError("--map without a file prints the map only: leave out -o, or give MAP.json")
     if not showing and args.output is None:
-        raise ValueError("give the file to write, -o OUT.amc or OUT.bvh (or --map to see the map)")
+        raise ValueError(
+            "give the file to write, -o OUT.amc, OUT.bvh or OUT.glb (or --map to see the map)"
+        )
     if args.output is not None:
         check_writable(args.output)
     source, motion = read_motion(args.source, args.motion, args.command, args.frame_rate)

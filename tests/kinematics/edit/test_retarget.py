@@ -22,9 +22,11 @@ from kinematics import (
     read_amc,
     read_asf,
     read_bvh,
+    read_gltf,
     read_retarget_map,
     retarget,
     write_bvh,
+    write_gltf,
     write_retarget_map,
 )
 from kinematics.core.body import body_segments
@@ -412,3 +414,22 @@ def test_the_twist_about_a_segment_is_kept_on_another_rest_pose(course, rigs):
     along = pose.rotation[0, bone] @ mixamo.direction[bone]
     assert np.allclose(change @ along, along), "the arm keeps its direction: no swing"
     assert twist(change, along) == pytest.approx(40.0), "turned about itself as the source"
+
+
+def test_onto_a_gltf_skeleton(course, rigs, tmp_path):
+    """A glTF character (the Mixamo rig written as GLB, read back in metres, y up)."""
+    source, motion = course
+    path = tmp_path / "mixamo.glb"
+    write_gltf(path, rigs[0])
+    character, _ = read_gltf(path)
+    result = retarget(source, motion, character)
+    assert result.skeleton is character and result.num_frames == motion.num_frames
+    errors = direction_errors(source, motion, character, result)
+    assert np.median(errors) <= 5.0 and np.percentile(errors, 95) <= 15.0
+    out = tmp_path / "walk-mixamo.glb"
+    write_gltf(out, character, {"walk": result})
+    again, motions = read_gltf(out)
+    ends = (
+        forward_kinematics(again, motions["walk"]).end - forward_kinematics(character, result).end
+    )
+    assert np.abs(ends).max() < 1e-6 * float(character.length.sum())
