@@ -31,10 +31,19 @@ from ..study.sweep import (
 from .convert import motion_output, read_motion
 from .options import (
     KEEP_ROTATION,
+    add_posing_options,
     add_rotation_options,
     add_solver_options,
     add_target_option,
     solver_options,
+)
+from .posing import (
+    pin_pairs,
+    posing_balance,
+    posing_chains,
+    posing_summary,
+    target_priorities,
+    with_priority,
 )
 
 STUDY_OPTIONS = ("limits", "damping", "restarts")
@@ -94,6 +103,7 @@ def register(subparsers) -> None:
         ik, "target point of the matching --chain's effector (file length units)", required=True
     )
     add_rotation_options(ik)
+    add_posing_options(ik)
     add_solver_options(ik)
     ik.add_argument(
         "-o",
@@ -191,17 +201,24 @@ def run_ik(args: argparse.Namespace) -> int:
             "give at most one each, in --chain order"
         )
     options = solver_options(args)
+    chains = posing_chains(skeleton, chains, args)
     targets = [
-        _target(skeleton, posture, chain, point, rotation)
-        for chain, point, rotation in zip(
+        with_priority(_target(skeleton, posture, chain, point, rotation), priority)
+        for chain, point, rotation, priority in zip(
             chains,
             args.target,
             args.rotation + [None] * (len(chains) - len(args.rotation)),
+            target_priorities(len(chains), args),
             strict=True,
         )
     ]
+    pins = pin_pairs(skeleton, posture, args)
     result = solve_ik(
-        skeleton, posture, list(zip(chains, targets, strict=True)), **options.arguments()
+        skeleton,
+        posture,
+        list(zip(chains, targets, strict=True)) + pins,
+        **options.arguments(),
+        balance=posing_balance(args),
     )
     if args.blend is None:
         written = _one_frame(motion, result.posture)
@@ -210,7 +227,12 @@ def run_ik(args: argparse.Namespace) -> int:
         key = key_from_posture(motion, frame, result.posture, args.blend)
         written = apply_keys(motion, DisplacementKeys((key,)))
     write_motion(args.output, skeleton, written, holds_skeleton(args.skeleton))
-    print(summary_json(result, chains, args.target))
+    posing = (
+        posing_summary(skeleton, posture, result, pins, args.pin)
+        if pins or args.balance or args.translate_root
+        else {}
+    )
+    print(summary_json(result, chains, args.target, posing))
     return 0 if result.converged else 1
 
 
@@ -223,12 +245,16 @@ def _target(skeleton: Skeleton, posture: Posture, chain: Chain, point, rotation)
     return Target(point, euler_rotation(rotation))
 
 
-def summary_json(result: IKResult, chains: list[Chain], targets) -> str:
+def summary_json(result: IKResult, chains: list[Chain], targets, posing=None) -> str:
     """The JSON line ``ik`` prints: strict JSON, a non-finite number written as ``null``.
 
-    Each effector gives its ``distance`` to the target point and its
-    ``orientation_error`` in degrees (``null`` when its orientation is free).
+    Each effector of ``chains`` (the first rows of the result; pins follow)
+    gives its ``distance`` to the target point and its ``orientation_error``
+    in degrees (``null`` when its orientation is free); ``posing``
+    (:func:`kinematics.cli.posing.posing_summary`) adds ``pins`` and
+    ``center_of_mass``.
     """
+    count = len(chains)
     summary = {
         "converged": result.converged,
         "iterations": result.iterations,
@@ -244,9 +270,14 @@ def summary_json(result: IKResult, chains: list[Chain], targets) -> str:
                 "orientation_error": _number(angle) if np.isfinite(angle) else None,
             }
             for chain, target, position, angle in zip(
-                chains, targets, result.effectors, result.orientation_errors, strict=True
+                chains,
+                targets,
+                result.effectors[:count],
+                result.orientation_errors[:count],
+                strict=True,
             )
         ],
+        **(posing or {}),
     }
     return json.dumps(summary, allow_nan=False)
 

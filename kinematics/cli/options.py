@@ -285,3 +285,46 @@ def add_frame_rate(parser: argparse.ArgumentParser) -> None:
         default=CMU_FRAME_RATE,
         help=f"frames per second of an AMC motion (default {CMU_FRAME_RATE:g}, CMU)",
     )
+
+
+def add_posing_options(parser: argparse.ArgumentParser) -> None:
+    """Add the full-body posing options (``ik`` and the viewer): pins, priorities, balance."""
+    parser.add_argument(
+        "--priority",
+        action="append",
+        type=_priority,
+        default=[],
+        metavar="P",
+        help="priority of the matching --chain's target, 0 first: each later priority is "
+        "solved without moving the targets before it (default 0, or 1 with --pin, or 2 with "
+        "--balance)",
+    )
+    parser.add_argument(
+        "--pin",
+        action="append",
+        default=[],
+        metavar="BONE",
+        help="hold BONE's end point and orientation where they are, at priority 0 (its chain "
+        "runs from the root); repeat for more pins",
+    )
+    parser.add_argument(
+        "--translate-root",
+        action="store_true",
+        help="chains from the root may move the root's translation (the hips) as well",
+    )
+    parser.add_argument(
+        "--balance",
+        action="store_true",
+        help="keep the centre of mass's horizontal position over where it starts, at priority 1",
+    )
+
+
+def _priority(text: str) -> int:
+    """An argparse type for a priority, an integer 0 or more."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a priority is an integer 0 or more; got {text!r}")
+    return value
