@@ -10,8 +10,9 @@ where they are (the end point and orientation of ``lfoot`` and ``rfoot``):
   spine's reach; a whole body that leans and moves its hips reaches some);
 - crouch (10): the root 25% of the leg length lower.
 
-The project solves each with :func:`solve_project`: today's API, every
-target weighted together at one priority. mink solves the same problems in
+The project solves each with :func:`solve_project`: the feet pinned at
+priority 0, the hand or root after them, the root's translation free (and
+once as before priorities: one level, weighted together). mink solves the same problems in
 a separate environment (``benchmarks/peer_mink.py``, which turns the skeleton
 into an MJCF model; mink is never a dependency of the project): the problems
 go to ``out/fullbody-problems.json``, the peer's postures come back in
@@ -68,11 +69,19 @@ FEET = ("lfoot", "rfoot")
 ARM = ("humerus", "radius", "wrist", "hand")  # shoulder to hand end, per side
 LEG = ("femur", "tibia")  # hip to ankle
 SIDES = {
+    "before (one level)": {"levels": False, "solver": "dls", "step": 1.0, "on_failure": "keep"},
     "project pinv": {"on_failure": "keep"},
     "project dls": {"solver": "dls", "step": 1.0, "on_failure": "keep"},
+    "project dls + balance": {
+        "solver": "dls",
+        "step": 1.0,
+        "on_failure": "keep",
+        "balance": True,
+    },
 }
-"""The project's option sets: the course defaults (pinv, step 0.1) and damped least squares
-at full step; both keep the closest pose when a target is out of reach."""
+"""The project's option sets: before priorities (every target weighted together, the root's
+translation fixed), the course defaults (pinv, step 0.1) and damped least squares at full step,
+without and with balance; all keep the closest pose when a target is out of reach."""
 SEED = 22
 SETTINGS = {"epsilon": 1e-3, "angle_tolerance": 0.5, "max_iterations": 1000, "up": 1}
 """The convergence test both sides are measured by (the project's defaults), and the up axis
@@ -93,20 +102,27 @@ class Problem:
 
 
 def solve_project(problem: Problem, skeleton: k.Skeleton, options: dict) -> k.IKResult:
-    """The problem in today's API: chains from the root, the feet as weighted targets.
+    """The problem in strict priorities: the feet pinned at priority 0, the hand (or root) after.
 
-    Every target is of priority 0, weighted together: the feet with their
-    orientation (``Target(position, rotation)``), the hand by position; a
-    crouch's root target is the chain ``root:root`` (the root's rotation only:
-    its translation is not an IK dof yet).
+    Chains run from the root and move its translation (``translate=True``);
+    the feet are pins (``Target(position, rotation)`` at priority 0), the
+    hand or the crouch's root a target at priority 1, or 2 under a balance at
+    priority 1 (``options["balance"]``). ``options["levels"] = False`` solves
+    the same targets the way the project did before priorities: one level,
+    all weighted together, the root's translation not a dof.
     """
+    options = dict(options)
+    levels, balanced = options.pop("levels", True), options.pop("balance", False)
     pairs = [
-        (k.Chain(skeleton, "root", foot), k.Target(position, rotation=rotation))
+        (k.Chain(skeleton, "root", foot, translate=levels), k.Target(position, rotation))
         for foot, (position, rotation) in problem.feet.items()
     ]
     effector = problem.hand if problem.hand is not None else "root"
-    pairs.append((k.Chain(skeleton, "root", effector), problem.target))
-    return k.solve_ik(skeleton, problem.posture, pairs, **options)
+    priority = (2 if balanced else 1) if levels else 0
+    target = k.Target(problem.target, priority=priority)
+    pairs.append((k.Chain(skeleton, "root", effector, translate=levels), target))
+    balance = k.Balance(priority=1) if balanced else None
+    return k.solve_ik(skeleton, problem.posture, pairs, **options, balance=balance)
 
 
 def spine_only(problem: Problem, skeleton: k.Skeleton) -> float:

@@ -153,7 +153,12 @@ class SolveSettings(NamedTuple):
         Return the closest pose when not converged (``on_failure="keep"``).
     exact : float
         With levels of priority, the error, file length units, to which the
-        first level is polished once the solve is over (:func:`_polish`).
+        first level is polished once the solve is over
+        (:func:`kinematics.ik.kernel.solve_kernel`).
+    longest : float
+        With levels of priority, the longest move, file length units, a
+        later level's target asks for in one iteration
+        (:func:`kinematics.ik.priority.clamp_displacements`).
     """
 
     solver: int
@@ -165,3 +170,4 @@ class SolveSettings(NamedTuple):
     damping: float
     keep_best: bool
     exact: float
+    longest: float

@@ -24,6 +24,7 @@ from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .linalg import Workspace, workspace
 from .priority import (
     PriorityWork,
+    clamp_displacements,
     closer_levels,
     prioritized_resolve,
     prioritized_update,
@@ -79,10 +80,7 @@ def _scratch(dofs, goal):
     """The :class:`_Scratch` of a solve of ``dofs`` dofs and the targets ``goal``."""
     keeps, levels = goal.keeps, goal.levels
     targets = keeps.shape[0]
-    oriented = 0
-    for t in range(targets):
-        if keeps[t] != FREE:
-            oriented += 1
+    oriented = _oriented(keeps)
     balanced = goal.balance.level != NO_BALANCE
     rows = 3 * (targets + oriented) + (2 if balanced else 0)
     row_level = np.zeros(rows, dtype=np.int64)
@@ -286,6 +284,16 @@ def _polish(angles, posture, skeleton, stacked, goal, lower, upper, settings, st
 
 
 @numba.njit(cache=True, inline="always")
+def _oriented(keeps) -> int:
+    """How many targets of codes ``keeps`` (T,) have a rotation."""
+    count = 0
+    for t in range(keeps.shape[0]):
+        if keeps[t] != FREE:
+            count += 1
+    return count
+
+
+@numba.njit(cache=True, inline="always")
 def _set_dofs(angles, translation, stacked, theta) -> None:
     """Write ``theta`` (D,) into the stacked dofs of ``angles`` (B, 3), radians, and of
     ``translation`` (B, 3), file length units, for the root's translation dofs."""
@@ -344,6 +352,8 @@ def _update(
             for i in range(scratch.row_level.shape[0]):
                 if scratch.row_level[i] == 0:
                     scratch.displacement[i] /= step
+        grouped = 3 * (goal.keeps.shape[0] + _oriented(goal.keeps))
+        clamp_displacements(scratch.displacement, scratch.row_level, grouped, settings.longest)
         if settings.limit_mode == LIMITS_RESOLVE:
             prioritized_resolve(
                 scratch.jacobian, scratch.displacement, scratch.row_level, levels, damping,

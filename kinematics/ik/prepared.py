@@ -27,6 +27,9 @@ PRIORITY_SOLVERS = ("pinv", "dls")
 EXACT_FRACTION = 1e-10
 """The first level of a solve in priorities is made exact to this fraction of the skeleton's
 size (the total length of its bones) once the solve is over."""
+LONGEST_FRACTION = 0.05
+"""In a solve in priorities, a later level's target asks for a move of at most this fraction of
+the skeleton's size per iteration."""
 
 
 class PreparedSolve:
@@ -98,6 +101,7 @@ class PreparedSolve:
             float(options.damping),
             options.on_failure == "keep",
             EXACT_FRACTION * max(float(skeleton.length.sum()), 1.0),
+            LONGEST_FRACTION * max(float(skeleton.length.sum()), 1.0),
         )
         limits_of_dofs = self.stacked.limits
         if self.limit_code == LIMITS_OFF:

@@ -88,7 +88,8 @@ def prioritized_update(
     free : ndarray of bool, shape (D,)
         The dofs that may move.
     damping : float
-        lambda, length units; 0 for the pseudo-inverse.
+        lambda, length units, of the levels after the first; 0 for the
+        pseudo-inverse. The first level is solved undamped, so that it holds.
     work : PriorityWork
     out : ndarray, shape (D,)
         Output angle changes, radians (0 for dofs not free).
@@ -141,7 +142,7 @@ def prioritized_update(
             along = 0.0
             for a in range(count):
                 along += matrices[BASIS, a, j] * vectors[RIGHT, a]
-            if damping == 0.0:
+            if damping == 0.0 or level == 0:
                 factor = along / sigma
             else:
                 factor = along * sigma / (squared + damping * damping)
@@ -226,3 +227,30 @@ def closer_levels(now, best, epsilon, margin) -> bool:
         if a > b + margin * epsilon:
             return False
     return False
+
+
+@numba.njit(cache=True)
+def clamp_displacements(displacement, row_level, grouped, longest) -> None:
+    """Shorten each later level's asked-for move to at most ``longest`` (file length units).
+
+    The rows come in groups: threes up to row ``grouped`` (a target's
+    position or orientation rows), then a pair (the balance's). A group of
+    a level after the first whose displacement is longer than ``longest``
+    is scaled down to that length: a far target pulls in steps the earlier
+    levels can follow, instead of one leap whose curvature tears them off
+    (the clamped displacement of Buss and Kim 2005, "Selectively damped
+    least squares for inverse kinematics").
+    """
+    rows = displacement.shape[0]
+    start = 0
+    while start < rows:
+        size = 3 if start < grouped else rows - start
+        if row_level[start] > 0:
+            length = 0.0
+            for i in range(start, start + size):
+                length += displacement[i] * displacement[i]
+            length = np.sqrt(length)
+            if length > longest:
+                for i in range(start, start + size):
+                    displacement[i] *= longest / length
+        start += size
