@@ -117,6 +117,12 @@ class PreparedSolve:
         self._translation = self._stretch = None
         self._scale = 1.0
         self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
+        self._entry = None
+        slides = stacked.slides
+        self._turns = stacked.dof_bone[slides:] * 3 + stacked.dof_axis[slides:]
+        """Flat indices into (B, 3) angles of the rotational dofs."""
+        self._moves = stacked.dof_bone[:slides] * 3 + stacked.dof_axis[:slides] - SLIDE
+        """Flat indices into (B, 3) translations of the root's translation dofs."""
 
     def aim(self, points: np.ndarray) -> None:
         """Set the target points, shape (T, 3), file length units, of the next solves."""
@@ -133,39 +139,47 @@ class PreparedSolve:
         root's: :attr:`translation` is the pose's then).
         """
         stacked, state = self.stacked, self.state
-        # As new: the error history is zeroed only as far as the last solve wrote it.
+        # As new, as far as the kernel reads before it writes: the counters, the scores, the
+        # dofs held on their limits; the error history as far as the last solve wrote it.
         state.errors[: int(state.counters[ITERATIONS]) + 1] = 0.0
-        for name, array in zip(state._fields, state, strict=True):
-            if name == "pose":
-                for part in array:
-                    part.fill(0)
-            elif name != "errors":
-                array.fill(0)
+        state.counters.fill(0)
+        state.scores.fill(0.0)
+        state.held.fill(False)
         np.multiply(angles, scale, out=self.angles)
-        if stacked.slides:
-            translation = translation.copy()
+        # The kernel's entry point takes C-ordered arrays (advance); copies only when not.
+        translation = translation.copy() if stacked.slides else np.ascontiguousarray(translation)
+        stretch = np.ascontiguousarray(stretch)
         if self.balance is not None and self.balance.point is None:
             self.goal.balance.point[:] = np.nan  # the kernel takes the start's centre of mass
         self._translation, self._stretch, self._scale = translation, stretch, scale
         self.start_theta[:] = self._dofs(self.angles, translation)
 
     def advance(self, iterations: int) -> bool:
-        """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over."""
-        return bool(
-            solve_kernel(
-                self.angles,
-                self._translation,
-                self._stretch,
-                self._bones,
-                self.stacked,
-                self.goal,
-                self._lower,
-                self._upper,
-                self._settings,
-                self.state,
-                max(int(iterations), 1),
-            )
+        """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over.
+
+        The first call goes through numba's dispatcher, which types the
+        arguments (about 8 us for these bundles); later calls of this solve
+        call the compiled entry point it chose, with the same types.
+        """
+        arguments = (
+            self.angles,
+            self._translation,
+            self._stretch,
+            self._bones,
+            self.stacked,
+            self.goal,
+            self._lower,
+            self._upper,
+            self._settings,
+            self.state,
+            max(int(iterations), 1),
         )
+        if self._entry is not None:
+            return bool(self._entry(*arguments))
+        finished = bool(solve_kernel(*arguments))
+        if len(solve_kernel.signatures) == 1:  # one typing of these bundles: take its entry
+            self._entry = solve_kernel.overloads[solve_kernel.signatures[0]].entry_point
+        return finished
 
     @property
     def translation(self) -> np.ndarray:
@@ -174,12 +188,9 @@ class PreparedSolve:
 
     def _dofs(self, angles: np.ndarray, translation: np.ndarray) -> np.ndarray:
         """The stacked dofs (D,) of ``angles`` (B, 3) and ``translation`` (B, 3)."""
-        stacked, slides = self.stacked, self.stacked.slides
-        turns = angles[stacked.dof_bone[slides:], stacked.dof_axis[slides:]]
-        if not slides:
-            return turns
-        moves = translation[stacked.dof_bone[:slides], stacked.dof_axis[:slides] - SLIDE]
-        return np.concatenate([moves, turns])
+        if not self.stacked.slides:
+            return angles.take(self._turns)
+        return np.concatenate([translation.take(self._moves), angles.take(self._turns)])
 
     @property
     def converged(self) -> bool:
@@ -198,48 +209,41 @@ class PreparedSolve:
 
     def write_solution(self, angles: np.ndarray, translation: np.ndarray, degrees: bool) -> None:
         """Write the solved dofs into ``angles`` (B, 3) and ``translation`` (B, 3), copies of the
-        start's, in their units.
+        start's, in their units (both C-ordered).
 
         The dofs that moved take the reached values; then the stacked
         rotational dofs are clamped exactly to the limits in that unit (:meth:`clamp`).
         """
-        theta = self._dofs(self.angles, self._translation)
-        moved = theta != self.start_theta
-        theta[self.stacked.slides :] /= self._scale
-        self._write(angles, translation, theta, moved)
+        slides, turns, moves = self.stacked.slides, self._turns, self._moves
+        reached = self.angles.take(turns)
+        moved = reached != self.start_theta[slides:]
+        np.put(angles, turns, np.where(moved, reached / self._scale, angles.take(turns)))
+        if slides:
+            reached = self._translation.take(moves)
+            moved = reached != self.start_theta[:slides]
+            np.put(translation, moves, np.where(moved, reached, translation.take(moves)))
         self.clamp(angles, degrees)
 
     def write_best(self, angles: np.ndarray, translation: np.ndarray, degrees: bool) -> None:
         """Write the closest pose found so far into ``angles`` and ``translation`` (for display)."""
-        state = self.state
-        best = (state.best_theta if state.counters[STARTED] else self.start_theta).copy()
-        best[self.stacked.slides :] /= self._scale
-        self._write(angles, translation, best, np.ones(len(best), dtype=bool))
+        state, slides = self.state, self.stacked.slides
+        best = state.best_theta if state.counters[STARTED] else self.start_theta
+        np.put(angles, self._turns, best[slides:] / self._scale)
+        np.put(translation, self._moves, best[:slides])
         self.clamp(angles, degrees)
-
-    def _write(self, angles, translation, theta, moved) -> None:
-        """Write the stacked dofs ``theta`` (D,) that ``moved`` into ``angles``, ``translation``."""
-        bones, axes, values = (
-            self.stacked.dof_bone[moved],
-            self.stacked.dof_axis[moved],
-            theta[moved],
-        )
-        sliding = axes >= SLIDE
-        translation[bones[sliding], axes[sliding] - SLIDE] = values[sliding]
-        angles[bones[~sliding], axes[~sliding]] = values[~sliding]
 
     def clamp(self, angles: np.ndarray, degrees: bool) -> None:
         """Clamp the stacked rotational dofs of ``angles`` (B, 3) to the limits in its unit,
         unless off."""
         if self.limit_code == LIMITS_OFF:
             return
-        stacked, slides = self.stacked, self.stacked.slides
-        bones, axes = stacked.dof_bone[slides:], stacked.dof_axis[slides:]
         limits = self._unit_limits.get(bool(degrees))
         if limits is None:
+            stacked, slides = self.stacked, self.stacked.slides
+            bones, axes = stacked.dof_bone[slides:], stacked.dof_axis[slides:]
             limits = limits_in_unit(self.skeleton, bones, axes, degrees)
             self._unit_limits[bool(degrees)] = limits
-        angles[bones, axes] = np.clip(angles[bones, axes], *limits)
+        np.put(angles, self._turns, np.clip(angles.take(self._turns), *limits))
 
 
 def limits_in_unit(
