@@ -153,7 +153,7 @@ def main() -> int:
     rows = [
         ("fixed cost of a warm prepared solve (no iteration), us", 1e6 * fixed),
         ("  solve_ik of the same problem (checks and set-up each call), us", 1e6 * one_call),
-        ("  a drag step per iteration (its fixed cost and polish included), us", 1e6 * per_iteration),
+        ("  a drag step per iteration (fixed cost and polish included), us", 1e6 * per_iteration),
         (
             f"drag, {STEPS} steps over 0.5 arm length, prepared solve: ms per step",
             1e3 * statistics.median(prepared_steps),
