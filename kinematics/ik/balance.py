@@ -119,7 +119,7 @@ def balance_error(skeleton: Skeleton, posture: Posture, arrays: BalanceArrays) -
     return float(np.hypot(*(centre[arrays.horizontal] - arrays.point)))
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def mass_moments(pose, parent, balance, moment, mass, centre) -> float:
     """Subtree masses and moments of a posed skeleton, and its centre of mass.
 
@@ -161,7 +161,7 @@ def mass_moments(pose, parent, balance, moment, mass, centre) -> float:
     return np.sqrt(distance)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def balance_rows(
     axes, pivots, dof_bone, slides, balance, moment, mass, centre, step, row, jacobian, displacement
 ):

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..core.fk_kernel import PoseArrays
 from .balance import BalanceArrays
+from .priority import PriorityWork
 
 STARTED = 0
 ITERATIONS = 1
@@ -53,13 +54,6 @@ class TargetArrays(NamedTuple):
         decides convergence: ``epsilon`` over the angle tolerance, so that
         an orientation error counts as below ``epsilon`` exactly when it is
         below the tolerance.
-    levels : ndarray of int64, shape (T,)
-        Each target's level of strict priority, 0 first (:mod:`kinematics.ik.priority`).
-    level_count : int
-        L, the number of levels, the balance task's included; 1 is the
-        solve of all targets weighted together.
-    balance : kinematics.ik.balance.BalanceArrays
-        The balance task (level ``NO_BALANCE`` for none).
     """
 
     points: np.ndarray
@@ -69,9 +63,6 @@ class TargetArrays(NamedTuple):
     row_weights: np.ndarray
     directions: np.ndarray
     angle_scale: float
-    levels: np.ndarray
-    level_count: int
-    balance: BalanceArrays
 
 
 class SolveState(NamedTuple):
@@ -97,8 +88,6 @@ class SolveState(NamedTuple):
     held : ndarray of bool, shape (D,)
         The dofs clamp-and-resolve took out in the last iteration
         (:func:`kinematics.ik.rules.clamp_and_resolve`).
-    level_errors, best_levels : ndarray, shape (L,)
-        The error of each level of priority now and in the best pose.
     """
 
     theta: np.ndarray
@@ -111,14 +100,10 @@ class SolveState(NamedTuple):
     points: np.ndarray
     turns: np.ndarray
     held: np.ndarray
-    level_errors: np.ndarray
-    best_levels: np.ndarray
 
 
-def solve_state(
-    bones: int, dofs: int, targets: int, max_iterations: int, levels: int = 1
-) -> SolveState:
-    """A new, zeroed :class:`SolveState` for B bones, D dofs, T targets, L levels."""
+def solve_state(bones: int, dofs: int, targets: int, max_iterations: int) -> SolveState:
+    """A new, zeroed :class:`SolveState` for B bones, D dofs, T targets."""
     return SolveState(
         np.zeros(dofs),
         np.zeros(dofs),
@@ -130,8 +115,6 @@ def solve_state(
         np.zeros((targets, 3)),
         np.zeros((targets, 3)),
         np.zeros(dofs, dtype=np.bool_),
-        np.zeros(levels),
-        np.zeros(levels),
     )
 
 
@@ -171,3 +154,41 @@ class SolveSettings(NamedTuple):
     keep_best: bool
     exact: float
     longest: float
+
+
+class LevelArrays(NamedTuple):
+    """The levels of strict priority of a solve, and what solving in them keeps and works in.
+
+    A solve of one level (every target of one priority, no balance) has
+    ``count`` 1 and leaves the rest unused: the kernel's loop of one level
+    never touches this bundle, so that it costs that loop nothing.
+
+    Attributes
+    ----------
+    levels : ndarray of int64, shape (T,)
+        Each target's level, 0 first (:mod:`kinematics.ik.priority`).
+    count : int
+        L, the number of levels, the balance task's included.
+    balance : kinematics.ik.balance.BalanceArrays
+        The balance task (level ``NO_BALANCE`` for none).
+    errors, best : ndarray, shape (L,)
+        The worst error of each level now and in the best pose, file length units.
+    row_level : ndarray of int64, shape (M,)
+        The level of each row of the stacked Jacobian (position rows, then
+        orientation rows, then the balance's two).
+    work : kinematics.ik.priority.PriorityWork
+    moment, mass, centre : ndarray, shapes (B, 3), (B,), (3,)
+        The balance's subtree moments and masses and the centre of mass
+        (:func:`kinematics.ik.balance.mass_moments`).
+    """
+
+    levels: np.ndarray
+    count: int
+    balance: BalanceArrays
+    errors: np.ndarray
+    best: np.ndarray
+    row_level: np.ndarray
+    work: PriorityWork
+    moment: np.ndarray
+    mass: np.ndarray
+    centre: np.ndarray

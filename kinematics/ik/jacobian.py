@@ -66,11 +66,11 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
     frame = np.empty((3, 3))
     k = 0
     count = dof_bone.shape[0]
-    for d in range(count):
-        if dof_axis[d] >= SLIDE:
-            for i in range(3):
-                axes[d, i] = 1.0 if i == dof_axis[d] - SLIDE else 0.0
-                pivots[d, i] = 0.0
+    while k < count and dof_axis[k] >= SLIDE:  # the root's translations come first
+        for i in range(3):
+            axes[k, i] = 1.0 if i == dof_axis[k] - SLIDE else 0.0
+            pivots[k, i] = 0.0
+        k += 1
     while k < count:
         b = dof_bone[k]
         # frame = G_p · C_b, then the elementary rotations last-applied first:

@@ -23,12 +23,10 @@ from .codes import CCD, DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .linalg import Workspace, workspace
 from .priority import (
-    PriorityWork,
     clamp_displacements,
     closer_levels,
     prioritized_resolve,
     prioritized_update,
-    priority_work,
 )
 from .restarts import restart_angles, roberts_spacing, stalled
 from .rules import clamp_and_resolve, jacobian_update
@@ -48,11 +46,9 @@ class _Scratch(NamedTuple):
     changes, radians; ``free`` (D,) bool; ``pointing`` (T, 3) the effector
     bones' directions; ``effector_rotations`` (T, 3, 3) for CCD; ``work`` a
     :class:`kinematics.ik.linalg.Workspace`; ``spacing`` (D,) of the restarts
-    (:func:`roberts_spacing`); ``rotation`` (3, 3) for the orientation error;
-    ``row_level`` (M,) the level of priority of each row and ``priority``
-    the :class:`kinematics.ik.priority.PriorityWork` of levels; ``moment``
-    (B, 3), ``mass`` (B,), ``centre`` (3,) of the balance task
-    (:func:`kinematics.ik.balance.mass_moments`).
+    (:func:`roberts_spacing`); ``rotation`` (3, 3) for the orientation error.
+    The rows M are the targets' (3 each, 3 more per oriented one) and, with
+    a balance, its two.
     """
 
     axes: np.ndarray
@@ -68,31 +64,12 @@ class _Scratch(NamedTuple):
     work: Workspace
     spacing: np.ndarray
     rotation: np.ndarray
-    row_level: np.ndarray
-    priority: PriorityWork
-    moment: np.ndarray
-    mass: np.ndarray
-    centre: np.ndarray
 
 
 @numba.njit(cache=True)
-def _scratch(dofs, goal):
-    """The :class:`_Scratch` of a solve of ``dofs`` dofs and the targets ``goal``."""
-    keeps, levels = goal.keeps, goal.levels
+def _scratch(dofs, keeps, rows):
+    """The :class:`_Scratch` of a solve of ``dofs`` dofs, targets of ``keeps`` codes, ``rows``."""
     targets = keeps.shape[0]
-    oriented = _oriented(keeps)
-    balanced = goal.balance.level != NO_BALANCE
-    rows = 3 * (targets + oriented) + (2 if balanced else 0)
-    row_level = np.zeros(rows, dtype=np.int64)
-    row = 3 * targets
-    for t in range(targets):
-        row_level[3 * t : 3 * t + 3] = levels[t]
-        if keeps[t] != FREE:
-            row_level[row : row + 3] = levels[t]
-            row += 3
-    if balanced:
-        row_level[row : row + 2] = goal.balance.level
-    bones = goal.balance.masses.shape[0]
     return _Scratch(
         np.empty((dofs, 3)),
         np.empty((dofs, 3)),
@@ -107,17 +84,23 @@ def _scratch(dofs, goal):
         workspace(rows, dofs),
         roberts_spacing(dofs),
         np.empty((3, 3)),
-        row_level,
-        priority_work(rows if goal.level_count > 1 else 0, dofs),
-        np.empty((bones, 3)),
-        np.empty(bones),
-        np.empty(3),
     )
 
 
 @numba.njit(cache=True)
 def solve_kernel(
-    angles, translation, stretch, skeleton, stacked, goal, lower, upper, settings, state, budget
+    angles,
+    translation,
+    stretch,
+    skeleton,
+    stacked,
+    goal,
+    levels,
+    lower,
+    upper,
+    settings,
+    state,
+    budget,
 ):
     """The iteration loop of :func:`kinematics.solve_ik`, compiled, restarts included.
 
@@ -143,6 +126,9 @@ def solve_kernel(
     stacked : kinematics.ik.chain.StackedChains
         The chains' dofs (D), effectors (T) and bones to pose.
     goal : TargetArrays
+    levels : kinematics.ik.bundles.LevelArrays
+        The levels of priority; with one (``levels.count`` 1) the loop is
+        the weighted solve of all targets and never reads the bundle.
     lower, upper : ndarray, shape (D,)
         Limits, radians (-inf/inf for none).
     settings : SolveSettings
@@ -175,9 +161,9 @@ def solve_kernel(
         state.scores,
     )
     dofs = theta.shape[0]
-    scratch = _scratch(dofs, goal)
+    levelled = levels.count > 1
+    scratch = _scratch(dofs, goal.keeps, levels.row_level.shape[0])
     posture = (translation, stretch)
-    levels = goal.level_count
     if counters[FINISHED]:
         return True
     if not counters[STARTED]:
@@ -191,8 +177,10 @@ def solve_kernel(
         best_theta[:] = theta
         state.start_theta[:] = theta
         scores[ERROR] = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+        if levelled:
+            scores[ERROR] = max(scores[ERROR], level_errors(skeleton, goal, levels, state))
+            levels.best[:] = levels.errors
         scores[BEST] = scores[ERROR]
-        state.best_levels[:] = state.level_errors
         errors[0] = scores[ERROR]
         counters[STARTED] = 1
     epsilon, max_iterations, restarts = settings.epsilon, settings.max_iterations, settings.restarts
@@ -216,23 +204,27 @@ def solve_kernel(
                 resumed = True
                 theta[:] = best_theta
             descent = iterations + 1
-        else:
-            _update(
-                angles, skeleton, stacked, goal, lower, upper, settings, state, scratch,
-                settings.step, levels,
+        elif levelled:
+            _levelled_update(
+                angles, skeleton, stacked, goal, levels, lower, upper, settings, state, scratch,
+                settings.step, levels.count,
             )  # fmt: skip
+        else:
+            _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch)
         _set_dofs(angles, translation, stacked, theta)
         iterations += 1
         error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
-        errors[iterations] = error
-        if levels == 1:
-            closer = error < best - KEEP_MARGIN * epsilon
+        if levelled:
+            error = max(error, level_errors(skeleton, goal, levels, state))
+            closer = closer_levels(levels.errors, levels.best, epsilon, KEEP_MARGIN)
         else:
-            closer = closer_levels(state.level_errors, state.best_levels, epsilon, KEEP_MARGIN)
+            closer = error < best - KEEP_MARGIN * epsilon
+        errors[iterations] = error
         if closer:
             best = error
             best_theta[:] = theta
-            state.best_levels[:] = state.level_errors
+            if levelled:
+                levels.best[:] = levels.errors
     counters[ITERATIONS], counters[RESTARTED] = iterations, restarted
     counters[RESUMED], counters[DESCENT] = 1 if resumed else 0, descent
     scores[ERROR], scores[BEST] = error, best
@@ -244,43 +236,89 @@ def solve_kernel(
     elif settings.keep_best:
         _set_dofs(angles, translation, stacked, best_theta)
         _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
-    if levels > 1 and (error < epsilon or settings.keep_best) and dofs > 0:
+    if levelled and (error < epsilon or settings.keep_best) and dofs > 0:
         if error >= epsilon:
             theta[:] = best_theta
         scores[BEST] = _polish(
-            angles, posture, skeleton, stacked, goal, lower, upper, settings, state, scratch
+            angles, posture, skeleton, stacked, goal, levels, lower, upper, settings, state, scratch
         )
-        state.best_levels[:] = state.level_errors
+        levels.best[:] = levels.errors
     return True
 
 
 @numba.njit(cache=True)
-def _polish(angles, posture, skeleton, stacked, goal, lower, upper, settings, state, scratch):
+def _polish(
+    angles, posture, skeleton, stacked, goal, levels, lower, upper, settings, state, scratch
+):
     """Newton steps on the first level alone, down to ``settings.exact``.
 
     The steps take whole displacements (step 1) of the first level's rows
     and respect the limits; the other levels go along. At most
     :data:`POLISH_ITERATIONS`, and a step that does not bring the first
     level closer is undone and ends them. Returns the error of the pose
-    reached (its level errors in ``state.level_errors``).
+    reached (its level errors in ``levels.errors``).
     """
     translation, theta = posture[0], state.theta
     kept = theta.copy()
-    error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+    error = _levelled_error(angles, posture, skeleton, stacked, goal, levels, state, scratch)
     for _ in range(POLISH_ITERATIONS):
-        first = state.level_errors[0]
+        first = levels.errors[0]
         if not first > settings.exact:
             break
         kept[:] = theta
-        _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch, 1.0, 1)
+        _levelled_update(
+            angles, skeleton, stacked, goal, levels, lower, upper, settings, state, scratch, 1.0, 1
+        )
         _set_dofs(angles, translation, stacked, theta)
-        error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
-        if not state.level_errors[0] < first:
+        error = _levelled_error(angles, posture, skeleton, stacked, goal, levels, state, scratch)
+        if not levels.errors[0] < first:
             theta[:] = kept
             _set_dofs(angles, translation, stacked, theta)
-            error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+            error = _levelled_error(
+                angles, posture, skeleton, stacked, goal, levels, state, scratch
+            )
             break
     return error
+
+
+@numba.njit(cache=True)
+def _levelled_error(angles, posture, skeleton, stacked, goal, levels, state, scratch):
+    """:func:`_pose_error` and :func:`level_errors` of a pose: the worst over both."""
+    error = _pose_error(angles, posture, skeleton, stacked, goal, state, scratch)
+    return max(error, level_errors(skeleton, goal, levels, state))
+
+
+@numba.njit(cache=True)
+def level_errors(skeleton, goal, levels, state) -> float:
+    """The worst error of each level of priority, into ``levels.errors`` (L,).
+
+    From the effector points and orientation errors :func:`_pose_error` has
+    just measured (``state.points``, ``state.turns``, whose norms are the
+    angles); the balance task's is the centre of mass's horizontal distance
+    from its point (:func:`kinematics.ik.balance.mass_moments`, which also
+    leaves the masses and moments its rows need in ``levels``). Returns the
+    balance's error (0 without one).
+    """
+    errors, points, turns = levels.errors, state.points, state.turns
+    targets, keeps, of_target = goal.points, goal.keeps, levels.levels
+    errors[:] = 0.0
+    for t in range(keeps.shape[0]):
+        level = of_target[t]
+        total = 0.0
+        for i in range(3):
+            total += (targets[t, i] - points[t, i]) ** 2
+        errors[level] = max(errors[level], np.sqrt(total))
+        if keeps[t] != FREE:
+            angle = np.sqrt(turns[t, 0] ** 2 + turns[t, 1] ** 2 + turns[t, 2] ** 2)
+            errors[level] = max(errors[level], angle * goal.angle_scale)
+    balance = levels.balance
+    if balance.level == NO_BALANCE:
+        return 0.0
+    distance = mass_moments(
+        state.pose, skeleton.parent, balance, levels.moment, levels.mass, levels.centre
+    )
+    errors[balance.level] = max(errors[balance.level], distance)
+    return distance
 
 
 @numba.njit(cache=True, inline="always")
@@ -305,17 +343,9 @@ def _set_dofs(angles, translation, stacked, theta) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def _update(
-    angles, skeleton, stacked, goal, lower, upper, settings, state, scratch, step, levels
-) -> None:
-    """One iteration's change of ``state.theta``: a CCD sweep or a Jacobian rule's step.
-
-    ``step`` is the fraction of the error asked for; with ``levels`` > 1
-    the rows of the first ``levels`` levels are solved in strict priority
-    (:mod:`kinematics.ik.priority`, pseudo-inverse or damped), the others
-    left out, and the first level asks for its whole error (it holds what
-    it has: pins drift only by the curvature of the later levels' steps).
-    """
+def _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scratch) -> None:
+    """One iteration's change of ``state.theta``: a CCD sweep or a Jacobian rule's step."""
+    step = settings.step
     theta, pose = state.theta, state.pose
     dof_axes(
         angles, skeleton, pose, stacked.dof_bone, stacked.dof_axis, scratch.axes, scratch.pivots
@@ -346,32 +376,7 @@ def _update(
         return
     _stack_rows(stacked, goal, step, state, scratch)
     delta = scratch.delta
-    if goal.level_count > 1:
-        damping = settings.damping if settings.solver == DLS else 0.0
-        if step != 1.0:  # the first level is held: whole Newton steps, the later ones move by step
-            for i in range(scratch.row_level.shape[0]):
-                if scratch.row_level[i] == 0:
-                    scratch.displacement[i] /= step
-        grouped = 3 * (goal.keeps.shape[0] + _oriented(goal.keeps))
-        clamp_displacements(scratch.displacement, scratch.row_level, grouped, settings.longest)
-        if settings.limit_mode == LIMITS_RESOLVE:
-            prioritized_resolve(
-                scratch.jacobian, scratch.displacement, scratch.row_level, levels, damping,
-                theta, lower, upper, scratch.free, scratch.residual, scratch.change, delta,
-                scratch.priority,
-            )  # fmt: skip
-        else:
-            scratch.free[:] = True
-            prioritized_update(
-                scratch.jacobian, scratch.displacement, scratch.row_level, levels,
-                scratch.free, damping, scratch.priority, scratch.change,
-            )  # fmt: skip
-            for k in range(theta.shape[0]):
-                value = theta[k] + scratch.change[k]
-                if settings.limit_mode == LIMITS_CLAMP:
-                    value = min(max(value, lower[k]), upper[k])
-                delta[k] = value - theta[k]
-    elif settings.limit_mode == LIMITS_RESOLVE:
+    if settings.limit_mode == LIMITS_RESOLVE:
         clamp_and_resolve(
             settings.solver,
             scratch.jacobian,
@@ -407,9 +412,79 @@ def _update(
             if limit_mode == LIMITS_CLAMP:
                 value = min(max(value, lower[k]), upper[k])
             delta[k] = value - theta[k]
+    _apply(theta, delta)
+
+
+@numba.njit(cache=True, inline="always")
+def _apply(theta, delta) -> None:
+    """``theta += delta`` (D,), radians, where the change is finite."""
     for k in range(theta.shape[0]):
         if np.isfinite(delta[k]):
             theta[k] += delta[k]
+
+
+@numba.njit(cache=True)
+def _levelled_update(
+    angles, skeleton, stacked, goal, levels, lower, upper, settings, state, scratch, step, count
+) -> None:
+    """One iteration's change of ``state.theta`` in levels of strict priority.
+
+    The rows of the first ``count`` levels are solved (:func:`_levelled_step`):
+    the first asks for its whole error (it holds what it has: pins drift only
+    by the curvature of the later levels' steps), the later ones ``step``
+    times theirs.
+    """
+    dof_axes(
+        angles, skeleton, state.pose, stacked.dof_bone, stacked.dof_axis, scratch.axes,
+        scratch.pivots,
+    )  # fmt: skip
+    _stack_rows(stacked, goal, step, state, scratch)
+    balance = levels.balance
+    if balance.level != NO_BALANCE:
+        row = 3 * (goal.keeps.shape[0] + _oriented(goal.keeps))
+        balance_rows(
+            scratch.axes, scratch.pivots, stacked.dof_bone, stacked.slides, balance,
+            levels.moment, levels.mass, levels.centre, step, row, scratch.jacobian,
+            scratch.displacement,
+        )  # fmt: skip
+    _levelled_step(state.theta, lower, upper, goal, levels, settings, scratch, step, count)
+    _apply(state.theta, scratch.delta)
+
+
+@numba.njit(cache=True)
+def _levelled_step(theta, lower, upper, goal, levels, settings, scratch, step, count) -> None:
+    """The change ``scratch.delta`` of an iteration in levels of strict priority.
+
+    The first level asks for its whole error, the later ones for ``step``
+    times theirs, each target's move cut to ``settings.longest``; the rows
+    of the first ``count`` levels are solved (:mod:`kinematics.ik.priority`)
+    with the limits as ``settings.limit_mode`` says.
+    """
+    delta = scratch.delta
+    damping = settings.damping if settings.solver == DLS else 0.0
+    if step != 1.0:  # the first level is held: whole Newton steps, the later ones move by step
+        for i in range(levels.row_level.shape[0]):
+            if levels.row_level[i] == 0:
+                scratch.displacement[i] /= step
+    grouped = 3 * (goal.keeps.shape[0] + _oriented(goal.keeps))
+    clamp_displacements(scratch.displacement, levels.row_level, grouped, settings.longest)
+    if settings.limit_mode == LIMITS_RESOLVE:
+        prioritized_resolve(
+            scratch.jacobian, scratch.displacement, levels.row_level, count, damping,
+            theta, lower, upper, scratch.free, scratch.residual, scratch.change, delta,
+            levels.work,
+        )  # fmt: skip
+    else:
+        scratch.free[:] = True
+        prioritized_update(
+            scratch.jacobian, scratch.displacement, levels.row_level, count,
+            scratch.free, damping, levels.work, scratch.change,
+        )  # fmt: skip
+        for k in range(theta.shape[0]):
+            value = theta[k] + scratch.change[k]
+            if settings.limit_mode == LIMITS_CLAMP:
+                value = min(max(value, lower[k]), upper[k])
+            delta[k] = value - theta[k]
 
 
 @numba.njit(cache=True, inline="always")
@@ -454,11 +529,6 @@ def _stack_rows(stacked, goal, step, state, scratch) -> None:
         orientation_rows(
             scratch.axes, stacked.reach, stacked.slides, keeps, pointing, row_weights, jacobian
         )
-    if goal.balance.level != NO_BALANCE:
-        balance_rows(
-            scratch.axes, scratch.pivots, stacked.dof_bone, stacked.slides, goal.balance,
-            scratch.moment, scratch.mass, scratch.centre, step, row, jacobian, displacement,
-        )  # fmt: skip
 
 
 @numba.njit(cache=True, inline="always")
@@ -466,11 +536,9 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
     """Pose the active bones and measure how far the pose is from the targets.
 
     ``posture`` is ``(translation, stretch)``; the effector points and the
-    orientation errors go to ``state.points`` and ``state.turns``, the
-    worst error of each level of priority to ``state.level_errors`` (the
-    balance task's: the centre of mass's horizontal distance from its
-    point). Returns the worst of the distances and the orientation angles
-    times ``goal.angle_scale``.
+    orientation errors go to ``state.points`` and ``state.turns``. Returns
+    the worst of the distances and the orientation angles times
+    ``goal.angle_scale``.
     """
     translation, stretch = posture
     pose, points, turns, effectors = state.pose, state.points, state.turns, stacked.effectors
@@ -483,17 +551,13 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
     )
     angle_scale = goal.angle_scale
     pose_bones_inlined(angles, 1.0, translation, stretch, skeleton, stacked.active, pose)
-    levels, level_errors = goal.levels, state.level_errors
-    level_errors[:] = 0.0
     worst = 0.0
     for t in range(effectors.shape[0]):
         total = 0.0
         for i in range(3):
             points[t, i] = end[effectors[t], i]
             total += (targets[t, i] - points[t, i]) ** 2
-        distance = np.sqrt(total)
-        worst = max(worst, distance)
-        level_errors[levels[t]] = max(level_errors[levels[t]], distance)
+        worst = max(worst, np.sqrt(total))
         if keeps[t] != FREE:
             bone = effectors[t]
             angle = orientation_error(
@@ -505,12 +569,4 @@ def _pose_error(angles, posture, skeleton, stacked, goal, state, scratch):
                 turns[t],
             )
             worst = max(worst, angle * angle_scale)
-            level_errors[levels[t]] = max(level_errors[levels[t]], angle * angle_scale)
-    balance = goal.balance
-    if balance.level != NO_BALANCE:
-        distance = mass_moments(
-            pose, skeleton.parent, balance, scratch.moment, scratch.mass, scratch.centre
-        )
-        worst = max(worst, distance)
-        level_errors[balance.level] = max(level_errors[balance.level], distance)
     return worst

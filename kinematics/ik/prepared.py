@@ -15,11 +15,22 @@ from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
 from ..core.skeleton import ROTATION_DOFS, Skeleton
 from ..core.validation import DofArrays
 from .balance import NO_BALANCE, Balance, balance_arrays
-from .bundles import BEST, ERROR, ITERATIONS, STARTED, SolveSettings, TargetArrays, solve_state
+from .bundles import (
+    BEST,
+    ERROR,
+    ITERATIONS,
+    STARTED,
+    LevelArrays,
+    SolveSettings,
+    TargetArrays,
+    solve_state,
+)
 from .chain import Chain, stack_chains
-from .codes import KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
+from .codes import FREE, KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
 from .kernel import solve_kernel
+from .linalg import Workspace
 from .options import IKOptions
+from .priority import PriorityWork
 from .target import Target, rotation_weight
 
 PRIORITY_SOLVERS = ("pinv", "dls")
@@ -88,7 +99,10 @@ class PreparedSolve:
         if balance is not None:  # the centre of mass needs every bone posed
             stacked = stacked._replace(active=np.arange(skeleton.num_bones))
         self.stacked = stacked
-        self.goal = target_arrays(skeleton, chains, goals, options, balance, self.priorities)
+        self.goal = target_arrays(skeleton, chains, goals, options)
+        self.levels = level_arrays(
+            skeleton, goals, self.goal.keeps, len(stacked.dof_bone), balance, self.priorities
+        )
         self.limit_code = LIMIT_CODES[options.limits]
         self._bones = SkeletonArrays(*skeleton.bone_arrays)
         self._settings = SolveSettings(
@@ -109,15 +123,13 @@ class PreparedSolve:
         self._lower = limits_of_dofs[:, 0].copy()
         self._upper = limits_of_dofs[:, 1].copy()
         dofs = len(self.stacked.dof_bone)
-        self.state = solve_state(
-            skeleton.num_bones, dofs, len(chains), options.max_iterations, len(self.priorities)
-        )
+        self.state = solve_state(skeleton.num_bones, dofs, len(chains), options.max_iterations)
         self.angles = np.zeros((skeleton.num_bones, 3))
         self.start_theta = np.zeros(dofs)
         self._translation = self._stretch = None
         self._scale = 1.0
         self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
-        self._entry = None
+        self._entry, self._dispatched = None, False
         slides = stacked.slides
         self._turns = stacked.dof_bone[slides:] * 3 + stacked.dof_axis[slides:]
         """Flat indices into (B, 3) angles of the rotational dofs."""
@@ -150,16 +162,17 @@ class PreparedSolve:
         translation = translation.copy() if stacked.slides else np.ascontiguousarray(translation)
         stretch = np.ascontiguousarray(stretch)
         if self.balance is not None and self.balance.point is None:
-            self.goal.balance.point[:] = np.nan  # the kernel takes the start's centre of mass
+            self.levels.balance.point[:] = np.nan  # the kernel takes the start's centre of mass
         self._translation, self._stretch, self._scale = translation, stretch, scale
         self.start_theta[:] = self._dofs(self.angles, translation)
 
     def advance(self, iterations: int) -> bool:
         """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over.
 
-        The first call goes through numba's dispatcher, which types the
-        arguments (about 8 us for these bundles); later calls of this solve
-        call the compiled entry point it chose, with the same types.
+        The first calls go through numba's dispatcher, which types the
+        arguments (about 8 us for these bundles); from the third on, calls of
+        this solve (a drag's) go to the compiled entry point it chose, with
+        the same types.
         """
         arguments = (
             self.angles,
@@ -168,6 +181,7 @@ class PreparedSolve:
             self._bones,
             self.stacked,
             self.goal,
+            self.levels,
             self._lower,
             self._upper,
             self._settings,
@@ -176,10 +190,12 @@ class PreparedSolve:
         )
         if self._entry is not None:
             return bool(self._entry(*arguments))
-        finished = bool(solve_kernel(*arguments))
-        if len(solve_kernel.signatures) == 1:  # one typing of these bundles: take its entry
-            self._entry = solve_kernel.overloads[solve_kernel.signatures[0]].entry_point
-        return finished
+        if self._dispatched:  # a second call: take the entry point (a look-up of some 50 us)
+            compiled = solve_kernel.overloads
+            if len(compiled) == 1:  # one typing of these bundles
+                self._entry = next(iter(compiled.values())).entry_point
+        self._dispatched = True
+        return bool(solve_kernel(*arguments))
 
     @property
     def translation(self) -> np.ndarray:
@@ -291,17 +307,9 @@ def check_solver(solver: str, chains: list[Chain], levels: int) -> None:
 
 
 def target_arrays(
-    skeleton: Skeleton,
-    chains: list[Chain],
-    goals: list[Target],
-    options: IKOptions,
-    balance: Balance | None = None,
-    priorities: list[int] | None = None,
+    skeleton: Skeleton, chains: list[Chain], goals: list[Target], options: IKOptions
 ) -> TargetArrays:
-    """The kernel's arrays of checked targets (:func:`kinematics.ik.target.check_target_pairs`)
-    and of the balance, in the levels of ``priorities`` (:func:`level_priorities`)."""
-    priorities = level_priorities(goals, balance) if priorities is None else priorities
-    level_of = {priority: level for level, priority in enumerate(priorities)}
+    """The kernel's arrays of checked targets (:func:`kinematics.ik.target.check_target_pairs`)."""
     count = len(goals)
     target_rotations = np.tile(np.eye(3), (count, 1, 1))
     keeps = np.zeros(count, dtype=np.int64)
@@ -320,10 +328,59 @@ def target_arrays(
         row_weights,
         np.ascontiguousarray(skeleton.direction[effectors]),
         options.epsilon / math.radians(options.angle_tolerance),
-        np.array([level_of[goal.priority] for goal in goals], dtype=np.int64),
-        len(priorities),
-        balance_arrays(
-            skeleton, balance, level_of[balance.priority] if balance is not None else NO_BALANCE
+    )
+
+
+def level_arrays(
+    skeleton: Skeleton,
+    goals: list[Target],
+    keeps: np.ndarray,
+    dofs: int,
+    balance: Balance | None,
+    priorities: list[int],
+) -> LevelArrays:
+    """The kernel's :class:`LevelArrays` of targets (codes ``keeps`` (T,)) in ``priorities``.
+
+    The rows are the targets' position rows, their orientation rows (of those
+    with ``keeps`` not ``FREE``) and the balance's two; one level allocates
+    no work arrays.
+    """
+    level_of = {priority: level for level, priority in enumerate(priorities)}
+    levels = np.array([level_of[goal.priority] for goal in goals], dtype=np.int64)
+    oriented = keeps != FREE
+    row_level = np.concatenate([np.repeat(levels, 3), np.repeat(levels[oriented], 3)])
+    balance_level = NO_BALANCE if balance is None else level_of[balance.priority]
+    if balance is not None:
+        row_level = np.concatenate([row_level, [balance_level, balance_level]])
+    row_level = row_level.astype(np.int64)
+    count = len(priorities)
+    rows = len(row_level) if count > 1 else 0
+    bones = skeleton.num_bones if balance is not None else 0
+    return LevelArrays(
+        levels,
+        count,
+        balance_arrays(skeleton, balance, balance_level),
+        np.zeros(count),
+        np.zeros(count),
+        row_level,
+        _priority_work(rows, dofs if count > 1 else 0),
+        np.zeros((bones, 3)),
+        np.zeros(bones),
+        np.zeros(3),
+    )
+
+
+def _priority_work(rows: int, dofs: int) -> PriorityWork:
+    """:func:`kinematics.ik.priority.priority_work`, made in numpy (no call into numba)."""
+    return PriorityWork(
+        np.zeros((rows, dofs)),
+        np.zeros((rows, dofs)),
+        np.zeros(rows, dtype=np.int64),
+        Workspace(
+            np.zeros((3, rows, rows)),
+            np.zeros((6, rows)),
+            np.zeros((3 + rows, dofs)),
+            np.zeros(dofs, dtype=np.int64),
         ),
     )
 

@@ -389,14 +389,17 @@ class IKSolve:
 
     def _level_errors(self, posture, position_errors, orientation_errors) -> np.ndarray:
         """The worst error (L,) of each level in ``posture``, as :attr:`IKResult.error` counts."""
-        goal = self._prepared.goal
-        angles = np.nan_to_num(np.radians(orientation_errors)) * goal.angle_scale
-        worst = np.maximum(position_errors, angles)
-        errors = np.zeros(goal.level_count)
-        np.maximum.at(errors, goal.levels, worst)
-        if goal.balance.level != NO_BALANCE:
-            level = goal.balance.level
-            errors[level] = max(errors[level], balance_error(self._skeleton, posture, goal.balance))
+        prepared = self._prepared
+        levels, angle_scale = prepared.levels, prepared.goal.angle_scale
+        if levels.count == 1 and (prepared.converged or self.options.on_failure == "keep"):
+            return np.array([prepared.error])  # the error of the pose returned
+        angles = np.nan_to_num(np.radians(orientation_errors)) * angle_scale
+        errors = np.zeros(levels.count)
+        np.maximum.at(errors, levels.levels, np.maximum(position_errors, angles))
+        balance = levels.balance
+        if balance.level != NO_BALANCE:
+            distance = balance_error(self._skeleton, posture, balance)
+            errors[balance.level] = max(errors[balance.level], distance)
         return errors
 
     def _copy_of_input(self) -> Posture:
