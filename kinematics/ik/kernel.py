@@ -153,6 +153,59 @@ def solve_kernel(
     returns it unchanged instead of wandering through poses of practically
     equal error (no jitter in a viewer).
     """
+    return _solve(
+        angles, translation, stretch, skeleton, stacked, goal, levels, lower, upper, settings,
+        state, budget, False,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def solve_levels_kernel(
+    angles,
+    translation,
+    stretch,
+    skeleton,
+    stacked,
+    goal,
+    levels,
+    lower,
+    upper,
+    settings,
+    state,
+    budget,
+):
+    """:func:`solve_kernel` of targets in several levels of strict priority (``levels.count`` > 1).
+
+    The same loop, compiled apart with its levelled steps (:func:`_levelled_update`),
+    level errors and polish, so that the one-level loop carries none of them.
+    """
+    return _solve(
+        angles, translation, stretch, skeleton, stacked, goal, levels, lower, upper, settings,
+        state, budget, True,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def _solve(
+    angles,
+    translation,
+    stretch,
+    skeleton,
+    stacked,
+    goal,
+    levels,
+    lower,
+    upper,
+    settings,
+    state,
+    budget,
+    levelled,
+):
+    """The loop of :func:`solve_kernel` (``levelled`` False) and :func:`solve_levels_kernel`.
+
+    ``levelled`` is a constant at each of the two call sites, so that the
+    compiler drops the other kind's branches from each loop.
+    """
     theta, best_theta, errors, counters, scores = (
         state.theta,
         state.best_theta,
@@ -161,7 +214,6 @@ def solve_kernel(
         state.scores,
     )
     dofs = theta.shape[0]
-    levelled = levels.count > 1
     scratch = _scratch(dofs, goal.keeps, levels.row_level.shape[0])
     posture = (translation, stretch)
     if counters[FINISHED]:

@@ -27,7 +27,7 @@ from .bundles import (
 )
 from .chain import Chain, stack_chains
 from .codes import FREE, KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
-from .kernel import solve_kernel
+from .kernel import solve_kernel, solve_levels_kernel
 from .linalg import Workspace
 from .options import IKOptions
 from .priority import PriorityWork
@@ -190,12 +190,13 @@ class PreparedSolve:
         )
         if self._entry is not None:
             return bool(self._entry(*arguments))
+        kernel = solve_levels_kernel if self.levels.count > 1 else solve_kernel
         if self._dispatched:  # a second call: take the entry point (a look-up of some 50 us)
-            compiled = solve_kernel.overloads
+            compiled = kernel.overloads
             if len(compiled) == 1:  # one typing of these bundles
                 self._entry = next(iter(compiled.values())).entry_point
         self._dispatched = True
-        return bool(solve_kernel(*arguments))
+        return bool(kernel(*arguments))
 
     @property
     def translation(self) -> np.ndarray:
