@@ -19,15 +19,10 @@ from ..core.rotation_kernel import transform
 from .balance import NO_BALANCE, balance_rows, mass_moments
 from .bundles import BEST, DESCENT, ERROR, FINISHED, ITERATIONS, RESTARTED, RESUMED, STARTED
 from .ccd import ccd_sweep
-from .codes import CCD, DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
+from .codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
 from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .linalg import Workspace, workspace
-from .priority import (
-    clamp_displacements,
-    closer_levels,
-    prioritized_resolve,
-    prioritized_update,
-)
+from .priority import closer_levels, levelled_step
 from .restarts import restart_angles, roberts_spacing, stalled
 from .rules import clamp_and_resolve, jacobian_update
 from .target import orientation_error
@@ -481,7 +476,8 @@ def _levelled_update(
 ) -> None:
     """One iteration's change of ``state.theta`` in levels of strict priority.
 
-    The rows of the first ``count`` levels are solved (:func:`_levelled_step`):
+    The rows of the first ``count`` levels are solved
+    (:func:`kinematics.ik.priority.levelled_step`):
     the first asks for its whole error (it holds what it has: pins drift only
     by the curvature of the later levels' steps), the later ones ``step``
     times theirs.
@@ -499,44 +495,8 @@ def _levelled_update(
             levels.moment, levels.mass, levels.centre, step, row, scratch.jacobian,
             scratch.displacement,
         )  # fmt: skip
-    _levelled_step(state.theta, lower, upper, goal, levels, settings, scratch, step, count)
+    levelled_step(state.theta, lower, upper, goal.keeps, levels, settings, scratch, step, count)
     _apply(state.theta, scratch.delta)
-
-
-@numba.njit(cache=True)
-def _levelled_step(theta, lower, upper, goal, levels, settings, scratch, step, count) -> None:
-    """The change ``scratch.delta`` of an iteration in levels of strict priority.
-
-    The first level asks for its whole error, the later ones for ``step``
-    times theirs, each target's move cut to ``settings.longest``; the rows
-    of the first ``count`` levels are solved (:mod:`kinematics.ik.priority`)
-    with the limits as ``settings.limit_mode`` says.
-    """
-    delta = scratch.delta
-    damping = settings.damping if settings.solver == DLS else 0.0
-    if step != 1.0:  # the first level is held: whole Newton steps, the later ones move by step
-        for i in range(levels.row_level.shape[0]):
-            if levels.row_level[i] == 0:
-                scratch.displacement[i] /= step
-    grouped = 3 * (goal.keeps.shape[0] + _oriented(goal.keeps))
-    clamp_displacements(scratch.displacement, levels.row_level, grouped, settings.longest)
-    if settings.limit_mode == LIMITS_RESOLVE:
-        prioritized_resolve(
-            scratch.jacobian, scratch.displacement, levels.row_level, count, damping,
-            theta, lower, upper, scratch.free, scratch.residual, scratch.change, delta,
-            levels.work,
-        )  # fmt: skip
-    else:
-        scratch.free[:] = True
-        prioritized_update(
-            scratch.jacobian, scratch.displacement, levels.row_level, count,
-            scratch.free, damping, levels.work, scratch.change,
-        )  # fmt: skip
-        for k in range(theta.shape[0]):
-            value = theta[k] + scratch.change[k]
-            if settings.limit_mode == LIMITS_CLAMP:
-                value = min(max(value, lower[k]), upper[k])
-            delta[k] = value - theta[k]
 
 
 @numba.njit(cache=True, inline="always")

@@ -36,6 +36,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from .codes import DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
 from .linalg import BASIS, GRAM, RIGHT, VALUES, Workspace, diagonalise, workspace
 
 FIRST_RCOND = 1e-6
@@ -254,3 +255,46 @@ def clamp_displacements(displacement, row_level, grouped, longest) -> None:
                 for i in range(start, start + size):
                     displacement[i] *= longest / length
         start += size
+
+
+@numba.njit(cache=True)
+def levelled_step(theta, lower, upper, keeps, levels, settings, scratch, step, count) -> None:
+    """The change ``scratch.delta`` (D,) of an iteration in levels of strict priority.
+
+    ``scratch`` holds the stacked Jacobian and displacement (the kernel's
+    work arrays), ``keeps`` (T,) the targets' codes, ``levels`` the
+    :class:`kinematics.ik.bundles.LevelArrays`.
+
+    The first level asks for its whole error, the later ones for ``step``
+    times theirs, each target's move cut to ``settings.longest``; the rows
+    of the first ``count`` levels are solved (:mod:`kinematics.ik.priority`)
+    with the limits as ``settings.limit_mode`` says.
+    """
+    delta = scratch.delta
+    damping = settings.damping if settings.solver == DLS else 0.0
+    if step != 1.0:  # the first level is held: whole Newton steps, the later ones move by step
+        for i in range(levels.row_level.shape[0]):
+            if levels.row_level[i] == 0:
+                scratch.displacement[i] /= step
+    grouped = 3 * keeps.shape[0]
+    for t in range(keeps.shape[0]):
+        if keeps[t] != FREE:
+            grouped += 3
+    clamp_displacements(scratch.displacement, levels.row_level, grouped, settings.longest)
+    if settings.limit_mode == LIMITS_RESOLVE:
+        prioritized_resolve(
+            scratch.jacobian, scratch.displacement, levels.row_level, count, damping,
+            theta, lower, upper, scratch.free, scratch.residual, scratch.change, delta,
+            levels.work,
+        )  # fmt: skip
+    else:
+        scratch.free[:] = True
+        prioritized_update(
+            scratch.jacobian, scratch.displacement, levels.row_level, count,
+            scratch.free, damping, levels.work, scratch.change,
+        )  # fmt: skip
+        for k in range(theta.shape[0]):
+            value = theta[k] + scratch.change[k]
+            if settings.limit_mode == LIMITS_CLAMP:
+                value = min(max(value, lower[k]), upper[k])
+            delta[k] = value - theta[k]
