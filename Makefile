@@ -72,7 +72,7 @@ bench-fullbody: install
 	$(BIN)/python benchmarks/bench_fullbody.py --install-peer
 
 # numba checks only the defining file's timestamp: after editing a kernel that
-# others inline (core/fk_kernel.py, ik/jacobian.py, ik/linalg.py, ik/rules.py, ik/ccd.py), drop the compiled cache.
+# others inline (core/fk_kernel.py, ik/jacobian.py, ik/compiled/linalg.py, ik/compiled/rules.py, ik/compiled/ccd.py), drop the compiled cache.
 clean-cache:
 	find kinematics -name '*.nbi' -delete -o -name '*.nbc' -delete
 

@@ -10,7 +10,7 @@ below it does::
 
 and with a translation of the root as the whole body does, ``e_i``. The two
 horizontal rows of this Jacobian form a task at the balance's priority
-(:mod:`kinematics.ik.priority`); its error is the horizontal distance of the
+(:mod:`kinematics.ik.compiled.priority`); its error is the horizontal distance of the
 centre of mass from the point.
 """
 

@@ -2,7 +2,7 @@
 
 :class:`kinematics.IKSolve` (so :func:`kinematics.solve_ik`) solves through
 one; :func:`kinematics.solve_frames` and a viewer's drag keep one, so that
-per solve only the compiled loop (:mod:`kinematics.ik.kernel`) runs.
+per solve only the compiled loop (:mod:`kinematics.ik.compiled.kernel`) runs.
 """
 
 from __future__ import annotations
@@ -15,7 +15,9 @@ from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
 from ..core.skeleton import ROTATION_DOFS, Skeleton
 from ..core.validation import DofArrays
 from .balance import NO_BALANCE, Balance, balance_arrays
-from .bundles import (
+from .chain import Chain, stack_chains
+from .codes import FREE, KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
+from .compiled.bundles import (
     BEST,
     ERROR,
     ITERATIONS,
@@ -25,16 +27,14 @@ from .bundles import (
     TargetArrays,
     solve_state,
 )
-from .chain import Chain, stack_chains
-from .codes import FREE, KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
-from .kernel import solve_kernel, solve_levels_kernel
-from .linalg import Workspace
+from .compiled.kernel import solve_kernel, solve_levels_kernel
+from .compiled.linalg import Workspace
+from .compiled.priority import PriorityWork
 from .options import IKOptions
-from .priority import PriorityWork
 from .target import Target, rotation_weight
 
 PRIORITY_SOLVERS = ("pinv", "dls")
-"""The solvers of targets in several levels of priority (:mod:`kinematics.ik.priority`)."""
+"""The solvers of targets in several levels of priority (:mod:`kinematics.ik.compiled.priority`)."""
 EXACT_FRACTION = 1e-10
 """The first level of a solve in priorities is made exact to this fraction of the skeleton's
 size (the total length of its bones) once the solve is over."""
@@ -372,7 +372,7 @@ def level_arrays(
 
 
 def _priority_work(rows: int, dofs: int) -> PriorityWork:
-    """:func:`kinematics.ik.priority.priority_work`, made in numpy (no call into numba)."""
+    """:func:`kinematics.ik.compiled.priority.priority_work`, made in numpy (no call into numba)."""
     return PriorityWork(
         np.zeros((rows, dofs)),
         np.zeros((rows, dofs)),

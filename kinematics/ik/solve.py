@@ -6,7 +6,7 @@ pseudoinverse and damped least squares methods")::
 
     V      = target - p              (stacked, shape (3 T,))   stop when max_t |V_t| < epsilon
     J      = exact stacked Jacobian  (kinematics.ik.jacobian)
-    dtheta = rule(J, step · V)       (kinematics.ik.rules: pinv, dls, transpose, sdls)
+    dtheta = rule(J, step · V)       (kinematics.ik.compiled.rules: pinv, dls, transpose, sdls)
     theta += dtheta                   radians; then the joint limits
 
 or, for ``ccd``, one sweep of cyclic coordinate descent (Wang and Chen 1991).
@@ -50,7 +50,7 @@ Joint limits, ``limits=`` (the modes of :data:`kinematics.ik.options.LIMIT_MODES
   clamping loop). A dof on its limit that every step pushes out costs a
   solve each iteration; ``pinv`` and ``dls`` solve all of an iteration's
   passes from one factor when the last iteration took out the same few dofs
-  (:func:`kinematics.ik.rules.held_update`).
+  (:func:`kinematics.ik.compiled.rules.held_update`).
 - ``"clamp"``: the course method's plain clamp of every angle after the update.
 - ``"off"`` (or ``False``): limits ignored.
 
@@ -80,8 +80,8 @@ from ..core.motion import Posture
 from ..core.skeleton import Skeleton
 from ..core.validation import check_posture
 from .balance import NO_BALANCE, Balance, balance_error
-from .bundles import RESTARTED
 from .checks import check_target_range
+from .compiled.bundles import RESTARTED
 from .options import IKOptions
 from .prepared import PreparedSolve, effector_points
 from .target import check_target_pairs, orientation_angles
@@ -192,7 +192,7 @@ def solve_ik(
     solver : {"pinv", "dls", "transpose", "ccd", "sdls"}
         Pseudo-inverse by SVD (the course method), damped least squares,
         Jacobian transpose, cyclic coordinate descent, or selectively damped
-        least squares (see :mod:`kinematics.ik.rules`, :mod:`kinematics.ik.ccd`).
+        least squares (see :mod:`kinematics.ik.compiled.rules`, :mod:`kinematics.ik.compiled.ccd`).
     step : float
         Fraction of the solver's update applied per iteration, > 0: the
         Jacobian rules solve for ``step`` times the error; CCD turns each dof
@@ -223,7 +223,7 @@ def solve_ik(
 
     Targets of several priorities (:class:`kinematics.Target`'s
     ``priority``), or a balance, are solved in strict priority
-    (:mod:`kinematics.ik.priority`), by the pseudo-inverse (``pinv``) or
+    (:mod:`kinematics.ik.compiled.priority`), by the pseudo-inverse (``pinv``) or
     damped least squares (``dls``): each level in the null space of the
     levels before it, limits hard at every level. Converged means every
     level is within ``epsilon``; with ``on_failure="keep"`` the pose

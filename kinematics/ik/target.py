@@ -77,7 +77,7 @@ class Target:
         Level of strict priority, >= 0, 0 first: the targets of one
         priority form a level, weighted within it by ``weight``; each later
         level is solved in the null space of the levels before it, so it
-        never moves their effectors (see :mod:`kinematics.ik.priority`).
+        never moves their effectors (see :mod:`kinematics.ik.compiled.priority`).
 
     Attributes
     ----------

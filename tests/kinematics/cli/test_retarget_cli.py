@@ -90,7 +90,10 @@ def test_map_alone_prints_the_map_and_a_map_file_is_taken(files, tmp_path, capsy
     [
         ([], "give the file to write, -o OUT.amc, OUT.bvh or OUT.glb"),
         (["--map", "-o", "OUT.bvh"], "--map without a file prints the map only"),
-        (["-o", "out.txt"], "the motion is written as BVH (.bvh), AMC (.amc) or glTF (.glb, .gltf)"),
+        (
+            ["-o", "out.txt"],
+            "the motion is written as BVH (.bvh), AMC (.amc) or glTF (.glb, .gltf)",
+        ),
     ],
 )
 def test_bad_arguments_exit_2_saying_why(files, capsys, extra, said):

@@ -41,7 +41,7 @@ def test_targets_made_by_fk_are_reached_in_position_and_orientation(sample, solv
     """10 postures per sample chain (40), default options: all reach all 40 but transpose, 39.
 
     CCD at its default step too: its blend takes the orientation terms' share of each
-    dof's best angle whole (:func:`kinematics.ik.ccd.ccd_sweep`)."""
+    dof's best angle whole (:func:`kinematics.ik.compiled.ccd.ccd_sweep`)."""
     skeleton, posture = sample
     rng = np.random.default_rng(16)
     reached = 0

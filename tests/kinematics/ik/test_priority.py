@@ -7,9 +7,9 @@ import pytest
 from conftest import sample_file
 
 import kinematics as k
+from kinematics.ik.compiled.linalg import workspace
+from kinematics.ik.compiled.priority import PriorityWork, prioritized_update
 from kinematics.ik.jacobian import chain_jacobian
-from kinematics.ik.linalg import workspace
-from kinematics.ik.priority import PriorityWork, prioritized_update
 
 FEET = ("lfoot", "rfoot")
 ARM = ("lhumerus", "lradius", "lwrist", "lhand")

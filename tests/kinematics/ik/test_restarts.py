@@ -14,7 +14,7 @@ from ik_helpers import (
 
 from kinematics import solve_ik
 from kinematics.ik.chain import Chain
-from kinematics.ik.restarts import restart_angles, roberts_spacing
+from kinematics.ik.compiled.restarts import restart_angles, roberts_spacing
 
 # --- restarts ---------------------------------------------------------------------------------
 

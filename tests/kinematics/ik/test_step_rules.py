@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from kinematics import Target, forward_kinematics, solve_ik
-from kinematics.ik import rules
 from kinematics.ik.chain import Chain
-from kinematics.ik.linalg import (
+from kinematics.ik.compiled import rules
+from kinematics.ik.compiled.linalg import (
     CHOLESKY_CONDITION,
     cholesky_factor,
     decompose,
@@ -21,7 +21,7 @@ from kinematics.ik.linalg import (
     tridiagonal_eigen,
     workspace,
 )
-from kinematics.ik.rules import (
+from kinematics.ik.compiled.rules import (
     DLS,
     HELD_CONDITION,
     HELD_LIMIT,

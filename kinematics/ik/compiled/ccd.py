@@ -14,8 +14,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..core.rotation_kernel import exp_map, multiply, swing, transform
-from .codes import FREE, KEEP_DIRECTION, KEEP_TWIST
+from ...core.rotation_kernel import exp_map, multiply, swing, transform
+from ..codes import FREE, KEEP_DIRECTION, KEEP_TWIST
 
 _NO_ORIGIN = (-0.0, -0.0, -0.0)
 """The origin of :func:`_rotate` that turns a direction: -0.0 is the exact additive identity."""
@@ -144,7 +144,7 @@ def ccd_sweep(
     sweep_order : ndarray of int, shape (D,)
     points : ndarray, shape (T, 3)
         Effector points, updated.
-    goal : kinematics.ik.kernel.TargetArrays
+    goal : kinematics.ik.compiled.kernel.TargetArrays
         The targets: their points, weights w_t, keep codes, rotations, row
         weights ``w_t c_t`` (length units per radian) and the effector bones'
         rest directions.

@@ -1,6 +1,6 @@
 """The arrays the compiled IK loop takes and keeps, bundled by subject.
 
-:func:`kinematics.ik.kernel.solve_kernel` takes the targets
+:func:`kinematics.ik.compiled.kernel.solve_kernel` takes the targets
 (:class:`TargetArrays`), the options (:class:`SolveSettings`) and what a
 solve keeps between its calls (:class:`SolveState`), besides the skeleton's
 and the chains' bundles (:class:`kinematics.core.fk_kernel.SkeletonArrays`,
@@ -13,8 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..core.fk_kernel import PoseArrays
-from .balance import BalanceArrays
+from ...core.fk_kernel import PoseArrays
+from ..balance import BalanceArrays
 from .priority import PriorityWork
 
 STARTED = 0
@@ -87,7 +87,7 @@ class SolveState(NamedTuple):
         rotation vectors, radians; rows of targets without rotation unused.
     held : ndarray of bool, shape (D,)
         The dofs clamp-and-resolve took out in the last iteration
-        (:func:`kinematics.ik.rules.clamp_and_resolve`).
+        (:func:`kinematics.ik.compiled.rules.clamp_and_resolve`).
     """
 
     theta: np.ndarray
@@ -124,7 +124,7 @@ class SolveSettings(NamedTuple):
     Attributes
     ----------
     solver : int
-        :data:`kinematics.ik.rules.SOLVERS` code.
+        :data:`kinematics.ik.compiled.rules.SOLVERS` code.
     limit_mode : int
         :data:`LIMIT_CODES` code.
     step, epsilon : float
@@ -137,11 +137,11 @@ class SolveSettings(NamedTuple):
     exact : float
         With levels of priority, the error, file length units, to which the
         first level is polished once the solve is over
-        (:func:`kinematics.ik.kernel.solve_kernel`).
+        (:func:`kinematics.ik.compiled.kernel.solve_kernel`).
     longest : float
         With levels of priority, the longest move, file length units, a
         later level's target asks for in one iteration
-        (:func:`kinematics.ik.priority.clamp_displacements`).
+        (:func:`kinematics.ik.compiled.priority.clamp_displacements`).
     """
 
     solver: int
@@ -166,7 +166,7 @@ class LevelArrays(NamedTuple):
     Attributes
     ----------
     levels : ndarray of int64, shape (T,)
-        Each target's level, 0 first (:mod:`kinematics.ik.priority`).
+        Each target's level, 0 first (:mod:`kinematics.ik.compiled.priority`).
     count : int
         L, the number of levels, the balance task's included.
     balance : kinematics.ik.balance.BalanceArrays
@@ -176,7 +176,7 @@ class LevelArrays(NamedTuple):
     row_level : ndarray of int64, shape (M,)
         The level of each row of the stacked Jacobian (position rows, then
         orientation rows, then the balance's two).
-    work : kinematics.ik.priority.PriorityWork
+    work : kinematics.ik.compiled.priority.PriorityWork
     moment, mass, centre : ndarray, shapes (B, 3), (B,), (3,)
         The balance's subtree moments and masses and the centre of mass
         (:func:`kinematics.ik.balance.mass_moments`).

@@ -15,7 +15,7 @@ redundant robotic systems")::
 so ``J_j dtheta`` of an earlier level j is not changed by a later level: a
 later level can never move an earlier level's effectors (to first order;
 each iteration starts again from the pose reached). The singular vectors
-come from the small Gram matrix ``A_i A_i^T`` (:func:`kinematics.ik.linalg.diagonalise`):
+come from the small Gram matrix ``A_i A_i^T`` (:func:`kinematics.ik.compiled.linalg.diagonalise`):
 ``v = A_i^T q / sigma``. Directions of singular value below
 :data:`FIRST_RCOND` (the first level) or :data:`LEVEL_RCOND` (later ones)
 times the level's own scale (its rows' norm, before projection) are
@@ -36,7 +36,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .codes import DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
+from ..codes import DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
 from .linalg import BASIS, GRAM, RIGHT, VALUES, Workspace, diagonalise, workspace
 
 FIRST_RCOND = 1e-6
@@ -263,11 +263,11 @@ def levelled_step(theta, lower, upper, keeps, levels, settings, scratch, step, c
 
     ``scratch`` holds the stacked Jacobian and displacement (the kernel's
     work arrays), ``keeps`` (T,) the targets' codes, ``levels`` the
-    :class:`kinematics.ik.bundles.LevelArrays`.
+    :class:`kinematics.ik.compiled.bundles.LevelArrays`.
 
     The first level asks for its whole error, the later ones for ``step``
     times theirs, each target's move cut to ``settings.longest``; the rows
-    of the first ``count`` levels are solved (:mod:`kinematics.ik.priority`)
+    of the first ``count`` levels are solved (:mod:`kinematics.ik.compiled.priority`)
     with the limits as ``settings.limit_mode`` says.
     """
     delta = scratch.delta

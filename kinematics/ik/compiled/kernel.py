@@ -14,18 +14,18 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ..core.fk_kernel import pose_bones_inlined
-from ..core.rotation_kernel import transform
-from .balance import NO_BALANCE, balance_rows, mass_moments
+from ...core.fk_kernel import pose_bones_inlined
+from ...core.rotation_kernel import transform
+from ..balance import NO_BALANCE, balance_rows, mass_moments
+from ..codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
+from ..jacobian import dof_axes, orientation_rows, stack_jacobian
+from ..target import orientation_error
 from .bundles import BEST, DESCENT, ERROR, FINISHED, ITERATIONS, RESTARTED, RESUMED, STARTED
 from .ccd import ccd_sweep
-from .codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
-from .jacobian import dof_axes, orientation_rows, stack_jacobian
 from .linalg import Workspace, workspace
 from .priority import closer_levels, levelled_step
 from .restarts import restart_angles, roberts_spacing, stalled
 from .rules import clamp_and_resolve, jacobian_update
-from .target import orientation_error
 
 KEEP_MARGIN = 1e-3
 """A pose is closer than the best so far when it gains this fraction of ``epsilon``."""
@@ -40,7 +40,7 @@ class _Scratch(NamedTuple):
     ``displacement`` and ``residual`` (M,); ``change``, ``delta`` (D,) angle
     changes, radians; ``free`` (D,) bool; ``pointing`` (T, 3) the effector
     bones' directions; ``effector_rotations`` (T, 3, 3) for CCD; ``work`` a
-    :class:`kinematics.ik.linalg.Workspace`; ``spacing`` (D,) of the restarts
+    :class:`kinematics.ik.compiled.linalg.Workspace`; ``spacing`` (D,) of the restarts
     (:func:`roberts_spacing`); ``rotation`` (3, 3) for the orientation error.
     The rows M are the targets' (3 each, 3 more per oriented one) and, with
     a balance, its two.
@@ -121,7 +121,7 @@ def solve_kernel(
     stacked : kinematics.ik.chain.StackedChains
         The chains' dofs (D), effectors (T) and bones to pose.
     goal : TargetArrays
-    levels : kinematics.ik.bundles.LevelArrays
+    levels : kinematics.ik.compiled.bundles.LevelArrays
         The levels of priority; with one (``levels.count`` 1) the loop is
         the weighted solve of all targets and never reads the bundle.
     lower, upper : ndarray, shape (D,)
@@ -477,7 +477,7 @@ def _levelled_update(
     """One iteration's change of ``state.theta`` in levels of strict priority.
 
     The rows of the first ``count`` levels are solved
-    (:func:`kinematics.ik.priority.levelled_step`):
+    (:func:`kinematics.ik.compiled.priority.levelled_step`):
     the first asks for its whole error (it holds what it has: pins drift only
     by the curvature of the later levels' steps), the later ones ``step``
     times theirs.

@@ -16,7 +16,7 @@ points (shape (3 T,), file length units) to angle changes ``dtheta`` (shape
   "Selectively damped least squares for inverse kinematics").
 
 Cyclic coordinate descent, the fifth solver, is no Jacobian rule
-(:mod:`kinematics.ik.ccd`).
+(:mod:`kinematics.ik.compiled.ccd`).
 
 Oriented targets add three rows each below the position rows
 (:func:`kinematics.ik.jacobian.orientation_rows`), their desired "displacement"
@@ -27,7 +27,7 @@ effector of Buss and Kim's method.
 
 The pseudo-inverse, damped least squares and selectively damped least
 squares share one decomposition of the free columns' smaller Gram matrix
-(:func:`kinematics.ik.linalg.decompose`): with ``J_F J_F^T = U S^2 U^T`` (or
+(:func:`kinematics.ik.compiled.linalg.decompose`): with ``J_F J_F^T = U S^2 U^T`` (or
 ``J_F^T J_F = V S^2 V^T``), ``J^+ d = J^T U S^-2 U^T d = V S^-2 V^T J^T d``
 over the singular values kept, and damped least squares replaces ``S^2`` by
 ``S^2 + lambda^2``. Singular values down to about 1e-7 of the largest are
@@ -43,7 +43,7 @@ taken out every iteration, so ``pinv`` and ``dls`` factor the matrix of the
 dofs not taken out last time once per iteration and solve each pass from
 that factor, by a low-rank (Woodbury) update for the taken-out dofs still
 free (:func:`held_update`). The rules work in the arrays of a
-:class:`kinematics.ik.linalg.Workspace`, allocated once per solve.
+:class:`kinematics.ik.compiled.linalg.Workspace`, allocated once per solve.
 
 All kernels are compiled with numba (cached on disk) and never divide by zero.
 """
@@ -53,7 +53,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .codes import DLS, PINV, SDLS, TRANSPOSE
+from ..codes import DLS, PINV, SDLS, TRANSPOSE
 from .linalg import (
     BASIS,
     CHOLESKY_CONDITION,
@@ -162,7 +162,7 @@ def held_update(
 ) -> bool:
     """Least squares angle changes of the free dofs from the factor of the dofs not held.
 
-    Clamp-and-resolve (:func:`kinematics.ik.kernel._clamp_and_resolve`) solves
+    Clamp-and-resolve (:func:`kinematics.ik.compiled.kernel._clamp_and_resolve`) solves
     ``(J_F J_F^T + lambda^2 I) x = r`` for shrinking free sets F. When the
     dofs it took out in the last iteration (``held``) are taken out again,
     every F holds all dofs not held (R), and one Cholesky factor of
@@ -423,7 +423,7 @@ def clamp_and_resolve(
     limit is put on it and taken out; what the taken-out dofs achieve is
     subtracted from the displacement and the rest is solved again, until no
     free dof crosses (at most D + 1 solves). ``work`` is the rules'
-    :class:`kinematics.ik.linalg.Workspace`; ``held`` (D,) holds the dofs the
+    :class:`kinematics.ik.compiled.linalg.Workspace`; ``held`` (D,) holds the dofs the
     last call took out, and gets this call's.
 
     A dof on its limit that the step keeps pushing out costs a solve every
