@@ -179,7 +179,7 @@ def test_sidecar_round_trip_is_exact(walk, tmp_path):
     [
         (lambda t: t.replace('"keys": [', '"keys": [[', 1), None, "not JSON"),
         (lambda t: t.replace("kinematics-edits", "other"), 1, "not a sidecar"),
-        (lambda t: t.replace('"version": 1', '"version": 2'), 1, "version"),
+        (lambda t: t.replace('"version": 1', '"version": 3'), 1, "version"),
         (lambda t: t.replace('"first_frame": 1', '"first_frame": 0'), 1, "another motion"),
         (lambda t: t.replace('"degrees": true', '"degrees": false'), 1, "another motion"),
         (lambda t: t.replace('"lfemur"', '"nose"'), 3, "key 1: unknown bone 'nose'"),
