@@ -211,6 +211,76 @@ KEEP_ROTATION = "keep"
 """What ``--keep-rotation`` appends to ``args.rotation``."""
 
 
+def add_posing_options(parser) -> None:
+    """Add ``--pin BONE`` and ``--priority P`` (repeatable), ``--translate-root``, ``--balance``.
+
+    ``args.pin`` is then a list of bone names, ``args.priority`` a list of
+    ints >= 0 (the k-th goes with the k-th ``--chain``,
+    :func:`chain_priorities`), ``args.translate_root`` and ``args.balance`` bools.
+    """
+    parser.add_argument(
+        "--pin",
+        action="append",
+        default=[],
+        metavar="BONE",
+        help="hold BONE's end point and orientation where they are in the start posture, at "
+        "priority 0: no target moves them (repeatable)",
+    )
+    parser.add_argument(
+        "--translate-root",
+        action="store_true",
+        help="the chains from the root move its translation too, so the hips can drop or shift",
+    )
+    parser.add_argument(
+        "--balance",
+        action="store_true",
+        help="keep the centre of mass's horizontal place where it is in the start posture, "
+        "at priority 1",
+    )
+    parser.add_argument(
+        "--priority",
+        action="append",
+        type=priority,
+        default=[],
+        metavar="P",
+        help="priority of the matching --chain's target, 0 first: each later level is solved "
+        "without moving the earlier ones (repeatable; default 1 with --pin, else 0)",
+    )
+
+
+def priority(text: str) -> int:
+    """Parse a priority, a whole number >= 0 (the argparse type of ``--priority``).
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        For anything else.
+    """
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"a priority is a whole number >= 0; got {text!r}")
+    return value
+
+
+def chain_priorities(args: argparse.Namespace, chains: int) -> list[int | None]:
+    """The ``--priority`` of each of ``chains`` ``--chain``, in order; None for those without.
+
+    A target without one goes at 1 when bones are pinned (``--pin``), else at 0.
+
+    Raises
+    ------
+    ValueError
+        For more ``--priority`` than ``--chain``.
+    """
+    given = list(args.priority)
+    if len(given) > chains:
+        raise ValueError(f"{plural(len(given), '--priority', '--priority')} for {chains} --chain")
+    return given + [None] * (chains - len(given))
+
+
 def _is_number(word: str) -> bool:
     try:
         float(word)
