@@ -10,9 +10,11 @@ import numpy as np
 
 from kinematics.cli.options import (
     ArgumentParser,
+    add_posing_options,
     add_solver_options,
     add_target_option,
     add_version,
+    chain_priorities,
     frame_range,
     parse_point,
     solver_options,
@@ -124,6 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="start with an IK chain, its target on the effector (repeatable)",
     )
     add_target_option(ik, "initial target of the n-th --chain, file length units (repeatable)")
+    add_posing_options(ik)
     add_solver_options(ik)
     ik.add_argument("--paused", action="store_true", help="start with playback paused")
     return parser
@@ -230,20 +233,34 @@ def check_video_arguments(parser: argparse.ArgumentParser, args: argparse.Namesp
 
 
 def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
-    """Set up the IK session from ``--chain``, ``--target`` and the solver options.
+    """Set up the IK session from ``--chain``, ``--target``, the posing and solver options.
+
+    ``--pin`` pins its bones where the shown frame has them.
 
     Raises
     ------
     ValueError
-        For a bad chain, more targets than chains or a parameter out of range.
+        For a bad chain or bone, more targets or priorities than chains or a
+        parameter out of range.
     """
     if len(args.target) > len(args.chain):
         raise ValueError(f"{len(args.target)} --target for {len(args.chain)} --chain")
+    priorities = chain_priorities(args, len(args.chain))
     state.ik.options = solver_options(args)
+    posing = state.ik.posing
+    posing.translate_root, posing.balance = args.translate_root, args.balance
     for index, text in enumerate(args.chain):
         target = add_target(state, text)
+        target.priority = priorities[index]
         if index < len(args.target):
             target.position = np.array(args.target[index], dtype=float)
+    if args.pin and state.scene is None:
+        raise ValueError(f"--pin {args.pin[0]}: no skeleton is open")
+    for bone in args.pin:
+        try:
+            posing.add_pin(state.scene.skeleton, state.posture(), bone)
+        except ValueError as error:
+            raise ValueError(f"--pin {bone}: {error}") from None
     state.history.clear()  # editing starts from what the command line set up
 
 
@@ -326,7 +343,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.headless and state.scene is not None and state.scene.up_note:
         print(f"kinematics-viewer: {state.scene.up_note}", file=sys.stderr)
     state.playback.playing = state.playback.playing and not args.paused
-    state.panels.right_open = bool(state.ik.targets)
+    state.panels.right_open = bool(state.ik.targets or state.ik.posing.pins)
     if args.video is not None:
         return export_headless(state, args)
     if args.headless:

@@ -14,8 +14,9 @@ from typing import TextIO
 
 import numpy as np
 
-from kinematics import Posture
+from kinematics import Posture, forward_kinematics
 
+from .model.balance import balance_shape, body_center
 from .model.ik_session import IKTarget, chain_angles
 from .model.state import ViewerState
 from .render.picking import target_points
@@ -46,7 +47,8 @@ def frame_record(
         monotonic clock when the record was made, seconds), ``frame`` (the
         motion file's frame number),
         ``time`` (s), ``fps`` and ``frame_ms`` (smoothed), ``last_ms`` (this
-        frame's time since the previous one; 0 after a wait), ``waits`` (times
+        frame's time since the previous one; 0 after a wait), ``work_ms``
+        (this frame's own work before the swap), ``waits`` (times
         the window waited for input instead of drawing) and ``waited``
         (seconds waited before this frame), ``playing``, ``speed``, ``loop``,
         ``motion`` (name or None), ``message`` (the latest), ``messages`` (by
@@ -56,7 +58,8 @@ def frame_record(
         ``dragging`` (bool), ``hovered``, ``selected`` and ``dragged``
         (target indices or None), ``ik`` (``enabled``, the solver parameters
         passed to the latest solve and the last iterating solve's ``errors``), ``targets``
-        (see :func:`target_record`), ``unsaved`` (motion names), ``prompt``
+        (see :func:`target_record`), ``posing`` (see :func:`posing_record`),
+        ``unsaved`` (motion names), ``prompt``
         (the pending unsaved-changes question, ``"quit"`` or ``"open"``; else
         the text of the recovery prompt shown at start; else None), ``panels`` (which are
         open, and the in-window browser's folder or None), ``edit`` (see
@@ -78,6 +81,7 @@ def frame_record(
         "fps": round(state.stats.fps, 2),
         "frame_ms": round(state.stats.frame_ms, 3),
         "last_ms": round(state.stats.last_ms, 3),
+        "work_ms": round(state.stats.work_ms, 3),
         "waits": state.stats.waits,
         "waited": round(state.stats.waited, 4),
         "playing": state.playback.playing,
@@ -106,9 +110,16 @@ def frame_record(
             "errors": [] if last is None else [round(float(e), DIGITS) for e in last.errors],
         },
         "targets": [
-            target_record(target, pixels, posture, ik.options.epsilon)
+            target_record(
+                target,
+                pixels,
+                posture,
+                ik.options.epsilon,
+                ik.posing.target_priority(target.priority),
+            )
             for target, pixels in zip(ik.targets, screen, strict=True)
         ],
+        "posing": posing_record(state, size),
         "unsaved": state.unsaved(),
         "edit": edit_record(state),
         "prompt": prompt_text(state),
@@ -168,7 +179,7 @@ def edit_record(state: ViewerState) -> dict:
 
 
 def target_record(
-    target: IKTarget, screen: np.ndarray, posture: Posture | None, epsilon: float
+    target: IKTarget, screen: np.ndarray, posture: Posture | None, epsilon: float, priority: int
 ) -> dict:
     """One target in the trace.
 
@@ -181,11 +192,13 @@ def target_record(
         The shown posture.
     epsilon : float
         Convergence distance, file units.
+    priority : int
+        The target's level of priority in the solves.
 
     Returns
     -------
     record : dict
-        ``chain`` (``BASE:EFFECTOR``), ``target`` and ``effector`` (file
+        ``chain`` (``BASE:EFFECTOR``), ``priority``, ``target`` and ``effector`` (file
         units; effector None before the first solve), ``target_screen``
         (window points, origin top left), ``converged`` (this effector within
         epsilon), ``solve_converged`` (the whole solve), ``reference`` (``world``
@@ -198,6 +211,7 @@ def target_record(
     error = target.error()
     return {
         "chain": target.name,
+        "priority": priority,
         "reference": target.reference,
         "orientation": target.orientation,
         "rotation": None if target.rotation is None else np.round(target.rotation, DIGITS).tolist(),
@@ -213,6 +227,88 @@ def target_record(
         "seconds": None if result is None else result.seconds,
         "angles": [] if posture is None else chain_angles(target, posture),
     }
+
+
+def posing_record(state: ViewerState, size: tuple[float, float] | None) -> dict | None:
+    """The posing in the trace (None without a skeleton).
+
+    Returns
+    -------
+    record : dict
+        ``pin_feet``, ``balance``, ``translate_root`` (the switches),
+        ``hovered`` (the bone of the joint under the cursor), ``dragged``
+        (the bone of the joint dragged) and ``goal`` (where it is dragged,
+        file units), or None; ``posed`` (the chains posed by drags);
+        ``pins``: for each pin held now (the pins, then the feet of a drag,
+        ``"feet": true``), ``bone``, ``position`` (file units), ``screen``
+        (window points), and its drift in the shown posture, ``distance``
+        (file units) and ``angle`` (degrees); ``center_of_mass`` (file
+        units) of the shown posture; ``balance_shape``: ``screen`` and
+        ``ground_screen`` (the centre of mass and its ground projection,
+        window points), ``support_screen`` (the support polygon's corners)
+        and ``inside``, while "Balance" is on, else None; ``joints_screen``
+        (window points of each joint by bone name).
+    """
+    scene = state.scene
+    posture = state.shown_posture()
+    if scene is None or posture is None:
+        return None
+    skeleton, posing, controls = scene.skeleton, state.ik.posing, state.ik_controls
+    pose = forward_kinematics(skeleton, posture)
+    sized = size is not None and min(size) > 0
+    held = posing.holding()
+    places = [scene.to_display(h.position) for h in held]
+    screens = state.camera.project(np.array(places), size) if held and sized else np.zeros((0, 2))
+    pins = []
+    for index, pinned in enumerate(held):
+        distance, angle = pinned.drift(pose)
+        pins.append(
+            {
+                "bone": pinned.bone,
+                "feet": index >= len(posing.pins),
+                "position": rounded(pinned.position),
+                "screen": [round(float(v), 2) for v in screens[index]] if sized else None,
+                "distance": distance,
+                "angle": angle,
+            }
+        )
+    balance = None
+    if posing.balance and sized:
+        shape = balance_shape(scene, posture, posing.support_feet(skeleton), state.floor_height())
+        projected = state.camera.project(np.vstack([shape.center, shape.ground]), size)
+        support = state.camera.project(shape.support, size) if len(shape.support) else []
+        balance = {
+            "screen": [round(float(v), 2) for v in projected[0]],
+            "ground_screen": [round(float(v), 2) for v in projected[1]],
+            "support_screen": [[round(float(v), 2) for v in corner] for corner in support],
+            "inside": shape.inside,
+        }
+    joints = skeleton.visible_bones
+    at = state.camera.project(scene.to_display(pose.end[joints]), size) if sized else []
+    drag = posing.drag
+    return {
+        "pin_feet": posing.pin_feet,
+        "balance": posing.balance,
+        "balance_shape": balance,
+        "translate_root": posing.translate_root,
+        "hovered": None
+        if controls.hovered_joint is None
+        else skeleton.bone_names[controls.hovered_joint],
+        "dragged": None if drag is None else drag.bone,
+        "goal": None if drag is None else rounded(drag.position),
+        "posed": [str(chain) for chain in posing.posed],
+        "pins": pins,
+        "center_of_mass": rounded(body_center(skeleton, pose)),
+        "joints_screen": {
+            skeleton.bone_names[bone]: [round(float(v), 1) for v in point]
+            for bone, point in zip(joints, at, strict=False)
+        },
+    }
+
+
+def rounded(values) -> list[float]:
+    """Numbers rounded to :data:`DIGITS` decimals, as a list."""
+    return [round(float(v), DIGITS) for v in np.asarray(values).reshape(-1)]
 
 
 def finite(value):

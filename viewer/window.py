@@ -12,6 +12,7 @@ import ctypes
 import gc
 import shutil
 import sys
+import time
 from pathlib import Path
 
 # imgui_bundle must be imported before glfw so that both use imgui_bundle's libglfw.
@@ -29,11 +30,14 @@ from .edit.bake_save import bake_selected, output_folder, save_selected, save_un
 from .edit.commands import (
     add_chain,
     open_scene,
+    remove_pin,
     remove_target,
     reset_posture,
     set_orientation,
+    set_priority,
     set_reference,
     target_to_effector,
+    toggle_pin,
 )
 from .edit.motion_document import (
     cancel_lock,
@@ -62,6 +66,7 @@ from .ui.gizmo import draw_triads, gizmo, target_gizmo
 from .ui.ik_panel import draw_ik_panel, recovery_prompt, unsaved_prompt
 from .ui.input import KeyPresses, handle_keyboard, handle_mouse, hover_target
 from .ui.panels import draw_panels, fill_panels, help_window
+from .ui.posing_overlay import draw_posing
 from .ui.requests import Requests
 
 TITLE = "Kinematics viewer"
@@ -259,6 +264,7 @@ class ViewerWindow:
         return (
             (state.playback.playing and state.num_frames() > 1)
             or state.ik_controls.dragging is not None
+            or state.ik.posing.drag is not None
             or (state.ik.active() and state.ik.solving)
             or any(glfw.get_mouse_button(self.window, b) for b in MOUSE_BUTTONS)
             or self._dialog is not None
@@ -271,6 +277,7 @@ class ViewerWindow:
     def frame(self, seconds: float) -> None:
         """Handle input and draw one frame, ``seconds`` after the previous one."""
         state = self.state
+        began = time.perf_counter()
         glfw.poll_events()
         imgui.backends.opengl3_new_frame()
         imgui.backends.glfw_new_frame()
@@ -289,6 +296,7 @@ class ViewerWindow:
         points = current_points(state)
         self._follow_root(points)
         upload_points(self.renderer, state, points)
+        draw_posing(state, window_size, points)
 
         if width > 0 and height > 0:
             self.renderer.resize((width, height))
@@ -318,6 +326,7 @@ class ViewerWindow:
         self._covered = (panel_requests.covered_left, panel_requests.covered_right)
         state.rendered_frames += 1
         state.stats.waits, state.stats.waited = self.pacer.waits, self.pacer.waited
+        state.stats.work_ms = (time.perf_counter() - began) * 1000.0
         if self.trace:
             self.trace.write(frame_record(state, window_size, panel_requests.widgets))
         # After the trace line, so that its widgets are those of the state it records:
@@ -434,10 +443,16 @@ class ViewerWindow:
             set_reference(state, *requests.reference)
         if requests.orientation is not None and requests.orientation[0] < targets:
             set_orientation(state, *requests.orientation)
+        if requests.priority is not None and requests.priority[0] < targets:
+            set_priority(state, *requests.priority)
         if requests.to_effector is not None and requests.to_effector < targets:
             target_to_effector(state, requests.to_effector)
         if requests.remove_target is not None and requests.remove_target < targets:
             remove_target(state, requests.remove_target)
+        if requests.toggle_pin is not None and state.scene is not None:
+            toggle_pin(state, requests.toggle_pin)
+        if requests.remove_pin is not None and requests.remove_pin < len(state.ik.posing.pins):
+            remove_pin(state, requests.remove_pin)
 
     def _sizes(self) -> tuple[tuple[int, int], tuple[int, int]]:
         """This frame's window size in points and framebuffer size in pixels.

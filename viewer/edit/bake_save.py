@@ -26,8 +26,12 @@ def bake_selected(state: ViewerState) -> None:
     were baked and how many failed.
     """
     loaded, ik = state.motion(), state.ik
-    if state.scene is None or loaded is None or not ik.targets:
-        state.report("nothing to bake: open a motion and add an IK chain", error=True, place="bake")
+    if state.scene is None or loaded is None or not (ik.targets or ik.posing.pins):
+        state.report(
+            "nothing to bake: open a motion and add an IK chain or pin a bone",
+            error=True,
+            place="bake",
+        )
         return
     offset = loaded.motion.first_frame
     first, last = (number - offset for number in state.ik_controls.bake_range)
@@ -65,9 +69,10 @@ def save_path(state: ViewerState, loaded: LoadedMotion) -> Path:
 def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     """Save ``loaded`` (atomically) to :func:`save_path`, AMC or BVH by its extension.
 
-    Its keys and locks go to the sidecar beside it (``walk-ik.amc.edits.json``,
-    :mod:`kinematics.edit.sidecar`), so that reopening it restores them; a motion
-    without edits removes a stale sidecar there. The message next to the save
+    Its keys and locks, and the session's pins, go to the sidecar beside it
+    (``walk-ik.amc.edits.json``, :mod:`kinematics.edit.sidecar`), so that
+    reopening it restores them; a motion without edits or pins removes a
+    stale sidecar there. The message next to the save
     button names the files written, or why
     nothing was (an extension that is neither, a folder that cannot be
     written, a skeleton that BVH cannot hold).
@@ -89,8 +94,9 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
     try:
         asf = write_motion(path, scene.skeleton, loaded.motion, asf_beside=scene.source == "bvh")
         beside = sidecar_path(path)
-        if len(loaded.edits.keys) or loaded.edits.locks:
-            write_sidecar(beside, loaded.edits, scene.skeleton, loaded.motion)
+        pins = {held.bone: held for held in state.ik.posing.pins}
+        if len(loaded.edits.keys) or loaded.edits.locks or pins:
+            write_sidecar(beside, loaded.edits, scene.skeleton, loaded.motion, pins)
         else:
             beside.unlink(missing_ok=True)
             beside = None
@@ -109,7 +115,8 @@ def save_motion(state: ViewerState, loaded: LoadedMotion) -> bool:
 
 
 def save_selected(state: ViewerState) -> bool:
-    """ "Save": save the selected motion if IK was baked into it, else say to bake first.
+    """ "Save": save the selected motion if IK was baked into it (or bones are pinned, for
+    the sidecar), else say to bake first.
 
     Returns
     -------
@@ -118,7 +125,7 @@ def save_selected(state: ViewerState) -> bool:
     loaded = state.motion()
     if loaded is None:
         return False
-    if not loaded.modified:
+    if not loaded.modified and not state.ik.posing.pins:
         state.report(
             f"nothing to save: {loaded.name} has no changes (bake IK, key a pose or lock the feet)",
             error=True,

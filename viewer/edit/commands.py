@@ -1,5 +1,5 @@
 """The undoable commands on the viewer's session: opening files, adding and removing chains,
-changing targets. No GL.
+changing targets, pinning bones. No GL.
 
 Each is one step of the viewer's undo history (:mod:`viewer.edit.undo`),
 named as the Edit section lists it ("Open walk.amc", "Add chain
@@ -14,8 +14,8 @@ from collections.abc import Callable
 from ..model.ik_session import IKTarget
 from ..model.scene import Scene
 from ..model.state import ViewerState
-from .motion_document import restore_sidecar
-from .undo import capture, record, same_targets
+from .motion_document import restore_sidecar, sidecar_pins
+from .undo import capture, record, same_session
 
 
 def switch_scene(state: ViewerState, scene: Scene, message: str) -> None:
@@ -24,15 +24,15 @@ def switch_scene(state: ViewerState, scene: Scene, message: str) -> None:
     IK targets are kept while the skeleton stays, and moved onto it when
     only its joint limits changed (a limits file); another skeleton drops them.
     A newly read motion with a sidecar beside it (:mod:`kinematics.edit.sidecar`)
-    gets its keys and locks back.
+    gets its keys and locks back, and the pins kept there are those of the
+    session when it is the motion selected (the last opened).
     """
     kept = {id(loaded.history) for loaded in state.scene.motions} if state.scene else set()
+    new = [loaded for loaded in scene.motions if id(loaded.history) not in kept]
     errors = [
-        error
-        for loaded in scene.motions
-        if id(loaded.history) not in kept
-        and (error := restore_sidecar(loaded, scene.skeleton)) is not None
+        error for loaded in new if (error := restore_sidecar(loaded, scene.skeleton)) is not None
     ]
+    pins = sidecar_pins(new[-1], scene.skeleton) if new and new[-1] is scene.motions[-1] else []
     old = None if state.scene is None else state.scene.skeleton
     if old is not None and scene.skeleton is not old and scene.limited_from is old:
         state.ik.rebind(scene.skeleton)
@@ -44,6 +44,9 @@ def switch_scene(state: ViewerState, scene: Scene, message: str) -> None:
     state.ik.up = scene.up
     state.select(max(len(scene.motions) - 1, 0))
     state.report(message)
+    if pins:
+        state.ik.posing.pins = pins
+        state.report(f"pinned {', '.join(held.bone for held in pins)} as saved", place="pins")
     if errors:
         state.report("; ".join(errors), error=True, place="edit")
 
@@ -62,10 +65,11 @@ def open_scene(state: ViewerState, scene: Scene, message: str, name: str) -> Non
 
 
 def change_targets(state: ViewerState, name: str, change: Callable[[], object]) -> None:
-    """Do ``change`` to the IK targets as the undoable step ``name`` (none if nothing changed)."""
+    """Do ``change`` to the IK targets or pins as the undoable step ``name`` (none if nothing
+    changed)."""
     before = capture(state)
     change()
-    if not same_targets(before.targets, state.ik.targets):
+    if not same_session(before, state.ik):
         record(state, name, before)
 
 
@@ -138,6 +142,16 @@ def set_orientation(state: ViewerState, index: int, orientation: str) -> None:
     )
 
 
+def set_priority(state: ViewerState, index: int, priority: int) -> None:
+    """Give target ``index`` the priority ``priority`` (>= 0), as a step."""
+    target = state.ik.targets[index]
+    change_targets(
+        state,
+        f"Priority of {target.chain.effector} {priority}",
+        lambda: setattr(target, "priority", priority),
+    )
+
+
 def target_to_effector(state: ViewerState, index: int) -> None:
     """ "Target to effector": move target ``index`` onto its effector, as a step."""
     target = state.ik.targets[index]
@@ -146,3 +160,30 @@ def target_to_effector(state: ViewerState, index: int) -> None:
         f"Target {target.chain.effector} to effector",
         lambda: state.ik.target_to_effector(index),
     )
+
+
+def toggle_pin(state: ViewerState, bone: str) -> None:
+    """Pin ``bone`` where it is shown, or unpin it: the step "Pin BONE" or "Unpin BONE".
+
+    The message next to the posing switches says which, or why not (an unknown bone).
+    """
+    posing = state.ik.posing
+    verb = "Unpin" if posing.pinned(bone) is not None else "Pin"
+    try:
+        change_targets(
+            state,
+            f"{verb} {bone}",
+            lambda: posing.toggle_pin(state.scene.skeleton, state.shown_posture(), bone),
+        )
+    except ValueError as error:
+        state.report(str(error), error=True, place="pins")
+        return
+    state.report(f"{verb.lower()}ned {bone}", place="pins")
+
+
+def remove_pin(state: ViewerState, index: int) -> None:
+    """Unpin pin ``index`` (its "Remove" button), as the step "Unpin BONE"."""
+    posing = state.ik.posing
+    bone = posing.pins[index].bone
+    change_targets(state, f"Unpin {bone}", lambda: posing.pins.pop(index))
+    state.report(f"unpinned {bone}", place="pins")

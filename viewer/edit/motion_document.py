@@ -24,11 +24,12 @@ from kinematics import Motion, Skeleton
 from kinematics.edit.contacts import Contacts, detect_contacts
 from kinematics.edit.edits import Edits
 from kinematics.edit.feet import lock_feet, plan_locks
-from kinematics.edit.sidecar import read_sidecar, sidecar_path
+from kinematics.edit.sidecar import read_pins, read_sidecar, sidecar_path
 from kinematics.edit.warp import DisplacementKeys, apply_keys, key_from_posture
 from kinematics.formats.errors import failure_text
 
 from ..model.edit_controls import LockJob
+from ..model.posing import IKPin, body_chain
 from ..model.scene import LoadedMotion
 from ..model.state import ViewerState
 from .undo import record_motion
@@ -272,3 +273,18 @@ def restore_sidecar(loaded: LoadedMotion, skeleton: Skeleton) -> str | None:
     loaded.edits = edits
     loaded.base = unwarp(loaded.motion, edits.keys)
     return None
+
+
+def sidecar_pins(loaded: LoadedMotion, skeleton: Skeleton) -> list[IKPin]:
+    """The pins kept in the sidecar beside ``loaded``'s file (none without one).
+
+    A sidecar that cannot be read gives none: :func:`restore_sidecar` says why.
+    """
+    path = None if loaded.path is None else sidecar_path(loaded.path)
+    if path is None or not path.is_file():
+        return []
+    try:
+        pins = read_pins(path, skeleton, loaded.motion)
+    except Exception:  # reported by restore_sidecar
+        return []
+    return [IKPin(body_chain(skeleton, bone), *place) for bone, place in pins.items()]

@@ -2,11 +2,11 @@
 
 The steps are kept, in order, in the state's
 :class:`~viewer.model.edit_history.EditHistory`; here the session's side of
-a step is captured (the IK chains and targets with the IK posture shown,
-and for opening files the scene) and put back. A drag of a target sphere,
-a gizmo move or turn, or a typed target position is one step from press to
-release (:func:`begin_gesture`, :func:`finish_gesture`): the targets are
-copied once when it starts.
+a step is captured (the IK chains, targets and pins with the IK posture
+shown, and for opening files the scene) and put back. A drag of a target
+sphere or of a joint, a gizmo move or turn, or a typed target position is
+one step from press to release (:func:`begin_gesture`,
+:func:`finish_gesture`): the targets are copied once when it starts.
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from kinematics import IKResult
+from kinematics import IKResult, Posture
 
 from ..model.edit_history import Gesture, MotionEntry, Session, SessionEntry
-from ..model.ik_session import IKTarget
+from ..model.ik_session import IKSession, IKTarget
 from ..model.scene import LoadedMotion, Scene
 from ..model.state import ViewerState
 
@@ -61,7 +61,8 @@ def result_bytes(result: IKResult | None) -> int:
 
 
 def same_targets(one: tuple[IKTarget, ...], other: list[IKTarget]) -> bool:
-    """Whether two target lists have the same chains, points, rotations and frames of reference."""
+    """Whether two target lists have the same chains, points, rotations, frames of reference
+    and priorities."""
 
     def same(a, b) -> bool:
         if a is None or b is None:
@@ -69,10 +70,35 @@ def same_targets(one: tuple[IKTarget, ...], other: list[IKTarget]) -> bool:
         return np.array_equal(a, b)
 
     return len(one) == len(other) and all(
-        (a.name, a.reference, a.orientation) == (b.name, b.reference, b.orientation)
+        (a.name, a.reference, a.orientation, a.priority)
+        == (b.name, b.reference, b.orientation, b.priority)
         and same(a.position, b.position)
         and same(a.rotation, b.rotation)
         for a, b in zip(one, other, strict=True)
+    )
+
+
+def same_session(before: Session, ik: IKSession, posture: bool = False) -> bool:
+    """Whether ``ik`` holds what ``before`` did: the targets, the pins, the chains posed
+    and, with ``posture``, the IK posture (what a joint drag changes)."""
+    pins, posing = before.pins, ik.posing
+    solved = ik.solution
+    return (
+        same_targets(before.targets, ik.targets)
+        and len(pins) == len(posing.pins)
+        and all(a.same(b) for a, b in zip(pins, posing.pins, strict=True))
+        and [str(c) for c in before.posed] == [str(c) for c in posing.posed]
+        and (not posture or same_posture(before.solution, solved))
+    )
+
+
+def same_posture(one: Posture | None, other: Posture | None) -> bool:
+    """Whether two postures (or None) hold the same dof values."""
+    if one is None or other is None:
+        return one is other
+    return all(
+        np.array_equal(getattr(one, name), getattr(other, name))
+        for name in ("angles", "translation", "stretch")
     )
 
 
@@ -80,7 +106,9 @@ def capture(state: ViewerState, opened: bool = False) -> Session:
     """The session of ``state`` now (with its scene and selected motion if ``opened``)."""
     ik = state.ik
     targets = tuple(copy_target(target) for target in ik.targets)
+    pins = tuple(held.copy() for held in ik.posing.pins)
     held = sum(target_bytes(target) for target in targets)
+    held += sum(pinned.position.nbytes + pinned.rotation.nbytes for pinned in pins)
     if ik.solution is not None:
         held += ik.solution.nbytes
     held += result_bytes(ik.last)
@@ -95,6 +123,8 @@ def capture(state: ViewerState, opened: bool = False) -> Session:
         state.motion_index,
         opened,
         held,
+        pins,
+        ik.posing.posed,
     )
 
 
@@ -122,6 +152,8 @@ def restore(state: ViewerState, session: Session) -> None:
             loaded.modified = not loaded.history.at_saved  # unsaved even if discarded to open
         state.playback.seek(state.playback.frame, state.num_frames())
     ik.targets = [copy_target(target) for target in session.targets]
+    ik.posing.pins = [held.copy() for held in session.pins]
+    ik.posing.posed, ik.posing.drag = session.posed, None
     ik.solution, ik.solved_inputs = session.solution, session.solved_inputs
     ik.last, ik.last_chains = session.last, session.last_chains
     ik.pending = ik.pending_inputs = None
@@ -154,12 +186,13 @@ def begin_gesture(state: ViewerState, source: str, name: str) -> None:
 
 
 def finish_gesture(state: ViewerState, source: str | None = None) -> None:
-    """End the drag going on (only one by ``source``, if given): a step if it moved a target."""
+    """End the drag going on (only one by ``source``, if given): a step if it moved a target,
+    a pin or, dragging a joint, the posture."""
     gesture = state.history.gesture
     if gesture is None or (source is not None and gesture.source != source):
         return
     state.history.gesture = None
-    if not same_targets(gesture.before.targets, state.ik.targets):
+    if not same_session(gesture.before, state.ik, posture=gesture.source == "pose"):
         record(state, gesture.name, gesture.before)
 
 

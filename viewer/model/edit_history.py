@@ -8,11 +8,11 @@ keeps the order of all edits:
 - a :class:`MotionEntry` stands for the next step of one motion's history
   (a key, a bake, locking the feet); undoing it selects that motion;
 - a :class:`SessionEntry` keeps the other side of an edit of the session:
-  the IK chains and targets with the IK posture shown (a few points,
+  the IK chains, targets and pins with the IK posture shown (a few points,
   rotations and one posture: what changed), and for opening files the
   scene shown before with its motions as they were (kept, not copied).
 
-A drag of a target sphere, a gizmo move or turn, or a typed target position
+A drag of a target sphere or of a joint, a gizmo move or turn, or a typed target position
 is one step from press to release (a :class:`Gesture`), not one per mouse
 move. Recording, undoing and redoing steps on the viewer's state is
 :mod:`viewer.edit.undo`.
@@ -22,16 +22,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from kinematics import IKResult, Posture
+from kinematics import Chain, IKResult, Posture
 from kinematics.edit.history import History
 
 from .ik_session import IKTarget
+from .posing import IKPin
 from .scene import HISTORY_BYTES, HISTORY_STEPS, Scene
 
 
 @dataclass(frozen=True, eq=False)
 class Session:
-    """The IK chains and targets, the IK posture shown and, for opens, the scene.
+    """The IK chains, targets and pins, the IK posture shown and, for opens, the scene.
 
     Attributes
     ----------
@@ -48,8 +49,12 @@ class Session:
     opened : bool
         Whether the scene and the selected motion are part of it (opening files).
     nbytes : int
-        Bytes it holds: the arrays of the targets, the posture and the last
-        result, and for an open the motions of ``scene`` no longer shown.
+        Bytes it holds: the arrays of the targets and pins, the posture and
+        the last result, and for an open the motions of ``scene`` no longer shown.
+    pins : tuple of IKPin
+        Copies of the session's pins.
+    posed : tuple of Chain
+        The chains posed by joint drags (:attr:`viewer.model.posing.Posing.posed`).
     """
 
     targets: tuple[IKTarget, ...]
@@ -62,6 +67,8 @@ class Session:
     motion_index: int = 0
     opened: bool = False
     nbytes: int = 0
+    pins: tuple[IKPin, ...] = ()
+    posed: tuple[Chain, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,9 +107,10 @@ class Gesture:
     Attributes
     ----------
     source : str
-        What moves the target: ``"drag"``, ``"gizmo"`` or ``"field_N"``.
+        What moves the target: ``"drag"``, ``"gizmo"`` or ``"field_N"``;
+        ``"pose"`` for a joint dragged with the whole body.
     name : str
-        The step it becomes ("Move target lhand").
+        The step it becomes ("Move target lhand", "Pose lhand").
     before : Session
     """
 

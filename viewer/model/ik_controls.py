@@ -21,6 +21,12 @@ class IKControls:
         Target under the mouse cursor.
     dragging : int or None
         Target being dragged with the mouse.
+    hovered_joint : int or None
+        Bone whose end (the joint) is under the mouse cursor, when no target is;
+        the joint dragged while one is (:attr:`viewer.model.posing.Posing.drag`).
+    pin_choice : int or None
+        Bone shown in the panel's pin combo: the last joint pressed (``None``
+        until one is, or the panel picks one).
     gizmo_mode : {"translate", "rotate"}
         What the gizmo does to the selected target (keys W and E).
     gizmo_busy : bool
@@ -41,6 +47,8 @@ class IKControls:
     selected_target: int = 0
     hovered: int | None = None
     dragging: int | None = None
+    hovered_joint: int | None = None
+    pin_choice: int | None = None
     gizmo_mode: str = "translate"
     gizmo_busy: bool = False
     show_gizmo: bool = True
@@ -52,4 +60,4 @@ class IKControls:
     def targets_changed(self, count: int) -> None:
         """Keep the selection within ``count`` targets and drop any hover or drag."""
         self.selected_target = min(self.selected_target, max(count - 1, 0))
-        self.hovered = self.dragging = None
+        self.hovered = self.dragging = self.hovered_joint = None

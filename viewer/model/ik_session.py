@@ -15,7 +15,7 @@ nothing once reached, an unreachable one costs one bounded solve per frame.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -39,6 +39,8 @@ from kinematics.ik.reference import (
     from_character,
     to_character,
 )
+
+from .posing import Posing, with_translation
 
 FRAME_BUDGET = 0.003
 """Seconds of IK solving a frame may take; a longer solve goes on in the next frames.
@@ -121,6 +123,10 @@ class IKTarget:
         The last solve that included this target.
     result_row : int
         This target's row in ``result.effectors``.
+    priority : int or None
+        Its level of strict priority, 0 first (:class:`kinematics.Target`);
+        None for the default, 1 with pins and 0 without
+        (:meth:`viewer.model.posing.Posing.target_priority`).
     """
 
     chain: Chain
@@ -134,6 +140,7 @@ class IKTarget:
     rotation: np.ndarray | None = None
     result: IKResult | None = None
     result_row: int = 0
+    priority: int | None = None
 
     def follow(self, frame: tuple[np.ndarray, np.ndarray]) -> None:
         """Take the character frame of the shown frame; a following target moves with it.
@@ -165,11 +172,13 @@ class IKTarget:
                 forward_kinematics(skeleton, posture).rotation[self.chain.effector_index].copy()
             )
 
-    def goal(self):
-        """What the solver reaches for: the point, or a :class:`kinematics.Target` with rotation."""
-        if self.orientation == "free" or self.rotation is None:
+    def goal(self, priority: int = 0):
+        """What the solver reaches for: the point, or a :class:`kinematics.Target` with rotation
+        or at a later ``priority``."""
+        free = self.orientation == "free" or self.rotation is None
+        if free and priority == 0:
             return self.position
-        return Target(self.position, self.rotation)
+        return Target(self.position, None if free else self.rotation, priority=priority)
 
     def orientation_error(self) -> float | None:
         """Degrees between the effector's orientation and the target's (None when free)."""
@@ -233,6 +242,8 @@ class IKSession:
         What ``pending`` started from.
     up : {"y", "z"}
         The files' vertical axis (the scene's), for targets that follow the character.
+    posing : Posing
+        Pins, the joint dragged with the whole body, balance (:mod:`viewer.model.posing`).
     """
 
     enabled: bool = True
@@ -246,6 +257,7 @@ class IKSession:
     pending: IKSolve | None = None
     pending_inputs: tuple | None = None
     up: str = "y"
+    posing: Posing = field(default_factory=Posing)
 
     @property
     def solving(self) -> bool:
@@ -257,16 +269,38 @@ class IKSession:
         return self.pending.best_posture() if self.pending is not None else self.solution
 
     def active(self) -> bool:
-        """Whether IK changes the shown posture."""
-        return self.enabled and bool(self.targets)
+        """Whether IK changes the shown posture (targets, pins, a joint dragged or posed)."""
+        return self.enabled and (bool(self.targets) or self.posing.active())
 
     def chains(self) -> list[Chain]:
-        """The targets' chains, in target order."""
-        return [target.chain for target in self.targets]
+        """The chains whose dofs carry over from the last solution: the targets' (in target
+        order), the pins' and the dragged joint's, and those posed by drags before."""
+        return [chain for chain, _ in self.pairs()] + list(self.posing.posed)
 
     def pairs(self) -> list[tuple]:
-        """The ``(chain, position or Target)`` pairs :func:`kinematics.solve_ik` takes."""
-        return [(target.chain, target.goal()) for target in self.targets]
+        """The ``(chain, position or Target)`` pairs :func:`kinematics.solve_ik` takes.
+
+        The targets first, in order (their chains from the root move its
+        translation with ``posing.translate_root``), then the pins and the
+        dragged joint (:meth:`viewer.model.posing.Posing.goals`).
+        """
+        posing = self.posing
+        pairs = [
+            (
+                with_translation(target.chain) if posing.translate_root else target.chain,
+                target.goal(posing.target_priority(target.priority)),
+            )
+            for target in self.targets
+        ]
+        return pairs + posing.goals()
+
+    def solve_options(self) -> IKOptions:
+        """The options of the next solve: :attr:`options`, but while a joint is dragged the
+        closest pose is kept and no restart is made, so the body follows a cursor out of
+        reach as far as it goes, smoothly."""
+        if self.posing.drag is None:
+            return self.options
+        return replace(self.options, on_failure="keep", restarts=0)
 
     def add(self, skeleton: Skeleton, text: str, posture: Posture) -> IKTarget:
         """Add ``BASE:EFFECTOR[@REFERENCE]`` with its target on the effector of ``posture``.
@@ -296,18 +330,20 @@ class IKSession:
         del self.targets[index]
         for rank, target in enumerate(self.targets):
             target.color = TARGET_COLORS[rank % len(TARGET_COLORS)]
-        if not self.targets:
+        if not self.targets and not self.posing.active():
             self.solution = self.last = None
 
     def rebind(self, skeleton: Skeleton) -> None:
         """Make every chain anew on ``skeleton`` (the same bones, other limits); solve again."""
         for target in self.targets:
             target.chain = Chain(skeleton, target.chain.base, target.chain.effector)
+        self.posing.rebind(skeleton)
         self.solution = self.pending = self.solved_inputs = None
 
     def clear(self) -> None:
-        """Forget all targets and the solution (another skeleton was opened)."""
+        """Forget all targets, pins and the solution (another skeleton was opened)."""
         self.targets.clear()
+        self.posing.clear()
         self.solution = self.last = None
 
     def start_posture(self, frame_posture: Posture) -> Posture:
@@ -361,15 +397,20 @@ class IKSession:
         inputs = self.solve_inputs(start)
         if self.pending is not None and inputs != self.pending_inputs:
             overtaken, self.pending = self.pending, None
-            if self.options.on_failure == "keep":
+            if overtaken.options.on_failure == "keep":
                 self.solution = overtaken.best_posture()
                 start = self.start_posture(frame_posture)
                 inputs = self.solve_inputs(start)
         if self.solution is not None and inputs == self.solved_inputs:
             return self.solution
+        pairs = self.pairs()
+        if not pairs:  # a posture posed by drags, nothing to reach: it is shown as it is
+            self.solution, self.solved_inputs = start, inputs
+            return start
         if self.pending is None:
-            self.used = self.options
-            self.pending = IKSolve(skeleton, start, self.pairs(), self.options)
+            self.used = options = self.solve_options()
+            balance = self.posing.balance_goal()
+            self.pending = IKSolve(skeleton, start, pairs, options, balance=balance)
             self.pending_inputs = inputs
         if not advance_within(self.pending, budget):
             return self.pending.best_posture()
@@ -395,17 +436,19 @@ class IKSession:
                     str(t.chain),
                     t.position.tobytes(),
                     None if t.goal() is t.position else t.rotation.tobytes(),
+                    t.priority,
                 )
                 for t in self.targets
             ),
             self.options,
+            self.posing.inputs(),
         )
 
     def keep_result(self, result: IKResult) -> None:
         """Store a finished solve of every target: per target, and for the convergence plot."""
         for row, target in enumerate(self.targets):
             target.result, target.result_row = result, row
-        chains = tuple(target.name for target in self.targets)
+        chains = tuple(str(chain) for chain, _ in self.pairs())
         if result.iterations or self.last is None or chains != self.last_chains:
             self.last, self.last_chains = result, chains
 
@@ -416,7 +459,7 @@ class IKSession:
 
         Starts from the current solution and keeps the last frame's solution.
         Targets that follow the character are where they are now at frame
-        ``shown`` (0-based index).
+        ``shown`` (0-based index); pins stay in the world.
 
         Parameters
         ----------
@@ -433,15 +476,17 @@ class IKSession:
         result : FramesResult
         """
         self.used = self.options
+        pairs = self.pairs()
+        references = [target.reference for target in self.targets]
         result = solve_frames(
             skeleton,
             motion,
-            self.pairs(),
+            pairs,
             first=first,
             last=last,
             options=self.options,
             start=self.solution,
-            references=[target.reference for target in self.targets],
+            references=references + ["world"] * (len(pairs) - len(references)),
             placed_at=shown,
             up=self.up,
         )
@@ -453,12 +498,13 @@ class IKSession:
         self.solution = self.pending = None
 
     def reset_posture(self, skeleton: Skeleton, frame_posture: Posture) -> None:
-        """Back to the frame's own posture, each target put on its effector there."""
+        """Back to the frame's own posture, each target and pin put on its bone there."""
         self.solution = None
         end = forward_kinematics(skeleton, frame_posture).end
         for target in self.targets:
             target.position = end[target.chain.effector_index].copy()
             target.result = None
+        self.posing.reset(skeleton, frame_posture)
         self.last = None
 
     def target_to_effector(self, index: int) -> None:

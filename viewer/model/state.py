@@ -126,6 +126,10 @@ class FrameStats:
         Frames per second, ``1000 / frame_ms``.
     last_ms : float
         The last frame's own duration, milliseconds (0 after a wait).
+    work_ms : float
+        The work of the frame drawn now, milliseconds, from polling its input
+        to its trace record: what it costs before the swap, which waits for
+        the display (the headroom is the display's frame time less this).
     waits : int
         Times the window waited for input instead of drawing (render on demand).
     waited : float
@@ -135,6 +139,7 @@ class FrameStats:
     frame_ms: float = 0.0
     fps: float = 0.0
     last_ms: float = 0.0
+    work_ms: float = 0.0
     waits: int = 0
     waited: float = 0.0
 
@@ -150,9 +155,9 @@ class FrameStats:
         self.fps = 1000.0 / self.frame_ms
 
 
-PLACES = ("files", "chains", "ik", "bake", "view", "edit")
-"""Where the panels show messages: under the files list, the chain rows, the IK switch,
-the bake and save buttons, the view buttons, and the Edit section (undo, keys, feet)."""
+PLACES = ("files", "chains", "pins", "ik", "bake", "view", "edit")
+"""Where the panels show messages: under the files list, the chain rows, the pins, the IK
+switch, the bake and save buttons, the view buttons, and the Edit section (undo, keys, feet)."""
 
 
 @dataclass(frozen=True)

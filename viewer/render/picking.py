@@ -1,4 +1,4 @@
-"""Rays from the mouse cursor: which target it points at, and where a drag moves it.
+"""Rays from the mouse cursor: which target or joint it points at, and where a drag moves it.
 
 All positions are display-space metres (the camera's world); cursor positions
 are window pixels with the origin at the top left, in the same units as the
@@ -13,6 +13,8 @@ from ..model.camera import OrbitCamera
 
 PICK_RADIUS = 0.06
 """Metres: a little more than a target sphere's radius, so it is easy to grab."""
+JOINT_PICK_RADIUS = 0.045
+"""Metres: how near the ray a joint is grabbed, a little more than twice a joint sphere's radius."""
 
 
 def target_points(targets, scene) -> np.ndarray:
@@ -142,3 +144,35 @@ def drag_point(
     """
     origin, direction = cursor_ray(camera, cursor, size)
     return ray_plane(origin, direction, through, camera.forward())
+
+
+def pick_nearest(
+    origin: np.ndarray, direction: np.ndarray, points: np.ndarray, radius: float
+) -> int | None:
+    """The point nearest the ray among those within ``radius`` of it, in front of ``origin``.
+
+    Joints crowd (a hand's, a shoulder's): the one the cursor is nearest to
+    wins, not the first along the ray.
+
+    Parameters
+    ----------
+    origin, direction : ndarray, shape (3,)
+        The ray; ``direction`` unit.
+    points : ndarray, shape (N, 3)
+        Metres.
+    radius : float
+        Metres.
+
+    Returns
+    -------
+    index : int or None
+        Row of ``points``, ``None`` for none.
+    """
+    if len(points) == 0:
+        return None
+    offset = np.asarray(points, dtype=float) - origin
+    along = offset @ direction
+    miss = np.sum(offset**2, axis=1) - along**2
+    miss[along <= 0.0] = np.inf
+    nearest = int(np.argmin(miss))
+    return nearest if miss[nearest] <= radius**2 else None

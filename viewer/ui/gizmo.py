@@ -59,8 +59,8 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
 
     Call once per frame after ``imgui.new_frame()`` and ``gizmo.begin_frame()``,
     before the mouse is given to target dragging and the camera. The gizmo
-    stays inert while the cursor is on a target sphere or a sphere is being
-    dragged, so a press on the sphere always grabs the sphere.
+    stays inert while the cursor is on a target sphere or a sphere or joint
+    is being dragged, so a press on the sphere always grabs the sphere.
 
     Parameters
     ----------
@@ -76,7 +76,8 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
         target dragging nor the camera may take it.
     """
     ik, controls = state.ik, state.ik_controls
-    if state.scene is None or not ik.active() or not controls.show_gizmo or min(size) <= 0:
+    shown = ik.active() and bool(ik.targets) and controls.show_gizmo
+    if state.scene is None or not shown or min(size) <= 0:
         controls.gizmo_busy = False
         return False
     target = ik.targets[min(controls.selected_target, len(ik.targets) - 1)]
@@ -91,7 +92,7 @@ def target_gizmo(state: ViewerState, size: tuple[float, float]) -> bool:
     camera = state.camera
     gizmo.set_drawlist(imgui.get_background_draw_list())
     gizmo.set_rect(0.0, 0.0, float(size[0]), float(size[1]))
-    enabled = controls.hovered is None and controls.dragging is None
+    enabled = controls.hovered is None and controls.dragging is None and ik.posing.drag is None
     gizmo.enable(enabled)
     moved = gizmo.manipulate(
         column_major(camera.view_matrix()),

@@ -30,10 +30,12 @@ from .panels import (
     label_room,
     show_message,
 )
+from .posing_panel import posing_section
 from .requests import Requests
 
 PLOT_HEIGHT = 130
 REFERENCE_WIDTH = 100  # the world/character combo of a target row, screen points
+PRIORITY_WIDTH = 80  # the priority field of a target row, screen points
 MAX_RESTARTS = 20  # the slider's range; the library accepts more
 OK_COLOR = imgui.ImVec4(0.5, 0.9, 0.5, 1.0)
 MIN_PLOTTED_ERROR = 1e-9  # the log axis cannot show 0
@@ -59,6 +61,7 @@ def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
     controls.show_gizmo = widget("gizmo", shown)[1]
     show_message(state, "ik")
     chains_section(state, requests)
+    posing_section(state, requests)
     solver_section(state, requests)
     convergence_plot(state)
     bake_section(state, requests)
@@ -84,7 +87,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
     custom_chain_row(state, requests)
     show_message(state, "chains")
     if not ik.targets:
-        imgui.text_colored(MUTED_COLOR, "No chains: add one, then drag its sphere.")
+        imgui.text_colored(MUTED_COLOR, "No chains: drag a joint, or add one and drag its sphere.")
     for index, target in enumerate(list(ik.targets)):
         imgui.push_id(index)
         target_row(state, index, target, requests)
@@ -150,8 +153,17 @@ def target_row(state: ViewerState, index: int, target: IKTarget, requests: Reque
     picked = choice(requests, f"orientation_{index}", target.orientation, ORIENTATIONS)
     if picked is not None:
         requests.orientation = (index, picked)
+    imgui.same_line()
+    imgui.text("priority")
+    imgui.same_line()
+    imgui.set_next_item_width(PRIORITY_WIDTH * imgui.get_style().font_scale_dpi)
+    level = ik.posing.target_priority(target.priority)
+    changed, typed = requests.widget(f"priority_{index}", imgui.input_int("##priority", level))
+    if changed and typed >= 0 and typed != level:
+        requests.priority = (index, typed)
+    if imgui.is_item_hovered():
+        imgui.set_tooltip("0 first; each later level is solved without moving the earlier ones")
     if target.orientation != "free":
-        imgui.same_line()
         imgui.text_colored(MUTED_COLOR, "W move, E rotate")
     error = target.error()
     if error is None:
@@ -303,7 +315,7 @@ def bake_section(state: ViewerState, requests: Requests) -> None:
     imgui.same_line()
     if imgui.small_button("This"):
         controls.bake_range = [state.frame_number()] * 2
-    imgui.begin_disabled(not state.ik.targets)
+    imgui.begin_disabled(not (state.ik.targets or state.ik.posing.pins))
     requests.bake = imgui.button("Bake IK into frames")
     imgui.end_disabled()
     requests.widget("bake")

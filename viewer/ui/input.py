@@ -1,8 +1,9 @@
-"""Keyboard shortcuts, dragging IK targets and mouse camera control, from ImGui's input state.
+"""Keyboard shortcuts, dragging IK targets and joints, mouse camera control, from ImGui's input.
 
 Input that ImGui wants (typing in a widget, dragging a slider, the mouse over a
-panel) is left to it. A left press on an IK target drags the target instead of
-turning the camera.
+panel) is left to it. A left press on an IK target drags the target, and on a
+joint poses the whole body (:mod:`viewer.model.posing`), instead of turning
+the camera.
 """
 
 from __future__ import annotations
@@ -14,7 +15,15 @@ from imgui_bundle import imgui
 
 from ..edit.undo import begin_gesture, finish_gesture
 from ..model.state import ViewerState
-from ..render.picking import PICK_RADIUS, cursor_ray, drag_point, pick_sphere, target_points
+from ..render.picking import (
+    JOINT_PICK_RADIUS,
+    PICK_RADIUS,
+    cursor_ray,
+    drag_point,
+    pick_nearest,
+    pick_sphere,
+    target_points,
+)
 from .requests import Requests
 
 SHORTCUTS = (
@@ -23,6 +32,7 @@ SHORTCUTS = (
     ("Home / End", "first / last frame"),
     ("F", "frame the character"),
     ("W / E", "the gizmo moves / turns the selected target (turning sets its orientation)"),
+    ("P", "pin the joint under the mouse where it is, or unpin it"),
     ("Ctrl+Z", "undo the selected motion's latest edit"),
     ("Ctrl+Shift+Z or Ctrl+Y", "redo"),
     ("F1", "show / hide this list"),
@@ -36,6 +46,7 @@ MOUSE_ACTIONS = (
     ("Middle-drag, or Shift + left-drag", "pan"),
     ("Wheel", "zoom towards the cursor"),
     ("Left-drag a target sphere", "move the target in the plane facing the camera"),
+    ("Left-drag a joint", "pose: the whole body follows, the feet and pins stay"),
     ("Drag a gizmo arrow or square", "move the selected target along an axis or plane"),
     ("Click a panel's title", "open or close the panel"),
     ("Drop files on the window", "open skeletons (.asf), motions (.amc) or BVH files (.bvh)"),
@@ -138,6 +149,10 @@ def shortcut(key: int, state: ViewerState, requests: Requests) -> None:
         requests.screenshot = True
     elif key in (glfw.KEY_W, glfw.KEY_E):
         state.ik_controls.gizmo_mode = "translate" if key == glfw.KEY_W else "rotate"
+    elif key == glfw.KEY_P and state.scene is not None:
+        joint = state.ik_controls.hovered_joint
+        if joint is not None:
+            requests.toggle_pin = state.scene.skeleton.bone_names[joint]
     elif key == glfw.KEY_F1:
         state.panels.help_open = not state.panels.help_open
     elif key == glfw.KEY_ESCAPE:
@@ -157,7 +172,9 @@ def handle_mouse(state: ViewerState, size: tuple[float, float], gizmo_busy: bool
         The target gizmo has the mouse: leave it alone.
     """
     io = imgui.get_io()
-    if gizmo_busy or handle_target_drag(state, size) or io.want_capture_mouse:
+    if gizmo_busy or handle_target_drag(state, size) or handle_joint_drag(state, size):
+        return
+    if io.want_capture_mouse:
         return
     camera = state.camera
     dx, dy = io.mouse_delta.x, io.mouse_delta.y
@@ -183,7 +200,8 @@ def over_panel() -> bool:
 
 
 def hover_target(state: ViewerState, size: tuple[float, float]) -> None:
-    """Find the IK target sphere under the cursor (``state.ik_controls.hovered``); call first.
+    """Find the IK target sphere under the cursor (``state.ik_controls.hovered``), else the
+    joint (``hovered_joint``); call first.
 
     Parameters
     ----------
@@ -192,16 +210,22 @@ def hover_target(state: ViewerState, size: tuple[float, float]) -> None:
         Window width and height in the mouse's coordinates (screen points).
     """
     ik, controls = state.ik, state.ik_controls
-    if controls.dragging is not None:
+    if controls.dragging is not None or ik.posing.drag is not None:
         return
-    controls.hovered = None
-    usable = state.scene is not None and ik.active() and imgui.is_mouse_pos_valid()
+    controls.hovered = controls.hovered_joint = None
+    usable = state.scene is not None and ik.enabled and imgui.is_mouse_pos_valid()
     if not usable or min(size) <= 0 or over_panel():
         return
     io = imgui.get_io()
     origin, direction = cursor_ray(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size)
-    places = target_points(ik.targets, state.scene)
-    controls.hovered = pick_sphere(origin, direction, places, PICK_RADIUS)
+    if ik.active():
+        places = target_points(ik.targets, state.scene)
+        controls.hovered = pick_sphere(origin, direction, places, PICK_RADIUS)
+    if controls.hovered is None:
+        joints = state.scene.skeleton.visible_bones
+        ends = state.scene.display_points(state.shown_posture()).end[joints]
+        picked = pick_nearest(origin, direction, ends, JOINT_PICK_RADIUS)
+        controls.hovered_joint = None if picked is None else joints[picked]
 
 
 def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
@@ -243,5 +267,48 @@ def handle_target_drag(state: ViewerState, size: tuple[float, float]) -> bool:
         controls.dragging = controls.selected_target = controls.hovered
         name = f"Move target {ik.targets[controls.dragging].chain.effector}"
         begin_gesture(state, "drag", name)
+        return True
+    return False
+
+
+def handle_joint_drag(state: ViewerState, size: tuple[float, float]) -> bool:
+    """Grab the hovered joint with the left button and pose the whole body with it.
+
+    The joint moves in the plane through it that faces the camera, to where
+    the ray through the cursor meets that plane; the body follows
+    (:meth:`viewer.model.posing.Posing.start_drag`). From press to release
+    it is one undoable step, "Pose BONE".
+
+    Parameters
+    ----------
+    state : ViewerState
+        Its posing's drag and the IK controls' ``pin_choice`` are updated.
+    size : tuple of float
+        Window width and height in the mouse's coordinates (screen points).
+
+    Returns
+    -------
+    taken : bool
+        Whether the mouse acted on a joint this frame (the camera must not move).
+    """
+    posing, controls, io = state.ik.posing, state.ik_controls, imgui.get_io()
+    drag, scene = posing.drag, state.scene
+    if drag is not None:
+        usable = scene is not None and imgui.is_mouse_pos_valid() and min(size) > 0
+        if not usable or not imgui.is_mouse_down(imgui.MouseButton_.left):
+            posing.end_drag()
+            finish_gesture(state, "pose")  # the drag is one undoable step
+            return True
+        through = scene.to_display(drag.position)
+        point = drag_point(state.camera, (io.mouse_pos.x, io.mouse_pos.y), size, through)
+        if point is not None:
+            posing.move_drag(scene.from_display(point))
+        return True
+    joint = controls.hovered_joint
+    if joint is not None and imgui.is_mouse_clicked(imgui.MouseButton_.left):
+        bone = scene.skeleton.bone_names[joint]
+        begin_gesture(state, "pose", f"Pose {bone}")
+        posing.start_drag(scene.skeleton, state.shown_posture(), bone)
+        controls.pin_choice = joint
         return True
     return False

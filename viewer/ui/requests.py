@@ -68,6 +68,12 @@ class Requests:
         character; give it this orientation.
     to_effector : int or None
         Move target ``index`` onto its effector.
+    priority : tuple of (int, int) or None
+        ``(index, priority)``: give target ``index`` this priority.
+    toggle_pin : str or None
+        Pin this bone where it is shown, or unpin it.
+    remove_pin : int or None
+        Unpin the pin with this index.
     export_start, export_cancel : bool
         Start the export the form describes; cancel the running export.
     answer : {"save", "discard", "cancel"} or None
@@ -110,6 +116,9 @@ class Requests:
     reference: tuple[int, str] | None = None
     orientation: tuple[int, str] | None = None
     to_effector: int | None = None
+    priority: tuple[int, int] | None = None
+    toggle_pin: str | None = None
+    remove_pin: int | None = None
     export_start: bool = False
     export_cancel: bool = False
     answer: str | None = None
