@@ -1,4 +1,4 @@
-"""Motion capture (Acclaim ASF/AMC and BVH): reading, writing, forward and inverse kinematics.
+"""Motion capture (Acclaim ASF/AMC, BVH and glTF): reading, writing, forward and inverse kinematics.
 
 Pure numpy computation; nothing here imports OpenGL or the viewer. The names
 below are imported when first used (PEP 562), so a program that needs only
@@ -11,6 +11,7 @@ from __future__ import annotations
 from importlib import import_module
 
 PUBLIC = {
+    "Balance": "ik.balance",
     "Chain": "ik.chain",
     "Contacts": "edit.contacts",
     "DisplacementKeys": "edit.warp",
@@ -39,10 +40,12 @@ PUBLIC = {
     "joint_positions": "core.joints",
     "key_from_posture": "edit.warp",
     "lock_feet": "edit.feet",
+    "pin": "ik.target",
     "plan_locks": "edit.feet",
     "read_amc": "formats.amc",
     "read_asf": "formats.asf",
     "read_bvh": "formats.bvh",
+    "read_gltf": "formats.gltf.read",
     "read_joint_limits": "formats.joint_limits",
     "read_sidecar": "edit.sidecar",
     "sidecar_path": "edit.sidecar",
@@ -54,6 +57,7 @@ PUBLIC = {
     "write_amc": "formats.amc",
     "write_asf": "formats.asf_write",
     "write_bvh": "formats.bvh_write",
+    "write_gltf": "formats.gltf.write",
     "write_sidecar": "edit.sidecar",
 }
 """Each public name and the module below this package that defines it."""
