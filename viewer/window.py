@@ -331,6 +331,7 @@ class ViewerWindow:
             self.trace.write(frame_record(state, window_size, panel_requests.widgets))
         # After the trace line, so that its widgets are those of the state it records:
         # the panels drawn next frame show what these edits did.
+        self._edit(requests)  # the shortcut keys' (P pins)
         self._edit(panel_requests)
         glfw.swap_buffers(self.window)
 

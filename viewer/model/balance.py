@@ -8,34 +8,14 @@ ground; the body balances while its centre of mass is above it.
 
 from __future__ import annotations
 
-from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
 
-from kinematics import (
-    Pose,
-    Posture,
-    SegmentMasses,
-    Skeleton,
-    center_of_mass,
-    forward_kinematics,
-    segment_masses,
-)
+from kinematics import Pose, Posture, Skeleton, forward_kinematics
 
-from .posing import foot_bones
+from .posing import body_center, foot_bones
 from .scene import Scene
-
-
-@lru_cache(maxsize=8)
-def masses_of(skeleton: Skeleton) -> SegmentMasses:
-    """:func:`kinematics.segment_masses` of ``skeleton``, found once."""
-    return segment_masses(skeleton)
-
-
-def body_center(skeleton: Skeleton, pose: Pose) -> np.ndarray:
-    """The centre of mass of ``pose``, shape (3,), file length units."""
-    return center_of_mass(skeleton, pose, masses_of(skeleton))
 
 
 class BalanceShape(NamedTuple):

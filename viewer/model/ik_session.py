@@ -409,7 +409,7 @@ class IKSession:
             return start
         if self.pending is None:
             self.used = options = self.solve_options()
-            balance = self.posing.balance_goal()
+            balance = self.posing.balance_goal(self.up)
             self.pending = IKSolve(skeleton, start, pairs, options, balance=balance)
             self.pending_inputs = inputs
         if not advance_within(self.pending, budget):

@@ -28,10 +28,13 @@ from kinematics import (
     Chain,
     Pose,
     Posture,
+    SegmentMasses,
     Skeleton,
     Target,
+    center_of_mass,
     forward_kinematics,
     pin,
+    segment_masses,
 )
 from kinematics.edit.contacts import default_feet
 
@@ -63,6 +66,17 @@ def with_translation(chain: Chain) -> Chain:
     if chain.translate or chain.base != root_name(skeleton):
         return chain
     return Chain(skeleton, chain.base, chain.effector, translate=True)
+
+
+@lru_cache(maxsize=8)
+def masses_of(skeleton: Skeleton) -> SegmentMasses:
+    """:func:`kinematics.segment_masses` of ``skeleton``, found once."""
+    return segment_masses(skeleton)
+
+
+def body_center(skeleton: Skeleton, pose: Pose) -> np.ndarray:
+    """The centre of mass of ``pose``, shape (3,), file length units."""
+    return center_of_mass(skeleton, pose, masses_of(skeleton))
 
 
 @lru_cache(maxsize=8)
@@ -152,12 +166,18 @@ class JointDrag:
         The feet pinned for this drag, where they were at the press.
     pin : int or None
         When the joint is pinned: the pin's index (the drag moves the pin).
+    center : ndarray, shape (3,) or None
+        The centre of mass at the press, file units: where the balance keeps it.
+    moved : bool
+        Whether the joint was moved from where it was pressed.
     """
 
     chain: Chain
     position: np.ndarray
     feet: tuple[IKPin, ...] = ()
     pin: int | None = None
+    center: np.ndarray | None = None
+    moved: bool = False
 
     @property
     def bone(self) -> str:
@@ -243,9 +263,17 @@ class Posing:
             pairs.append((drag.chain, Target(drag.position, priority=self.drag_priority())))
         return pairs
 
-    def balance_goal(self) -> Balance | None:
-        """The balance a solve keeps when it is on (:class:`kinematics.Balance`), else None."""
-        return Balance(priority=BALANCE_PRIORITY) if self.balance else None
+    def balance_goal(self, up: str) -> Balance | None:
+        """The balance a solve keeps when it is on (:class:`kinematics.Balance`), else None.
+
+        While a joint is dragged the centre of mass stays where it was at the
+        press; else where it is in the start posture of each solve. ``up`` is
+        the files' vertical axis.
+        """
+        if not self.balance:
+            return None
+        point = None if self.drag is None else self.drag.center
+        return Balance(priority=BALANCE_PRIORITY, point=point, up=up)
 
     def start_drag(self, skeleton: Skeleton, posture: Posture, bone: str) -> JointDrag:
         """Grab the joint at the end of ``bone`` where ``posture`` has it.
@@ -261,20 +289,23 @@ class Posing:
                     feet.append(IKPin.at(skeleton, posture, foot[0]))
         position = pose.end[skeleton.bone_index(bone)].copy()
         chain = body_chain(skeleton, bone)
-        self.drag = JointDrag(chain, position, tuple(feet), self.pinned(bone))
+        center = body_center(skeleton, pose)
+        self.drag = JointDrag(chain, position, tuple(feet), self.pinned(bone), center)
         return self.drag
 
     def move_drag(self, position: np.ndarray) -> None:
         """Move the dragged joint's goal (or its pin) to ``position``, file length units."""
         drag = self.drag
+        drag.moved = drag.moved or not np.array_equal(position, drag.position)
         drag.position = np.asarray(position, dtype=float)
         if drag.pin is not None:
             self.pins[drag.pin].position = drag.position.copy()
 
     def end_drag(self) -> None:
-        """Let go: the drag's chains join :attr:`posed`, so the posture it made stays."""
+        """Let go: the chains of a drag that moved join :attr:`posed`, so the posture it made
+        stays."""
         drag, self.drag = self.drag, None
-        if drag is None:
+        if drag is None or not drag.moved:
             return
         made = [drag.chain] + [held.chain for held in drag.feet]
         names = {str(chain) for chain in self.posed}

@@ -71,7 +71,7 @@ def markers(
         Linear RGB.
     """
     ik, controls = state.ik, state.ik_controls
-    if points is None or not ik.active():
+    if points is None or not ik.active() or not ik.targets:
         return np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
     centres, radii, colors = [], [], []
     places = target_points(ik.targets, state.scene)

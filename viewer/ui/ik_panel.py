@@ -30,7 +30,7 @@ from .panels import (
     label_room,
     show_message,
 )
-from .posing_panel import posing_section
+from .posing_panel import muted, posing_section
 from .requests import Requests
 
 PLOT_HEIGHT = 130
@@ -87,7 +87,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
     custom_chain_row(state, requests)
     show_message(state, "chains")
     if not ik.targets:
-        imgui.text_colored(MUTED_COLOR, "No chains: drag a joint, or add one and drag its sphere.")
+        muted("No chains: drag a joint, or add one and drag its sphere.")
     for index, target in enumerate(list(ik.targets)):
         imgui.push_id(index)
         target_row(state, index, target, requests)

@@ -5,8 +5,7 @@ of the shown posture: each pin a small square at the point it holds (filled
 for a pin, outlined for a foot pinned only while a joint is dragged), the
 joint under the cursor a ring, and with "Balance" the centre of mass, a line
 down to its ground projection and the support polygon of the pinned feet on
-the floor (:mod:`viewer.model.balance`). The ground projection is green
-inside the support polygon and red outside it.
+the floor (:mod:`viewer.model.balance`).
 """
 
 from __future__ import annotations
@@ -30,8 +29,7 @@ PIN_EDGE = 0xFF1A1A1A
 RING_COLOR = 0xE6FFFFFF
 CENTER_COLOR = 0xFF30E0FF  # yellow
 SUPPORT_COLOR = 0xFF50D070  # green
-INSIDE_COLOR = 0xFF50D070
-OUTSIDE_COLOR = 0xFF4040F0  # red
+SUPPORT_FILL = 0x5050D070  # the same, faint
 
 
 def draw_posing(state: ViewerState, size: tuple[float, float], points: BonePoints | None) -> None:
@@ -80,11 +78,11 @@ def draw_balance(state: ViewerState, size: tuple[float, float], draw, scale: flo
     if len(shape.support):
         corners = [imgui.ImVec2(*corner) for corner in camera.project(shape.support, size)]
         if len(corners) >= 3:
-            draw.add_convex_poly_filled(corners, SUPPORT_COLOR & 0x50FFFFFF)
+            draw.add_convex_poly_filled(corners, SUPPORT_FILL)
         draw.add_polyline(corners, SUPPORT_COLOR, 2.0 * scale, imgui.ImDrawFlags_.closed)
     center, ground = (imgui.ImVec2(*p) for p in camera.project(np.array(shape[:2]), size))
     draw.add_line(center, ground, CENTER_COLOR, 1.5 * scale)
-    color = INSIDE_COLOR if shape.inside else OUTSIDE_COLOR
-    draw.add_circle_filled(ground, CENTER_RADIUS * 0.8 * scale, color)
+    draw.add_circle_filled(ground, CENTER_RADIUS * 0.8 * scale, CENTER_COLOR)
+    draw.add_circle(ground, CENTER_RADIUS * 0.8 * scale, PIN_EDGE, 0, 1.0 * scale)
     draw.add_circle_filled(center, CENTER_RADIUS * scale, CENTER_COLOR)
     draw.add_circle(center, CENTER_RADIUS * scale, PIN_EDGE, 0, 1.0 * scale)

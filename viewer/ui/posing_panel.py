@@ -35,8 +35,10 @@ def posing_section(state: ViewerState, requests: Requests) -> None:
     if not imgui.collapsing_header("Posing and pins", imgui.TreeNodeFlags_.default_open):
         return
     posing, controls, skeleton = state.ik.posing, state.ik_controls, state.scene.skeleton
-    imgui.text_colored(MUTED_COLOR, "Drag any joint: the whole body follows. P pins the joint")
-    imgui.text_colored(MUTED_COLOR, "under the mouse where it is, or unpins it.")
+    muted(
+        "Drag any joint: the whole body follows. P pins the joint under the mouse where it "
+        "is, or unpins it."
+    )
     for index, (name, label, tip) in enumerate(SWITCHES):
         if index:
             imgui.same_line()
@@ -60,7 +62,7 @@ def posing_section(state: ViewerState, requests: Requests) -> None:
         requests.toggle_pin = names[controls.pin_choice]
     show_message(state, "pins")
     if not posing.pins:
-        imgui.text_colored(MUTED_COLOR, "No pins.")
+        muted("No pins.")
         return
     pose = forward_kinematics(skeleton, state.shown_posture())
     for index, held in enumerate(posing.pins):
@@ -71,3 +73,10 @@ def posing_section(state: ViewerState, requests: Requests) -> None:
         if requests.widget(f"remove_pin_{index}", imgui.small_button("Remove")):
             requests.remove_pin = index
         imgui.pop_id()
+
+
+def muted(text: str) -> None:
+    """``text`` wrapped to the panel, in the muted colour."""
+    imgui.push_style_color(imgui.Col_.text, MUTED_COLOR)
+    imgui.text_wrapped(text)
+    imgui.pop_style_color()
