@@ -9,6 +9,11 @@ folder and run with the same Python), at 1280x720 with the IK panel open
   and worst frame time and the median frame rate, from the times at which
   the trace's lines appear (the same measure for both), and for this
   checkout also from the trace's own ``last_ms``;
+- posing, with no chain (the viewers that have it, issue 22): the left hand's
+  joint dragged in the same circles with the whole body, both feet pinned:
+  the same frame times, the trace's ``work_ms`` (the frame's own work before
+  the swap: the headroom under the display's 16.7 ms) and how far the pinned
+  feet drifted;
 - paused and untouched for ten seconds: the CPU the viewer's process uses
   (all its threads, from ``/proc/PID/stat``), in cores;
 - playing the walk (paused off): the same CPU measure and the frame rate.
@@ -54,6 +59,9 @@ class Viewer:
         command = [sys.executable, "-m", "viewer", "--trace", str(self.trace)]
         command += ["--size", f"{SIZE[0]}x{SIZE[1]}", *args]
         environment = {**os.environ, "DISPLAY": display, "PYTHONPATH": str(source)}
+        # Its own state folder: the autosave a killed viewer leaves is offered to no other one
+        # (its prompt would take the mouse), and none is left in the user's.
+        environment["XDG_STATE_HOME"] = tempfile.mkdtemp(prefix="state-", dir=folder)
         self.display = display
         self.process = subprocess.Popen(
             command, cwd=folder, env=environment, stderr=subprocess.PIPE, text=True
@@ -117,13 +125,57 @@ def cores_used(viewer: Viewer, seconds: float) -> float:
 def drag_figures(viewer: Viewer) -> dict:
     """Drag the first target in circles; frame times while dragging."""
     record = viewer.wait(lambda r: r.get("targets") and r["targets"][0]["converged"])
+    begun, ended = circle_drag(viewer, record["targets"][0]["target_screen"])
+    return frame_figures(viewer, begun, ended)
+
+
+def posing_figures(viewer: Viewer, panel: bool) -> dict | None:
+    """Drag the left hand's joint in circles with the whole body and the feet pinned.
+
+    With ``panel``, the IK panel is opened first (its title clicked). None
+    for a viewer without posing (its trace has no ``posing``).
+    """
+    viewer.wait(lambda r: r.get("rendered", 0) > 5)
+    time.sleep(1.0)  # the panels laid out, the view centred beside them
+    record = viewer.records()[-1]
+    if "posing" not in record:
+        return None
+    if panel:
+        x, y, width, height = record["widgets"]["right_title"]
+        viewer.xdotool("mousemove", str(round(x + width / 2)), str(round(y + height / 2)))
+        viewer.xdotool("click", "1")
+        record = viewer.wait(lambda r: r["panels"]["right_open"])
+        time.sleep(1.0)
+        record = viewer.records()[-1]
+
+    def dragging(record) -> bool:
+        return record["posing"]["dragged"] == "lhand"
+
+    begun, ended = circle_drag(viewer, record["posing"]["joints_screen"]["lhand"])
+    figures = frame_figures(viewer, begun, ended, dragging)
+    dragged = [r for r in viewer.records() if dragging(r)]
+    work = [r["work_ms"] for r in dragged]
+    figures["work_median_ms"] = statistics.median(work[5:]) if len(work) > 10 else None
+    figures["work_worst_ms"] = max(work[5:]) if len(work) > 10 else None
+    drift = [pin["distance"] for r in dragged for pin in r["posing"]["pins"]]
+    figures["pins"] = max(len(r["posing"]["pins"]) for r in dragged)
+    figures["drift"] = max(drift) if drift else None
+    return figures
+
+
+def circle_drag(viewer: Viewer, at) -> tuple[float, float]:
+    """Press at ``at`` (window points), drag in circles for DRAG_SECONDS, release.
+
+    Returns when the circles began and ended (``time.perf_counter()``).
+    """
     window = subprocess.run(
         ["xdotool", "search", "--name", "Kinematics viewer"],
         env={**os.environ, "DISPLAY": viewer.display},
         capture_output=True,
         text=True,
     ).stdout.split()[0]
-    x, y = (round(v) for v in record["targets"][0]["target_screen"])
+    x, y = (round(v) for v in at)
+    viewer.xdotool("windowfocus", "--sync", window)  # a later viewer's window is not focused
     viewer.xdotool("mousemove", "--window", window, str(x), str(y))
     time.sleep(0.5)
     viewer.xdotool("mousedown", "1")
@@ -143,9 +195,18 @@ def drag_figures(viewer: Viewer) -> dict:
     viewer.xdotool(*steps)
     ended = time.perf_counter()
     viewer.xdotool("mouseup", "1")
+    return begun, ended
+
+
+def frame_figures(viewer: Viewer, begun: float, ended: float, dragging=None) -> dict:
+    """Frame times of the frames drawn from half a second after ``begun`` to ``ended``.
+
+    ``dragging(record)`` tells the trace's records of the drag (a target's by default).
+    """
+    dragging = dragging or (lambda record: record.get("dragging"))
     times = [t for t in viewer.arrivals if begun + 0.5 <= t <= ended]
     gaps = [1e3 * (b - a) for a, b in zip(times, times[1:], strict=False)]
-    own = [r["last_ms"] for r in viewer.records() if r.get("dragging") and r.get("last_ms", 0) > 0]
+    own = [r["last_ms"] for r in viewer.records() if dragging(r) and r.get("last_ms", 0) > 0]
     return {
         "median_ms": statistics.median(gaps) if gaps else float("nan"),
         "worst_ms": max(gaps) if gaps else float("nan"),
@@ -167,6 +228,12 @@ def measure(display: str, source: Path, folder: Path) -> dict:
         figures["idle_cores"] = cores_used(viewer, IDLE_SECONDS)
     finally:
         viewer.close()
+    for name, panel in (("posing", False), ("posing_panel", True)):
+        viewer = Viewer(display, source, folder, "--paused", *rest)
+        try:
+            figures[name] = posing_figures(viewer, panel)
+        finally:
+            viewer.close()
     walk = [str(assets / "skeleton.asf"), str(assets / "walk.amc")]
     viewer = Viewer(display, source, folder, *walk)
     try:
@@ -250,7 +317,8 @@ def main() -> None:
     finally:
         server.terminate()
     print(
-        f"viewer in a real window on Xvfb, {SIZE[0]}x{SIZE[1]}, IK panel open; load "
+        f"viewer in a real window on Xvfb, {SIZE[0]}x{SIZE[1]} (a target dragged with the IK panel "
+        f"open, a joint posed with it closed and open); load "
         f"{os.getloadavg()[0]:.2f} on {os.cpu_count()} cpus"
     )
     names = list(results)
@@ -266,16 +334,52 @@ def main() -> None:
         ("dragging: median frame rate, fps", lambda r: r["drag"]["fps"]),
         ("dragging: median / worst last_ms from the trace", lambda r: r["drag"]["own_median_ms"]),
         ("", lambda r: r["drag"]["own_worst_ms"]),
+    ]
+    for name, what in (("posing", "IK panel closed"), ("posing_panel", "IK panel open")):
+        rows += [
+            (f"posing a joint with the whole body, 2 pins, {what}:", None),
+            ("  median frame time, ms (trace lines)", lambda r, n=name: posed(r, n, "median_ms")),
+            ("  worst frame time, ms (trace lines)", lambda r, n=name: posed(r, n, "worst_ms")),
+            ("  median frame rate, fps", lambda r, n=name: posed(r, n, "fps")),
+            (
+                "  median / worst last_ms from the trace",
+                lambda r, n=name: posed(r, n, "own_median_ms"),
+            ),
+            ("", lambda r, n=name: posed(r, n, "own_worst_ms")),
+            (
+                "  median / worst work before the swap (work_ms)",
+                lambda r, n=name: posed(r, n, "work_median_ms"),
+            ),
+            ("", lambda r, n=name: posed(r, n, "work_worst_ms")),
+            ("  pins held during the drag", lambda r, n=name: posed(r, n, "pins")),
+            ("  the pins' largest drift, file units", lambda r, n=name: posed(r, n, "drift")),
+        ]
+    rows += [
         ("paused, untouched: CPU used, cores", lambda r: r["idle_cores"]),
         ("playing the walk: CPU used, cores", lambda r: r["playing_cores"]),
         ("playing the walk: frame rate, fps", lambda r: r["playing_fps"]),
     ]
     for label, value in rows:
+        if label.endswith(":"):
+            print(label)
+            continue
         cells = []
         for name in names:
             figure = value(results[name])
-            cells.append(f"{'-' if figure is None else f'{figure:.3f}':>20}")
+            cells.append(f"{cell(figure):>20}")
         print(f"{label:<58}" + "".join(cells))
+
+
+def cell(figure: float | None) -> str:
+    """A figure as the table shows it: 3 decimals, or 3 digits for a small one."""
+    if figure is None:
+        return "-"
+    return f"{figure:.2e}" if 0 < abs(figure) < 0.01 else f"{figure:.3f}"
+
+
+def posed(results: dict, run: str, name: str):
+    """Figure ``name`` of the posing ``run``, or None for a viewer without posing."""
+    return None if results[run] is None else results[run][name]
 
 
 if __name__ == "__main__":
