@@ -14,12 +14,12 @@ from kinematics.cli.options import (
     add_solver_options,
     add_target_option,
     add_version,
-    chain_priorities,
     frame_range,
     parse_point,
     solver_options,
     target_arguments,
 )
+from kinematics.cli.posing import target_priorities
 from kinematics.formats.atomic import check_writable
 
 from .edit.commands import add_target, switch_scene
@@ -245,13 +245,14 @@ def add_chains(state: ViewerState, args: argparse.Namespace) -> None:
     """
     if len(args.target) > len(args.chain):
         raise ValueError(f"{len(args.target)} --target for {len(args.chain)} --chain")
-    priorities = chain_priorities(args, len(args.chain))
+    priorities = target_priorities(len(args.chain), args)
     state.ik.options = solver_options(args)
     posing = state.ik.posing
     posing.translate_root, posing.balance = args.translate_root, args.balance
     for index, text in enumerate(args.chain):
         target = add_target(state, text)
-        target.priority = priorities[index]
+        # a target without --priority keeps the default, after the pins and balance of the moment
+        target.priority = priorities[index] if index < len(args.priority) else None
         if index < len(args.target):
             target.position = np.array(args.target[index], dtype=float)
     if args.pin and state.scene is None:

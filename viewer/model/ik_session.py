@@ -125,7 +125,7 @@ class IKTarget:
         This target's row in ``result.effectors``.
     priority : int or None
         Its level of strict priority, 0 first (:class:`kinematics.Target`);
-        None for the default, 1 with pins and 0 without
+        None for the default: 2 with the balance, 1 with pins, else 0
         (:meth:`viewer.model.posing.Posing.target_priority`).
     """
 

@@ -5,10 +5,10 @@ chain from the root, with the root's translation, to the joint reaches for
 the cursor (:func:`body_chain`), while pins hold bones where they were put.
 Priorities order the goals (:class:`kinematics.Target`, strict priorities):
 the pins come first (0) and never give; then the balance, when it is on
-(:class:`kinematics.Balance` at its default priority, 1); then the targets,
-at 1 with pins and 0 without unless given one, as the command line's
-``kinematics ik`` takes them; the dragged joint last, below the balance, so
-that the centre of mass stays over its point while the body follows.
+(:class:`kinematics.Balance` at its default priority, 1); then the targets
+and the dragged joint, at 2 with the balance, 1 with pins and 0 without
+(a target given a priority takes it), as the command line's ``kinematics
+ik`` takes them: the centre of mass stays over its point while the body follows.
 
 While a joint is dragged both feet are pinned where they were at the press
 (:attr:`Posing.pin_feet`), but for a foot the dragged joint is on. Once let
@@ -230,13 +230,13 @@ class Posing:
         return self.pins + list(self.drag.feet if self.drag is not None else ())
 
     def target_priority(self, priority: int | None) -> int:
-        """A target's priority: the one given, else 1 with pins (0 without), after the balance."""
-        if priority is not None:
-            return priority
-        return int(bool(self.holding()))
+        """A target's priority: the one given, else :meth:`drag_priority` (as ``kinematics ik``
+        takes a target without ``--priority``)."""
+        return self.drag_priority() if priority is None else priority
 
     def drag_priority(self) -> int:
-        """The dragged joint's priority: after the pins and, when on, the balance."""
+        """The dragged joint's priority: after the balance when it is on (2), else after the
+        pins (1), else 0."""
         return (BALANCE_PRIORITY + 1) if self.balance else int(bool(self.holding()))
 
     def active(self) -> bool:

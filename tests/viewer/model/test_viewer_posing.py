@@ -175,7 +175,7 @@ def test_the_trace_has_priorities_pin_drift_and_the_centre_of_mass(rest_state):
     state.ik.posing.balance = True
     update_ik(state)
     record = frame_record(state, (1280, 720))
-    assert record["targets"][0]["priority"] == 1, "after the pins by default"
+    assert record["targets"][0]["priority"] == 2, "after the pins and the balance by default"
     posing = record["posing"]
     (pin,) = posing["pins"]
     assert pin["bone"] == "rfoot" and not pin["feet"] and pin["distance"] < 1e-9
@@ -222,9 +222,9 @@ def test_the_command_line_sets_pins_priorities_translation_and_balance(assets):
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--chain", "root:lhand", "--priority", "1", "--priority", "2"], "2 --priority for 1"),
+        (["--chain", "root:lhand", "--priority", "1", "--priority", "2"], "but 2 --priority"),
         (["--pin", "tail"], "--pin tail: unknown bone 'tail'"),
-        (["--priority", "-1"], "argument --priority: a priority is a whole number >= 0"),
+        (["--priority", "-1"], "argument --priority: a priority is an integer 0 or more"),
     ],
 )
 def test_bad_posing_options_are_one_line_and_exit_2(assets, tmp_path, capsys, args, message):
