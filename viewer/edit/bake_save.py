@@ -37,7 +37,11 @@ def bake_selected(state: ViewerState) -> None:
         return
     offset = loaded.motion.first_frame
     first, last = (number - offset for number in state.ik_controls.bake_range)
-    baked = ik.bake(state.scene.skeleton, loaded.motion, first, last, state.playback.frame)
+    try:
+        baked = ik.bake(state.scene.skeleton, loaded.motion, first, last, state.playback.frame)
+    except ValueError as error:  # the solver refuses its input (priorities need pinv or dls)
+        state.report(f"could not bake: {error}", error=True, place="bake")
+        return
     numbers = baked.frames + offset
     span = (
         f"frame {numbers[0]}" if numbers[0] == numbers[-1] else f"frames {numbers[0]}-{numbers[-1]}"

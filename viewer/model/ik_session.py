@@ -40,7 +40,7 @@ from kinematics.ik.reference import (
     to_character,
 )
 
-from .posing import Posing, with_translation
+from .posing import Posing, with_translation, without_translation
 
 FRAME_BUDGET = 0.003
 """Seconds of IK solving a frame may take; a longer solve goes on in the next frames.
@@ -459,7 +459,9 @@ class IKSession:
 
         Starts from the current solution and keeps the last frame's solution.
         Targets that follow the character are where they are now at frame
-        ``shown`` (0-based index); pins stay in the world.
+        ``shown`` (0-based index); pins stay in the world. Its chains turn
+        joints only (as :func:`kinematics.solve_frames` solves): the root's
+        translation is each frame's own.
 
         Parameters
         ----------
@@ -476,7 +478,7 @@ class IKSession:
         result : FramesResult
         """
         self.used = self.options
-        pairs = self.pairs()
+        pairs = [(without_translation(chain), goal) for chain, goal in self.pairs()]
         references = [target.reference for target in self.targets]
         result = solve_frames(
             skeleton,

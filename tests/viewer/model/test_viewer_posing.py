@@ -4,6 +4,7 @@ the sidecar, the trace and the command line."""
 from __future__ import annotations
 
 import shutil
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,7 @@ import pytest
 from kinematics import forward_kinematics
 from kinematics.edit.sidecar import read_pins, sidecar_path
 from viewer.app import add_chains, build_parser, main
-from viewer.edit.bake_save import save_motion
+from viewer.edit.bake_save import bake_selected, save_motion
 from viewer.edit.commands import add_target, remove_pin, switch_scene, toggle_pin
 from viewer.edit.undo import begin_gesture, finish_gesture, redo, undo
 from viewer.model.balance import balance_shape, convex_hull, within
@@ -236,3 +237,19 @@ def test_bad_posing_options_are_one_line_and_exit_2(assets, tmp_path, capsys, ar
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and len(err.splitlines()) == 1
     assert status == 2 and list(tmp_path.iterdir()) == []
+
+
+def test_baking_holds_the_pins_and_a_refused_solve_is_reported(rest_state):
+    state, skeleton = rest_state, rest_state.scene.skeleton
+    toggle_pin(state, "lhand")
+    held = state.ik.posing.pins[0]
+    held.position = held.position + [0.0, 2.0, 1.0]  # the pin dragged up and forward
+    state.ik_controls.bake_range = [1, 1]
+    bake_selected(state)
+    assert state.messages["bake"].text.startswith("baked IK into frames 1-1")
+    hand = forward_kinematics(skeleton, state.motion().motion).end[0, skeleton.bone_index("lhand")]
+    assert np.linalg.norm(hand - held.position) < state.ik.options.epsilon
+    state.ik.options = replace(state.ik.options, solver="ccd")
+    add_target(state, "lhumerus:lhand")  # a second level: the pin first
+    bake_selected(state)
+    assert state.messages["bake"].error and "could not bake" in state.messages["bake"].text
