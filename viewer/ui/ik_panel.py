@@ -1,9 +1,10 @@
 """The inverse kinematics panel, the unsaved-changes and recovery prompts: plain functions of the
 state.
 
-The panel adds and removes chains, shows each target's status and position,
-edits the solver's options live, plots the last solve's convergence, and
-bakes and saves the motion. Rectangles of the widgets a script may want to
+The panel adds and removes chains, shows each target's status, priority and
+position, holds the posing switches and pins (:mod:`viewer.ui.posing_panel`),
+edits the solver's options live, bakes and saves the motion, and plots the
+last solve's convergence. Rectangles of the widgets a script may want to
 click are reported in ``Requests.widgets`` (the trace records them).
 """
 
@@ -30,7 +31,7 @@ from .panels import (
     label_room,
     show_message,
 )
-from .posing_panel import muted, posing_section
+from .posing_panel import posing_section
 from .requests import Requests
 
 PLOT_HEIGHT = 130
@@ -63,8 +64,8 @@ def draw_ik_panel(state: ViewerState, requests: Requests) -> None:
     chains_section(state, requests)
     posing_section(state, requests)
     solver_section(state, requests)
-    convergence_plot(state)
     bake_section(state, requests)
+    convergence_plot(state)  # last: a readout, the actions above it stay in view
     imgui.end()
 
 
@@ -87,7 +88,7 @@ def chains_section(state: ViewerState, requests: Requests) -> None:
     custom_chain_row(state, requests)
     show_message(state, "chains")
     if not ik.targets:
-        muted("No chains: drag a joint, or add one and drag its sphere.")
+        imgui.text_colored(MUTED_COLOR, "No chains: drag any joint, or add a chain.")
     for index, target in enumerate(list(ik.targets)):
         imgui.push_id(index)
         target_row(state, index, target, requests)

@@ -14,7 +14,7 @@ from imgui_bundle import imgui
 from kinematics import forward_kinematics
 
 from ..model.state import ViewerState
-from .panels import MUTED_COLOR, button_width, show_message
+from .panels import button_width, show_message
 from .requests import Requests
 
 SWITCHES = (
@@ -28,17 +28,21 @@ SWITCHES = (
     ("translate_root", "Translate root", "Chains from the root move the hips too"),
 )
 """The posing switches: attribute of :class:`~viewer.model.posing.Posing`, label, tooltip."""
+HINT = (
+    "Drag any joint: the whole body follows, the feet and pins stay.\n"
+    "P pins the joint under the mouse where it is, or unpins it."
+)
+"""The section's tooltip."""
 
 
 def posing_section(state: ViewerState, requests: Requests) -> None:
     """The posing switches, a bone to pin or unpin, and the pins with their drift."""
-    if not imgui.collapsing_header("Posing and pins", imgui.TreeNodeFlags_.default_open):
+    opened = imgui.collapsing_header("Posing and pins", imgui.TreeNodeFlags_.default_open)
+    if imgui.is_item_hovered():
+        imgui.set_tooltip(HINT)
+    if not opened:
         return
     posing, controls, skeleton = state.ik.posing, state.ik_controls, state.scene.skeleton
-    muted(
-        "Drag any joint: the whole body follows. P pins the joint under the mouse where it "
-        "is, or unpins it."
-    )
     for index, (name, label, tip) in enumerate(SWITCHES):
         if index:
             imgui.same_line()
@@ -62,7 +66,6 @@ def posing_section(state: ViewerState, requests: Requests) -> None:
         requests.toggle_pin = names[controls.pin_choice]
     show_message(state, "pins")
     if not posing.pins:
-        muted("No pins.")
         return
     pose = forward_kinematics(skeleton, state.shown_posture())
     for index, held in enumerate(posing.pins):
@@ -73,10 +76,3 @@ def posing_section(state: ViewerState, requests: Requests) -> None:
         if requests.widget(f"remove_pin_{index}", imgui.small_button("Remove")):
             requests.remove_pin = index
         imgui.pop_id()
-
-
-def muted(text: str) -> None:
-    """``text`` wrapped to the panel, in the muted colour."""
-    imgui.push_style_color(imgui.Col_.text, MUTED_COLOR)
-    imgui.text_wrapped(text)
-    imgui.pop_style_color()
