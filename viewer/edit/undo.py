@@ -111,6 +111,8 @@ def capture(state: ViewerState, opened: bool = False) -> Session:
     held += sum(pinned.position.nbytes + pinned.rotation.nbytes for pinned in pins)
     if ik.solution is not None:
         held += ik.solution.nbytes
+    if ik.posing.posture is not None and ik.posing.posture is not ik.solution:
+        held += ik.posing.posture.nbytes
     held += result_bytes(ik.last)
     return Session(
         targets,
@@ -125,6 +127,8 @@ def capture(state: ViewerState, opened: bool = False) -> Session:
         held,
         pins,
         ik.posing.posed,
+        ik.posing.posed_on,
+        ik.posing.posture,
     )
 
 
@@ -153,7 +157,8 @@ def restore(state: ViewerState, session: Session) -> None:
         state.playback.seek(state.playback.frame, state.num_frames())
     ik.targets = [copy_target(target) for target in session.targets]
     ik.posing.pins = [held.copy() for held in session.pins]
-    ik.posing.posed, ik.posing.drag = session.posed, None
+    ik.posing.posed, ik.posing.posed_on = session.posed, session.posed_on
+    ik.posing.posture, ik.posing.drag = session.posed_posture, None
     ik.solution, ik.solved_inputs = session.solution, session.solved_inputs
     ik.last, ik.last_chains = session.last, session.last_chains
     ik.pending = ik.pending_inputs = None

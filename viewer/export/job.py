@@ -143,8 +143,10 @@ def export_state(state: ViewerState, paused_at: int | None = None) -> ViewerStat
     """A copy of ``state`` that an export can play and solve without touching the original.
 
     The scene (skeletons and motions) is shared, read-only; playback, camera,
-    display options and the IK targets, pins and solution are copies, and
-    nothing is hovered, selected or dragged. The camera's shift beside the panels is dropped.
+    display options and the IK targets, pins and solution are copies (a pose
+    made by dragging a joint on one frame is left out: the video plays the
+    motion), and nothing is hovered, selected or dragged. The camera's shift
+    beside the panels is dropped.
     """
     ik = state.ik
     session = IKSession(
@@ -155,7 +157,10 @@ def export_state(state: ViewerState, paused_at: int | None = None) -> ViewerStat
         ],
         options=ik.options,
         solution=ik.solution,
-        posing=replace(ik.posing, pins=[held.copy() for held in ik.posing.pins], drag=None),
+        # the motion as it plays: with the pins, without the pose of one frame
+        posing=replace(
+            ik.posing, pins=[held.copy() for held in ik.posing.pins], drag=None, posed=()
+        ),
     )
     camera = copy.deepcopy(state.camera)
     camera.center_shift = 0.0

@@ -55,6 +55,10 @@ class Session:
         Copies of the session's pins.
     posed : tuple of Chain
         The chains posed by joint drags (:attr:`viewer.model.posing.Posing.posed`).
+    posed_on : bytes or None
+        The frame posture they were posed on.
+    posed_posture : Posture or None
+        The pose they show there.
     """
 
     targets: tuple[IKTarget, ...]
@@ -69,6 +73,8 @@ class Session:
     nbytes: int = 0
     pins: tuple[IKPin, ...] = ()
     posed: tuple[Chain, ...] = ()
+    posed_on: bytes | None = None
+    posed_posture: Posture | None = None
 
 
 @dataclass(frozen=True, eq=False)

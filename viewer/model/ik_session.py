@@ -274,8 +274,8 @@ class IKSession:
 
     def chains(self) -> list[Chain]:
         """The chains whose dofs carry over from the last solution: the targets' (in target
-        order), the pins' and the dragged joint's, and those posed by drags before."""
-        return [chain for chain, _ in self.pairs()] + list(self.posing.posed)
+        order), the pins' and the dragged joint's."""
+        return [chain for chain, _ in self.pairs()]
 
     def pairs(self) -> list[tuple]:
         """The ``(chain, position or Target)`` pairs :func:`kinematics.solve_ik` takes.
@@ -360,12 +360,20 @@ class IKSession:
             A copy of ``frame_posture`` whose chain dofs are those of the
             last solution (:func:`kinematics.warm_start`), so that a drag
             continues from where it was and, during playback, the rest of
-            the body follows the motion.
+            the body follows the motion; on the frame a joint drag posed,
+            the posed dofs are those of the pose (:mod:`viewer.model.posing`).
         """
+        posing = self.posing
+        if posing.here(frame_posture):
+            frame_posture = warm_start(frame_posture, posing.posture, list(posing.posed))
         return warm_start(frame_posture, self.solution, self.chains())
 
     def solve(
-        self, skeleton: Skeleton, frame_posture: Posture, budget: float | None = None
+        self,
+        skeleton: Skeleton,
+        frame_posture: Posture,
+        budget: float | None = None,
+        playing: bool = False,
     ) -> Posture:
         """Solve all targets together from :meth:`start_posture` and keep the result.
 
@@ -384,6 +392,8 @@ class IKSession:
             The motion's posture of the shown frame.
         budget : float, optional
             Seconds of solving allowed in this call; no limit if omitted.
+        playing : bool
+            The motion plays (a joint drag's pose is shown paused only).
 
         Returns
         -------
@@ -393,12 +403,14 @@ class IKSession:
             while :attr:`solving`, the closest pose so far.
         """
         self.follow(skeleton, frame_posture)
+        self.posing.follow_frame(frame_posture, playing)
         start = self.start_posture(frame_posture)
         inputs = self.solve_inputs(start)
         if self.pending is not None and inputs != self.pending_inputs:
             overtaken, self.pending = self.pending, None
             if overtaken.options.on_failure == "keep":
                 self.solution = overtaken.best_posture()
+                self.posing.keep_posture(self.solution, frame_posture)
                 start = self.start_posture(frame_posture)
                 inputs = self.solve_inputs(start)
         if self.solution is not None and inputs == self.solved_inputs:
@@ -417,6 +429,7 @@ class IKSession:
         result, self.pending = self.pending.result(), None
         self.keep_result(result)
         self.solution, self.solved_inputs = result.posture, inputs
+        self.posing.keep_posture(result.posture, frame_posture)
         return result.posture
 
     def follow(self, skeleton: Skeleton, frame_posture: Posture) -> None:

@@ -13,7 +13,10 @@ ik`` takes them: the centre of mass stays over its point while the body follows.
 While a joint is dragged both feet are pinned where they were at the press
 (:attr:`Posing.pin_feet`), but for a foot the dragged joint is on. Once let
 go, the dofs the drag moved keep their solved values (:attr:`Posing.posed`)
-until "Reset posture", as a chain's dofs do.
+on the frame it was posed on, until "Reset posture"; another frame, or the
+motion playing, shows the motion's own posture, as a posing tool does until
+the pose is keyed ("Key this pose"), and the pose is back when its frame is
+shown again, paused.
 """
 
 from __future__ import annotations
@@ -193,6 +196,11 @@ class JointDrag:
         return self.chain.effector
 
 
+def frame_key(posture: Posture) -> bytes:
+    """The dof values of ``posture`` as bytes, to tell one frame's posture from another's."""
+    return posture.angles.tobytes() + posture.translation.tobytes() + posture.stretch.tobytes()
+
+
 def free_foot(skeleton: Skeleton, foot: tuple[str, ...], bone: str) -> bool:
     """Whether dragging ``bone`` moves ``foot`` (one of its bones, or the ankle above it)."""
     index = skeleton.bone_index(bone)
@@ -220,6 +228,13 @@ class Posing:
     posed : tuple of Chain
         The chains of the drags since the posture was last reset: their dofs
         keep the solved values.
+    posed_on : bytes or None
+        The frame posture they were posed on (its dof values' bytes,
+        :func:`frame_key`): only there are they shown (:meth:`here`).
+    posture : Posture or None
+        The posture last solved on that frame: where the posed dofs come from.
+    playing : bool
+        The motion plays: it is shown as it is, the pose of its frame too.
     """
 
     pins: list[IKPin] = field(default_factory=list)
@@ -228,6 +243,32 @@ class Posing:
     translate_root: bool = False
     drag: JointDrag | None = None
     posed: tuple[Chain, ...] = ()
+    posed_on: bytes | None = None
+    posture: Posture | None = None
+    playing: bool = False
+
+    def follow_frame(self, frame_posture: Posture, playing: bool) -> None:
+        """The frame shown is ``frame_posture``, playing or not: a drag poses it (a pose of
+        another is let go)."""
+        self.playing = playing
+        key = frame_key(frame_posture)
+        if self.drag is not None and key != self.posed_on:
+            self.posed, self.posture, self.posed_on = (), None, key
+
+    def here(self, frame_posture: Posture) -> bool:
+        """Whether the posed chains are shown: ``frame_posture`` is the frame posed on, paused."""
+        return (
+            not self.playing
+            and bool(self.posed)
+            and self.posture is not None
+            and frame_key(frame_posture) == self.posed_on
+        )
+
+    def keep_posture(self, posture: Posture, frame_posture: Posture) -> None:
+        """``posture`` was solved on ``frame_posture``: kept as :attr:`posture` while a joint is
+        dragged there or the frame is the one posed on."""
+        if self.drag is not None or self.here(frame_posture):
+            self.posture = posture
 
     def pinned(self, bone: str) -> int | None:
         """The index of the pin of ``bone``, or None."""
@@ -352,7 +393,7 @@ class Posing:
 
     def reset(self, skeleton: Skeleton, posture: Posture) -> None:
         """Back to ``posture``: nothing posed, each pin put on its bone there."""
-        self.posed = ()
+        self.posed, self.posture, self.posed_on = (), None, None
         for index, held in enumerate(self.pins):
             self.pins[index] = IKPin.at(skeleton, posture, held.bone)
 
@@ -366,7 +407,7 @@ class Posing:
     def clear(self) -> None:
         """Forget the pins, the drag and the posed chains (another skeleton was opened)."""
         self.pins.clear()
-        self.drag, self.posed = None, ()
+        self.drag, self.posed, self.posture, self.posed_on = None, (), None, None
 
     def inputs(self) -> tuple:
         """What a solve depends on of the posing, comparable with ``==``."""

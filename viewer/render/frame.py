@@ -38,7 +38,7 @@ def update_ik(state: ViewerState, budget: float | None = None) -> None:
     if state.scene is None or not state.ik.active():
         return
     try:
-        state.ik.solve(state.scene.skeleton, state.posture(), budget)
+        state.ik.solve(state.scene.skeleton, state.posture(), budget, state.playback.playing)
     except ValueError as error:
         state.ik.enabled = False
         state.report(f"IK switched off: {error}", error=True, place="ik")

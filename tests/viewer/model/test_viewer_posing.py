@@ -253,3 +253,31 @@ def test_baking_holds_the_pins_and_a_refused_solve_is_reported(rest_state):
     add_target(state, "lhumerus:lhand")  # a second level: the pin first
     bake_selected(state)
     assert state.messages["bake"].error and "could not bake" in state.messages["bake"].text
+
+
+def test_a_pose_stays_on_its_frame_and_another_frame_shows_the_motion(assets):
+    state = ViewerState()
+    switch_scene(state, load_files([assets / "skeleton.asf", assets / "walk.amc"], None), "opened")
+    state.playback.playing = False
+    state.seek_number(40)
+    pose_drag(state, "lhand", (1.0, 2.0, 0.0))
+    posed = state.shown_posture().angles.copy()
+    assert not np.array_equal(posed, state.posture().angles)
+    state.playback.step(1, state.num_frames())
+    update_ik(state)
+    assert not state.ik.posing.here(state.posture())
+    assert np.array_equal(state.shown_posture().angles, state.posture().angles)
+    state.seek_number(40)
+    update_ik(state)
+    assert np.array_equal(state.shown_posture().angles, posed), "back on its own frame"
+    state.seek_number(50)
+    update_ik(state)
+    assert undo(state) and redo(state), "the pose is a step still"
+    state.seek_number(40)
+    update_ik(state)
+    assert np.array_equal(state.shown_posture().angles, posed), "redone on its own frame"
+    state.seek_number(45)
+    pose_drag(state, "rhand", (0.0, 1.0, 0.0))  # a pose of another frame lets the first go
+    state.seek_number(40)
+    update_ik(state)
+    assert np.array_equal(state.shown_posture().angles, state.posture().angles)
