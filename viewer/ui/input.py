@@ -149,8 +149,8 @@ def shortcut(key: int, state: ViewerState, requests: Requests) -> None:
         requests.screenshot = True
     elif key in (glfw.KEY_W, glfw.KEY_E):
         state.ik_controls.gizmo_mode = "translate" if key == glfw.KEY_W else "rotate"
-    elif key == glfw.KEY_P and state.scene is not None:
-        joint = state.ik_controls.hovered_joint
+    elif key == glfw.KEY_P and state.scene is not None and state.ik.posing.drag is None:
+        joint = state.ik_controls.hovered_joint  # none while a target is dragged
         if joint is not None:
             requests.toggle_pin = state.scene.skeleton.bone_names[joint]
     elif key == glfw.KEY_F1:
