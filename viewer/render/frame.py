@@ -38,7 +38,7 @@ def update_ik(state: ViewerState, budget: float | None = None) -> None:
     if state.scene is None or not state.ik.active():
         return
     try:
-        state.ik.solve(state.scene.skeleton, state.posture(), budget)
+        state.ik.solve(state.scene.skeleton, state.posture(), budget, state.playback.playing)
     except ValueError as error:
         state.ik.enabled = False
         state.report(f"IK switched off: {error}", error=True, place="ik")
@@ -73,7 +73,7 @@ def markers(
         Linear RGB.
     """
     ik, controls = state.ik, state.ik_controls
-    if points is None or not ik.active():
+    if points is None or not ik.active() or not ik.targets:
         return np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3))
     centres, radii, colors = [], [], []
     places = target_points(ik.targets, state.scene)
