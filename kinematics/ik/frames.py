@@ -196,8 +196,9 @@ def solve_frames(
             solve = solver.solve(row, frame, on, angles)
             tally.record(row, solve)
             if solve.converged or options.on_failure == "keep":
-                result = solver.solution(solve, angles)
+                result, translation = solver.solution(solve, angles, frame)
                 solved.angles[frame] = starts.keep(frame, result, motion.angles[frame])
+                solved.translation[frame] = translation
         if progress is not None and progress(row + 1, len(frames)) is False:
             frames, tally = frames[: row + 1], tally.head(row + 1)
             break
@@ -270,11 +271,18 @@ class _RangeSolver:
         solve.advance(self._options.max_iterations + 1)
         return solve
 
-    def solution(self, solve: PreparedSolve, angles: np.ndarray) -> np.ndarray:
-        """The solved angles (B, 3), the motion's unit: the start ``angles`` with the chains'."""
+    def solution(
+        self, solve: PreparedSolve, angles: np.ndarray, frame: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The solved angles (B, 3), the motion's unit, and translations (B, 3) of ``frame``.
+
+        The start ``angles`` with the chains' dofs; the frame's own
+        translations with the root's, when a chain moves it.
+        """
         result = np.array(angles, dtype=np.float64)
-        solve.write_solution(result, solve.translation.copy(), self._degrees)
-        return result
+        translation = np.array(self._values.translation[frame], dtype=np.float64)
+        solve.write_solution(result, translation, self._degrees)
+        return result, translation
 
     def _turn(self, solve: PreparedSolve, on: np.ndarray, here) -> None:
         """Turn the rotations of ``solve``'s targets that follow the heading ``here``."""
@@ -291,11 +299,6 @@ class _RangeSolver:
         if key not in self._prepared:
             pairs = self._targets.pairs(on, points, here)
             chains, goals = check_target_pairs(self._skeleton, pairs)
-            if any(chain.translate for chain in chains):
-                raise ValueError(
-                    "solve_frames turns joints only: a chain that translates the root is "
-                    "solved frame by frame with solve_ik"
-                )
             self._prepared[key] = PreparedSolve(self._skeleton, chains, goals, self._options)
         return self._prepared[key]
 

@@ -40,7 +40,7 @@ from kinematics.ik.reference import (
     to_character,
 )
 
-from .posing import Posing, with_translation, without_translation
+from .posing import Posing, with_translation
 
 FRAME_BUDGET = 0.003
 """Seconds of IK solving a frame may take; a longer solve goes on in the next frames.
@@ -491,7 +491,7 @@ class IKSession:
         result : FramesResult
         """
         self.used = self.options
-        pairs = [(without_translation(chain), goal) for chain, goal in self.pairs()]
+        pairs = self.pairs()
         references = [target.reference for target in self.targets]
         result = solve_frames(
             skeleton,

@@ -71,14 +71,6 @@ def with_translation(chain: Chain) -> Chain:
     return Chain(skeleton, chain.base, chain.effector, translate=True)
 
 
-@lru_cache(maxsize=256)
-def without_translation(chain: Chain) -> Chain:
-    """``chain`` turning joints only (itself when it does not move the root's translation)."""
-    if not chain.translate:
-        return chain
-    return Chain(chain.skeleton, chain.base, chain.effector)
-
-
 @lru_cache(maxsize=8)
 def masses_of(skeleton: Skeleton) -> SegmentMasses:
     """:func:`kinematics.segment_masses` of ``skeleton``, found once."""

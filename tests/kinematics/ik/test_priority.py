@@ -234,8 +234,6 @@ def test_pins_and_priorities_are_checked(subject):
     translating = [(k.Chain(skeleton, "root", "lhand", translate=True), pose.end[0])]
     with pytest.raises(ValueError, match="turns joints only"):
         k.solve_ik(skeleton, posture, translating, solver="ccd")
-    with pytest.raises(ValueError, match="solve_frames turns joints only"):
-        k.solve_frames(skeleton, motion, translating, 0, 2)
 
 
 def test_an_unreachable_level_reverts_to_the_start_unless_kept(subject):
@@ -253,3 +251,29 @@ def test_an_unreachable_level_reverts_to_the_start_unless_kept(subject):
     assert reverted.level_errors[0] <= 1e-12
     kept = k.solve_ik(skeleton, posture, pairs, max_iterations=50, on_failure="keep")
     assert kept.level_errors[1] < reverted.level_errors[1]
+
+
+def test_solve_frames_crouches_a_range_with_the_feet_pinned(subject):
+    skeleton, motion, size = subject
+    first, last = 200, 204
+    clamped = motion.copy()
+    limits = np.degrees(skeleton.limits)
+    clamped.angles[:] = np.clip(clamped.angles, limits[..., 0], limits[..., 1])
+    pose = k.forward_kinematics(skeleton, clamped)
+    drop = 0.2 * lengths(skeleton, LEG)
+    root = k.Chain(skeleton, "root", "root", translate=True)
+    feet = [k.Chain(skeleton, "root", f, translate=True) for f in FEET]
+    paths = [pose.end[first : last + 1, c.effector_index] for c in feet]
+    hips = pose.end[first : last + 1, 0] - [0.0, drop, 0.0]
+    pairs = [(c, path) for c, path in zip(feet, paths, strict=True)] + [(root, hips)]
+    done = k.solve_frames(
+        skeleton, clamped, pairs, first, last, k.IKOptions(solver="dls", step=1.0)
+    )
+    assert done.converged.all()
+    solved = k.forward_kinematics(skeleton, done.motion)
+    frames = slice(first, last + 1)
+    for c, path in zip(feet, paths, strict=True):
+        assert np.abs(solved.end[frames, c.effector_index] - path).max() < 1e-3
+    np.testing.assert_allclose(solved.end[frames, 0], hips, atol=1e-3)
+    assert np.all(done.motion.translation[frames, 0, 1] < clamped.translation[frames, 0, 1])
+    np.testing.assert_array_equal(done.motion.translation[:first], clamped.translation[:first])
