@@ -287,58 +287,13 @@ def rotation_power(rotation: np.ndarray, fraction: float) -> np.ndarray:
     -------
     rotation : ndarray, shape (..., 3, 3)
     """
-    quaternion = quaternions_from_matrices(rotation)
+    quaternion = matrices_to_quaternions(rotation)
     sine = np.linalg.norm(quaternion[..., 1:], axis=-1)
     angle = 2.0 * np.arctan2(sine, quaternion[..., 0])
     axis = quaternion[..., 1:] / np.maximum(sine, 1e-300)[..., None]
     half = 0.5 * fraction * angle
     scaled = np.concatenate([np.cos(half)[..., None], np.sin(half)[..., None] * axis], axis=-1)
-    return matrices_from_quaternions(scaled)
-
-
-def quaternions_from_matrices(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``(w, x, y, z)``, ``w >= 0``, shape (..., 4), of rotation matrices.
-
-    Shepperd's method ("Quaternion from rotation matrix", J. Guidance and
-    Control 1, 1978): from the largest of the four squared components, so
-    accurate for every rotation. The batched :func:`matrix_to_quaternion`.
-    """
-    m = np.asarray(rotation, dtype=np.float64)
-    trace = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
-    squares = np.stack([trace, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], axis=-1)
-    squares = 1.0 + 2.0 * squares - trace[..., None]  # 4 w^2, 4 x^2, 4 y^2, 4 z^2
-    largest = np.argmax(squares, axis=-1)
-    size = np.sqrt(np.maximum(np.take_along_axis(squares, largest[..., None], -1)[..., 0], 1e-300))
-    sums = {
-        (0, 1): m[..., 2, 1] - m[..., 1, 2],
-        (0, 2): m[..., 0, 2] - m[..., 2, 0],
-        (0, 3): m[..., 1, 0] - m[..., 0, 1],
-        (1, 2): m[..., 0, 1] + m[..., 1, 0],
-        (1, 3): m[..., 0, 2] + m[..., 2, 0],
-        (2, 3): m[..., 1, 2] + m[..., 2, 1],
-    }
-    quaternion = np.empty(m.shape[:-2] + (4,))
-    for pick in range(4):
-        chosen = largest == pick
-        for other in range(4):
-            if other == pick:
-                value = 0.5 * size
-            else:
-                value = sums[(min(pick, other), max(pick, other))] * 0.5 / size
-            quaternion[..., other] = np.where(chosen, value, quaternion[..., other])
-    quaternion /= np.linalg.norm(quaternion, axis=-1, keepdims=True)
-    return np.where(quaternion[..., :1] < 0.0, -quaternion, quaternion)
-
-
-def matrices_from_quaternions(quaternion: np.ndarray) -> np.ndarray:
-    """Rotation matrices, shape (..., 3, 3), of unit quaternions ``(w, x, y, z)`` (..., 4)."""
-    w, x, y, z = np.moveaxis(np.asarray(quaternion, dtype=np.float64), -1, 0)
-    rows = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    return np.stack([np.stack(row, axis=-1) for row in rows], axis=-2)
+    return quaternions_to_matrices(scaled)
 
 
 def _unit(vectors: np.ndarray) -> np.ndarray:

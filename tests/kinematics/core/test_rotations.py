@@ -11,11 +11,11 @@ from hypothesis.extra.numpy import arrays
 from kinematics.core.rotations import (
     axis_rotation,
     euler_to_matrix,
-    matrices_from_quaternions,
+    matrices_to_quaternions,
     matrix_to_euler,
     matrix_to_quaternion,
     order_from_letters,
-    quaternions_from_matrices,
+    quaternions_to_matrices,
     rotation_between,
     rotation_power,
 )
@@ -114,8 +114,8 @@ def test_rotation_power_takes_a_share_of_the_angle_about_the_same_axis():
     assert np.allclose(third @ third @ third, rotation, atol=1e-12)
     assert np.allclose(rotation_power(rotation, 0.0), np.eye(3))
     assert np.allclose(rotation_power(rotation, 1.0), rotation, atol=1e-12)
-    quaternions = quaternions_from_matrices(rotation)
-    assert np.allclose(matrices_from_quaternions(quaternions), rotation, atol=1e-12)
+    quaternions = matrices_to_quaternions(rotation)
+    assert np.allclose(quaternions_to_matrices(quaternions), rotation, atol=1e-12)
     assert all(
         np.allclose(quaternions[i], matrix_to_quaternion(rotation[i]), atol=1e-12)
         for i in range(10)
