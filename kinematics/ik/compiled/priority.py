@@ -38,6 +38,7 @@ import numpy as np
 
 from ..codes import DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
 from .linalg import BASIS, GRAM, RIGHT, VALUES, Workspace, diagonalise, workspace
+from .rules import hold_crossing
 
 FIRST_RCOND = 1e-6
 """Singular values of the first level's rows below this times their scale count as zero."""
@@ -193,21 +194,7 @@ def prioritized_resolve(
                     value -= jacobian[i, k] * delta[k]
             residual[i] = value
         prioritized_update(jacobian, residual, row_level, level_count, free, damping, work, change)
-        crossed = False
-        for k in range(dofs):
-            if not free[k]:
-                continue
-            value = theta[k] + change[k]
-            if value < lower[k]:
-                delta[k] = lower[k] - theta[k]
-            elif value > upper[k]:
-                delta[k] = upper[k] - theta[k]
-            else:
-                delta[k] = change[k]
-                continue
-            free[k] = False
-            crossed = True
-        if not crossed:
+        if not hold_crossing(theta, change, lower, upper, free, delta):
             break
 
 

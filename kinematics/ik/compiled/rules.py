@@ -490,21 +490,32 @@ def clamp_and_resolve(
                 columns,
                 change,
             )
-        crossed = False
-        for k in range(dofs):
-            if not free[k]:
-                continue
-            value = theta[k] + change[k]
-            if value < lower[k]:
-                delta[k] = lower[k] - theta[k]
-            elif value > upper[k]:
-                delta[k] = upper[k] - theta[k]
-            else:
-                delta[k] = change[k]
-                continue
-            free[k] = False
-            crossed = True
-        if not crossed:
+        if not hold_crossing(theta, change, lower, upper, free, delta):
             break
     for k in range(dofs):
         held[k] = not free[k]
+
+
+@numba.njit(cache=True, inline="always")
+def hold_crossing(theta, change, lower, upper, free, delta) -> bool:
+    """One pass of the clamping loop: put the free dofs whose change crosses a limit on it.
+
+    ``delta`` (D,) gets each free dof's ``change`` (D,), or the change that
+    brings it onto the limit it would cross, radians; such a dof is no
+    longer ``free``. Returns whether any crossed.
+    """
+    crossed = False
+    for k in range(theta.shape[0]):
+        if not free[k]:
+            continue
+        value = theta[k] + change[k]
+        if value < lower[k]:
+            delta[k] = lower[k] - theta[k]
+        elif value > upper[k]:
+            delta[k] = upper[k] - theta[k]
+        else:
+            delta[k] = change[k]
+            continue
+        free[k] = False
+        crossed = True
+    return crossed
