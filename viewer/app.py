@@ -139,7 +139,8 @@ def add_video_options(parser: argparse.ArgumentParser) -> None:
         "--video",
         type=Path,
         metavar="OUT.mp4|OUT.gif|OUT_%%04d.png",
-        help="export the motion as H.264 video, an animated GIF or numbered PNG files",
+        help="export the motion as H.264 video, an animated GIF, numbered PNG files or glTF "
+        "(OUT.glb: the motion itself, with a skinned capsule mesh)",
     )
     video.add_argument(
         "--frames",
@@ -375,7 +376,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def export_headless(state: ViewerState, args: argparse.Namespace) -> int:
     """``--headless --video``: check the export against the motion, then render and encode it."""
-    from .export.job import run_export, settings_for
+    from .export.job import run_export, settings_for, write_gltf_range
 
     state.playback.playing = False
     try:
@@ -385,6 +386,9 @@ def export_headless(state: ViewerState, args: argparse.Namespace) -> int:
     except (OSError, ValueError) as error:
         print(f"kinematics-viewer: error: {error}", file=sys.stderr)
         return 2
+    if settings.format == "glb":
+        print(write_gltf_range(state, settings))
+        return 0
     try:
         count = run_export(state, settings, args.msaa)
     except OSError as error:

@@ -138,6 +138,28 @@ class Motion(DofValues):
             self.skeleton,
         )
 
+    def frames(self, first: int, last: int) -> Motion:
+        """Frames ``first`` to ``last`` (0-based indices, ``last`` included) as a new motion.
+
+        Its arrays are copies; its frame numbers go on from the file's
+        (``first_frame`` is frame ``first``'s number).
+
+        Raises
+        ------
+        IndexError
+            For an empty or out-of-range span.
+        """
+        if not 0 <= first <= last < self.num_frames:
+            raise IndexError(f"frames {first}..{last} are not in {self.num_frames} frames")
+        rows = slice(first, last + 1)
+        return replace(
+            self,
+            angles=self.angles[rows].copy(),
+            translation=self.translation[rows].copy(),
+            stretch=self.stretch[rows].copy(),
+            first_frame=self.first_frame + first,
+        )
+
     def set_posture(self, frame: int, posture: Posture) -> None:
         """Overwrite frame ``frame`` with ``posture`` (converted to this unit)."""
         angles = posture.angles

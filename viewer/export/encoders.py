@@ -20,7 +20,12 @@ from pathlib import Path
 import numpy as np
 from PIL import GifImagePlugin, Image
 
-FORMATS = {"mp4": "H.264 video", "gif": "animated GIF", "png": "numbered PNG files"}
+FORMATS = {
+    "mp4": "H.264 video",
+    "gif": "animated GIF",
+    "png": "numbered PNG files",
+    "glb": "glTF 2.0: the motion on its skeleton, with a skinned capsule mesh",
+}
 """Export formats by name, as the Files panel lists them."""
 PNG_PATTERN = re.compile(r"%0?\d*d")
 """The frame number field of an image-sequence name (``OUT_%04d.png``)."""
@@ -33,8 +38,9 @@ GIF_COLORS = 128
 def export_format(path: str | Path) -> str:
     """The format (a key of :data:`FORMATS`) an output name asks for.
 
-    ``NAME.mp4`` is H.264 video, ``NAME.gif`` an animated GIF, and a ``.png``
-    name with one ``%d`` field (``NAME_%04d.png``) a sequence of PNG files.
+    ``NAME.mp4`` is H.264 video, ``NAME.gif`` an animated GIF, a ``.png``
+    name with one ``%d`` field (``NAME_%04d.png``) a sequence of PNG files,
+    and ``NAME.glb`` or ``NAME.gltf`` the motion itself as glTF (``"glb"``).
 
     Raises
     ------
@@ -46,11 +52,13 @@ def export_format(path: str | Path) -> str:
     fields = len(PNG_PATTERN.findall(name))
     if suffix in (".mp4", ".gif") and "%" not in name:
         return suffix[1:]
+    if suffix in (".glb", ".gltf"):
+        return "glb"
     if suffix == ".png" and fields == 1 and name.count("%") == 1:
         return "png"
     if suffix == ".png":
         return _refuse(path, "an image sequence needs one frame number field, as in OUT_%04d.png")
-    return _refuse(path, "the names that work are OUT.mp4, OUT.gif and OUT_%04d.png")
+    return _refuse(path, "the names that work are OUT.mp4, OUT.gif, OUT_%04d.png and OUT.glb")
 
 
 def _refuse(path: str | Path, reason: str):

@@ -25,6 +25,7 @@ import numpy as np
 
 from kinematics.core.frame_range import FrameRange
 from kinematics.formats.atomic import check_writable
+from kinematics.formats.gltf.write import write_gltf
 
 from ..model.export_controls import Progress
 from ..model.ik_controls import IKControls
@@ -511,6 +512,9 @@ class ExportRunner:
                 controls.fps or None,
                 Overlays(**controls.overlays),
             )
+            if settings.format == "glb":  # the motion itself, at once: nothing to render
+                state.report(write_gltf_range(state, settings))
+                return
             if self.view is None:
                 self.view = OffscreenView(settings.size, ctx=self.ctx)
             self.job = Export(state, settings, self.view)
@@ -524,6 +528,28 @@ class ExportRunner:
         self.job.cancel()
         self.job, state.export.progress = None, None
         state.report(message, error=error)
+
+
+def write_gltf_range(state: ViewerState, settings: ExportSettings) -> str:
+    """Write the export's range of the selected motion as glTF (with the capsule mesh).
+
+    Every frame of the range at the motion's own rate (the form's rate and
+    size are for video); the file is written atomically. Returns the message.
+    """
+    loaded = state.motion()
+    motion = loaded.motion
+    first = settings.first - motion.first_frame
+    last = settings.last - motion.first_frame
+    done = write_gltf(
+        settings.path,
+        state.scene.skeleton,
+        {Path(loaded.name).stem: motion.frames(first, last)},
+        mesh=True,
+    )
+    return (
+        f"exported frames {settings.first}-{settings.last} to {settings.path} "
+        f"(glTF, {done.metres_per_unit:.4g} m per file unit, {done.up} up)"
+    )
 
 
 def in_panel_words(message: str) -> str:

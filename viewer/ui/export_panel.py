@@ -19,9 +19,9 @@ from ..model.export_controls import ExportControls
 from ..model.state import ViewerState
 from .requests import Requests
 
-FORMAT_LABELS = {"mp4": "MP4", "gif": "GIF", "png": "PNG files"}
+FORMAT_LABELS = {"mp4": "MP4", "gif": "GIF", "png": "PNG files", "glb": "glTF"}
 OVERLAY_LABELS = {"frame": "Frame and time", "error": "IK error", "plot": "Convergence plot"}
-SUFFIXES = {"mp4": ".mp4", "gif": ".gif", "png": "_%04d.png"}
+SUFFIXES = {"mp4": ".mp4", "gif": ".gif", "png": "_%04d.png", "glb": ".glb"}
 """What ends an output name of each format."""
 
 

@@ -15,7 +15,9 @@ import imageio_ffmpeg
 import numpy as np
 import pytest
 from PIL import Image
+from pygltflib import GLTF2
 
+from kinematics import joint_positions, read_amc, read_asf, read_gltf
 from kinematics.core.frame_range import FrameRange
 from viewer.app import initial_state, main
 from viewer.edit.commands import add_target
@@ -134,6 +136,20 @@ def test_a_frames_step_sets_the_rate(tmp_path):
     assert len(frames) == 10 and meta["fps"] == 30
 
 
+def test_gltf_export_writes_the_range_of_the_motion_with_its_mesh(tmp_path):
+    out = export(tmp_path, "walk.glb", "--frames", "10:49")
+    character, motions = read_gltf(out)
+    (motion,) = motions.values()
+    assert motion.num_frames == 40 and motion.frame_rate == 120
+    source = read_asf(FILES[0])
+    walk = read_amc(FILES[1], source)
+    assert character.joint_names == source.joint_names
+    ours = joint_positions(source, walk)[9:49] * source.metres_per_unit  # metres, y up
+    theirs = joint_positions(character, motion)
+    assert np.abs(theirs - ours).max() < 1e-6 * np.ptp(ours[..., 1])
+    assert GLTF2().load(str(out)).meshes, "the capsules are there for tools that show meshes"
+
+
 def test_gif_has_the_frames_and_the_duration_of_each(tmp_path):
     out = export(tmp_path, "walk.gif", "--frames", "1:100", "--fps", "25")
     gif = Image.open(out)
@@ -190,7 +206,7 @@ def test_overlays_draw_in_their_corners_and_only_when_asked(tmp_path):
     "args, message",
     [
         (["--video", "/nonexistent/out.mp4"], "cannot write /nonexistent/out.mp4: the folder"),
-        (["--video", "{tmp}/out.avi"], "the names that work are OUT.mp4, OUT.gif and OUT_%04d.png"),
+        (["--video", "{tmp}/out.avi"], "the names that work are OUT.mp4, OUT.gif, OUT_%04d"),
         (["--video", "{tmp}/out.png"], "needs one frame number field"),
         (["--video", "{tmp}/out.mp4", "--frames", "50:10"], "the first frame 50 comes after"),
         (["--video", "{tmp}/out.mp4", "--size", "321x240"], "needs an even width and height"),
@@ -444,3 +460,17 @@ def test_cancel_while_finishing_writes_nothing(tmp_path, held_finish):
         view.release()
     assert "export cancelled" in state.messages["files"].text
     assert list(tmp_path.iterdir()) == [], "no file, and no temporary file"
+
+
+def test_the_panel_exports_gltf_at_once_without_rendering(tmp_path):
+    state = job_state()
+    controls = state.export
+    controls.path, controls.frames = str(tmp_path / "walk.glb"), [1, 20]
+    runner = ExportRunner(None)  # no GL context: nothing is rendered
+    runner.advance(state, start=True)
+    assert not runner.running
+    message = state.messages["files"].text
+    assert message.startswith("exported frames 1-20 to") and "glTF" in message
+    (motion,) = read_gltf(tmp_path / "walk.glb")[1].values()
+    assert motion.num_frames == 20
+    assert [p.name for p in tmp_path.iterdir()] == ["walk.glb"]
