@@ -106,6 +106,10 @@ def test_both_hands_at_priority_one_keep_the_pins(subject):
     )
     assert_pins_exact(skeleton, posture, result.posture, size)
     assert_within_limits(skeleton, result.posture)
+    # no farther than spine-only chains reaching for both hands get, the legs untouched
+    spines = [(k.Chain(skeleton, "lowerback", c.effector), g.position) for c, g in hands]
+    alone = k.solve_ik(skeleton, posture, spines, on_failure="keep")
+    assert result.position_errors[2:].max() <= alone.position_errors.max() + 1e-9
 
 
 def test_reachable_targets_converge_and_balance_keeps_the_centre_of_mass(subject):
