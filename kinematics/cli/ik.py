@@ -35,6 +35,7 @@ from .options import (
     add_rotation_options,
     add_solver_options,
     add_target_option,
+    count_of,
     solver_options,
 )
 from .posing import (
@@ -93,7 +94,7 @@ def register(subparsers) -> None:
     )
     ik.add_argument(
         "--blend",
-        type=_frames,
+        type=count_of("a number of frames"),
         metavar="W",
         help="write the whole motion with the edit of --frame blended in and out over W frames "
         "on each side (a displacement key; without --blend: the one solved frame)",
@@ -408,17 +409,6 @@ def posture_index(args: argparse.Namespace, motion: Motion) -> int:
             f"(frames {motion.first_frame}..{last})"
         )
     return index
-
-
-def _frames(text: str) -> int:
-    """An argparse type for a number of frames, 0 or more."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a number of frames, 0 or more; got {text!r}")
-    return value
 
 
 def _one_frame(motion: Motion, posture: Posture) -> Motion:

@@ -292,7 +292,7 @@ def add_posing_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--priority",
         action="append",
-        type=_priority,
+        type=count_of("a priority"),
         default=[],
         metavar="P",
         help="priority of the matching --chain's target, 0 first: each later priority is "
@@ -319,12 +319,20 @@ def add_posing_options(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _priority(text: str) -> int:
-    """An argparse type for a priority, an integer 0 or more."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"a priority is an integer 0 or more; got {text!r}")
-    return value
+def count_of(what: str):
+    """An argparse type for an integer 0 or more; ``what`` names it in the error.
+
+    ``count_of("a priority")`` refuses ``-1`` with "a priority is an integer 0
+    or more; got '-1'".
+    """
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = -1
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"{what} is an integer 0 or more; got {text!r}")
+        return value
+
+    return parse
