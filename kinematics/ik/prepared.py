@@ -28,8 +28,7 @@ from .compiled.bundles import (
     solve_state,
 )
 from .compiled.kernel import solve_kernel, solve_levels_kernel
-from .compiled.linalg import Workspace
-from .compiled.priority import PriorityWork
+from .compiled.priority import priority_work
 from .options import IKOptions
 from .target import Target, rotation_weight
 
@@ -364,25 +363,10 @@ def level_arrays(
         np.zeros(count),
         np.zeros(count),
         row_level,
-        _priority_work(rows, dofs if count > 1 else 0),
+        priority_work(rows, dofs if count > 1 else 0),
         np.zeros((bones, 3)),
         np.zeros(bones),
         np.zeros(3),
-    )
-
-
-def _priority_work(rows: int, dofs: int) -> PriorityWork:
-    """:func:`kinematics.ik.compiled.priority.priority_work`, made in numpy (no call into numba)."""
-    return PriorityWork(
-        np.zeros((rows, dofs)),
-        np.zeros((rows, dofs)),
-        np.zeros(rows, dtype=np.int64),
-        Workspace(
-            np.zeros((3, rows, rows)),
-            np.zeros((6, rows)),
-            np.zeros((3 + rows, dofs)),
-            np.zeros(dofs, dtype=np.int64),
-        ),
     )
 
 

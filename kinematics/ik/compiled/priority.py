@@ -37,7 +37,7 @@ import numba
 import numpy as np
 
 from ..codes import DLS, FREE, LIMITS_CLAMP, LIMITS_RESOLVE
-from .linalg import BASIS, GRAM, RIGHT, VALUES, Workspace, diagonalise, workspace
+from .linalg import BASIS, GRAM, RIGHT, VALUES, Workspace, diagonalise
 from .rules import hold_crossing
 
 FIRST_RCOND = 1e-6
@@ -62,14 +62,18 @@ class PriorityWork(NamedTuple):
     solve: Workspace
 
 
-@numba.njit(cache=True)
-def priority_work(rows, dofs):
-    """A :class:`PriorityWork` for a Jacobian of shape (rows, dofs)."""
+def priority_work(rows: int, dofs: int) -> PriorityWork:
+    """A :class:`PriorityWork` for a Jacobian of shape (rows, dofs), zeroed (made in numpy)."""
     return PriorityWork(
         np.zeros((rows, dofs)),
         np.zeros((rows, dofs)),
         np.zeros(rows, dtype=np.int64),
-        workspace(rows, dofs),
+        Workspace(
+            np.zeros((3, rows, rows)),
+            np.zeros((6, rows)),
+            np.zeros((3 + rows, dofs)),
+            np.zeros(dofs, dtype=np.int64),
+        ),
     )
 
 

@@ -7,8 +7,7 @@ import pytest
 from conftest import sample_file
 
 import kinematics as k
-from kinematics.ik.compiled.linalg import workspace
-from kinematics.ik.compiled.priority import PriorityWork, prioritized_update
+from kinematics.ik.compiled.priority import prioritized_update, priority_work
 from kinematics.ik.jacobian import chain_jacobian
 
 FEET = ("lfoot", "rfoot")
@@ -167,12 +166,7 @@ def test_a_later_level_never_moves_an_earlier_one_to_first_order():
     rows, dofs = 9, 14
     jacobian, displacement = rng.normal(size=(rows, dofs)), rng.normal(size=rows)
     row_level = np.array([0] * 4 + [1] * 3 + [2] * 2, dtype=np.int64)
-    work = PriorityWork(
-        np.zeros((rows, dofs)),
-        np.zeros((rows, dofs)),
-        np.zeros(rows, dtype=np.int64),
-        workspace(rows, dofs),
-    )
+    work = priority_work(rows, dofs)
     free = np.ones(dofs, dtype=np.bool_)
     change = np.zeros(dofs)
     prioritized_update(jacobian, displacement, row_level, 3, free, 0.0, work, change)
