@@ -15,8 +15,6 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from .rotation_kernel import multiply, multiply_transposed, transform
-
 
 class SkeletonArrays(NamedTuple):
     """The bone arrays of a skeleton as the kernels take them (B bones).
@@ -64,31 +62,32 @@ class PoseArrays(NamedTuple):
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
-def rotate_columns(frame: np.ndarray, axis: int, angle: float) -> None:
-    """``frame = frame @ R_axis(angle)`` in place, for a (3, 3) matrix."""
+def rotate_columns(frames: np.ndarray, b: int, axis: int, angle: float) -> None:
+    """``frames[b] = frames[b] @ R_axis(angle)`` in place, ``frames`` of shape (N, 3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
     i, j = (axis + 1) % 3, (axis + 2) % 3
     for r in range(3):
-        a, b = frame[r, i], frame[r, j]
-        frame[r, i] = a * c + b * s
-        frame[r, j] = b * c - a * s
+        x, y = frames[b, r, i], frames[b, r, j]
+        frames[b, r, i] = x * c + y * s
+        frames[b, r, j] = y * c - x * s
 
 
 @numba.njit(cache=True, inline="always")
-def parent_frame(rotation, axis, b, p, frame) -> None:
-    """``frame = G_p · C_b`` for bone ``b`` with parent ``p`` (``C_b`` for the root).
+def parent_frame(rotation, axis, b, p, frames) -> None:
+    """``frames[b] = G_p · C_b`` for bone ``b`` with parent ``p`` (``C_b`` for the root).
 
     ``rotation`` (B, 3, 3) holds the world rotations posed so far, ``axis``
-    (B, 3, 3) the local frames C; ``frame`` (3, 3) is the output.
+    (B, 3, 3) the local frames C; ``frames`` (B, 3, 3) is the output (it may
+    be ``rotation`` itself, whose row ``b`` is then overwritten).
     """
-    # Indexed in place: the same product by :func:`multiply` of the views
-    # rotation[p] and axis[b] took twice the time of the whole FK.
+    # Indexed in place, never through views of the rows: a view counts a reference in and
+    # out, and the same product by :func:`multiply` of views took twice the time of the FK.
     for i in range(3):
         for j in range(3):
             if p < 0:
-                frame[i, j] = axis[b, i, j]
+                frames[b, i, j] = axis[b, i, j]
             else:
-                frame[i, j] = (
+                frames[b, i, j] = (
                     rotation[p, i, 0] * axis[b, 0, j]
                     + rotation[p, i, 1] * axis[b, 1, j]
                     + rotation[p, i, 2] * axis[b, 2, j]
@@ -96,18 +95,18 @@ def parent_frame(rotation, axis, b, p, frame) -> None:
 
 
 @numba.njit(cache=True, inline="always")
-def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame) -> None:
-    """``frame = G_p · C_b · M_b`` (the bone's dof frame) for bone ``b``, parent ``p``.
+def bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frames) -> None:
+    """``frames[b] = G_p · C_b · M_b`` (the bone's dof frame) for bone ``b``, parent ``p``.
 
     The arrays are those of :class:`SkeletonArrays`, ``angles`` (B, 3) times
-    ``angle_scale`` radians.
+    ``angle_scale`` radians; ``frames`` as :func:`parent_frame` takes it.
     """
-    parent_frame(rotation, axis, b, p, frame)
+    parent_frame(rotation, axis, b, p, frames)
     # M = R[o2] R[o1] R[o0]: multiply on the right, last applied first.
     for k in range(2, -1, -1):
         a = order[b, k]
         if dof_mask[b, a]:
-            rotate_columns(frame, a, angles[b, a] * angle_scale)
+            rotate_columns(frames, b, a, angles[b, a] * angle_scale)
 
 
 @numba.njit(cache=True)
@@ -131,15 +130,20 @@ def pose_bones(angles, angle_scale, translation, stretch, skeleton, bones, pose)
     pose : PoseArrays
         Output, arrays of shape (B, ...), file length units; rows of other
         bones are left as they are.
+
+    Each bone's dof frame is built in its row of ``pose.rotation`` and
+    turned into ``G_b`` there, row by row: no work arrays, no views, so that
+    the IK loop that inlines this counts no references for it.
     """
     start, end, rotation = pose
     axis, order, dof_mask, parent, direction, length = skeleton
-    frame = np.empty((3, 3))
-    placed = np.empty((3, 3))
     for b in bones:
         p = parent[b]
-        bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, frame)
-        multiply_transposed(frame, axis[b], rotation[b])
+        bone_frame(rotation, axis, order, dof_mask, angles, angle_scale, b, p, rotation)
+        for i in range(3):  # G_b = frame · C_b^T, row i from row i of the frame alone
+            x, y, z = rotation[b, i, 0], rotation[b, i, 1], rotation[b, i, 2]
+            for j in range(3):
+                rotation[b, i, j] = x * axis[b, j, 0] + y * axis[b, j, 1] + z * axis[b, j, 2]
         if p < 0:
             for i in range(3):
                 start[b, i] = translation[b, i]
@@ -147,16 +151,23 @@ def pose_bones(angles, angle_scale, translation, stretch, skeleton, bones, pose)
             continue
         bone_length = length[b] + stretch[b]
         moved = translation[b, 0] != 0.0 or translation[b, 1] != 0.0 or translation[b, 2] != 0.0
-        if moved:
-            multiply(rotation[p], axis[b], placed)  # G_p · C_b, to place t_b
-        pointing = transform(rotation[b], direction[b])
         for i in range(3):
             shift = 0.0
-            if moved:
+            if moved:  # t_b placed by G_p · C_b
                 for j in range(3):
-                    shift += placed[i, j] * translation[b, j]
+                    placed = (
+                        rotation[p, i, 0] * axis[b, 0, j]
+                        + rotation[p, i, 1] * axis[b, 1, j]
+                        + rotation[p, i, 2] * axis[b, 2, j]
+                    )
+                    shift += placed * translation[b, j]
+            pointing = (
+                rotation[b, i, 0] * direction[b, 0]
+                + rotation[b, i, 1] * direction[b, 1]
+                + rotation[b, i, 2] * direction[b, 2]
+            )
             start[b, i] = end[p, i] + shift
-            end[b, i] = start[b, i] + bone_length * pointing[i]
+            end[b, i] = start[b, i] + bone_length * pointing
 
 
 pose_bones_inlined = numba.njit(cache=True, inline="always")(pose_bones.py_func)

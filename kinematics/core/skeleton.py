@@ -274,6 +274,22 @@ class Skeleton:
         return path
 
     @cached_property
+    def written_limits(self) -> np.ndarray:
+        """The limits of the rotational dofs as the file wrote them, shape (B, 3, 2).
+
+        In the skeleton's own angle unit, by axis: ``dof_limits`` (the
+        numbers of the file, not ``limits`` converted back, which can be a
+        rounding step off: 90.00000000000001 for 90); -inf and inf where none
+        were written.
+        """
+        table = np.tile([-np.inf, np.inf], (self.num_bones, 3, 1))
+        for bone, written in enumerate(self.dof_limits):
+            for listed, dof in enumerate(self.dofs[bone][: len(written)]):
+                if dof in ROTATION_DOFS:
+                    table[bone, ROTATION_DOFS.index(dof)] = written[listed]
+        return table
+
+    @cached_property
     def bone_arrays(self) -> tuple[np.ndarray, ...]:
         """The bone arrays the compiled kernels take, in their argument order.
 

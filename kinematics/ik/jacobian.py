@@ -36,7 +36,7 @@ from .codes import FREE, KEEP_CODES, KEEP_DIRECTION, KEEP_TWIST, SLIDE
 
 
 @numba.njit(cache=True, inline="always")
-def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
+def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, frames, axes, pivots) -> None:
     """World axis and pivot of every dof, from a posed skeleton.
 
     A translation dof of the root (``dof_axis`` ``SLIDE + i``) gets the
@@ -51,6 +51,8 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
         Forward kinematics of ``angles`` (its rotations and start points are read).
     dof_bone, dof_axis : ndarray of int, shape (D,)
         The dofs; the dofs of one bone must be adjacent.
+    frames : ndarray, shape (B, 3, 3)
+        Work space: the dof frames of the dofs' bones are built in their rows.
     axes : ndarray, shape (D, 3)
         Output unit world axes ``a_k``.
     pivots : ndarray, shape (D, 3)
@@ -63,7 +65,6 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
         skeleton.parent,
     )
     start, rotation = pose.start, pose.rotation
-    frame = np.empty((3, 3))
     k = 0
     count = dof_bone.shape[0]
     while k < count and dof_axis[k] >= SLIDE:  # the root's translations come first
@@ -75,7 +76,7 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
         b = dof_bone[k]
         # frame = G_p · C_b, then the elementary rotations last-applied first:
         # the axis of each is a column of the frame just before it is applied.
-        parent_frame(rotation, axis, b, parent[b], frame)
+        parent_frame(rotation, axis, b, parent[b], frames)
         last = k
         while last < count and dof_bone[last] == b:
             last += 1
@@ -86,9 +87,9 @@ def dof_axes(angles, skeleton, pose, dof_bone, dof_axis, axes, pivots) -> None:
             for d in range(k, last):
                 if dof_axis[d] == a:
                     for i in range(3):
-                        axes[d, i] = frame[i, a]
+                        axes[d, i] = frames[b, i, a]
                         pivots[d, i] = start[b, i]
-            rotate_columns(frame, a, angles[b, a])
+            rotate_columns(frames, b, a, angles[b, a])
         k = last
 
 
@@ -214,6 +215,7 @@ def chain_jacobian(
         PoseArrays(pose.start, pose.end, pose.rotation),
         chain.dof_bone,
         chain.dof_axis,
+        np.empty((skeleton.num_bones, 3, 3)),
         axes,
         pivots,
     )

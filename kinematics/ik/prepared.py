@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
-from ..core.skeleton import ROTATION_DOFS, Skeleton
+from ..core.skeleton import Skeleton
 from ..core.validation import DofArrays
 from .balance import NO_BALANCE, Balance, balance_arrays
 from .chain import Chain, stack_chains
@@ -71,6 +71,9 @@ class PreparedSolve:
 
     Attributes
     ----------
+    levelled : bool
+        Whether the solve is in levels of priority (several, or a balance):
+        then the levelled loop runs (:func:`kinematics.ik.compiled.kernel.solve_levels_kernel`).
     stacked : StackedChains
     goal : TargetArrays
         Its ``points`` (T, 3) and ``target_rotations`` (T, 3, 3) are written by :meth:`aim`.
@@ -93,7 +96,8 @@ class PreparedSolve:
     ):
         self.skeleton, self.options, self.balance = skeleton, options, balance
         self.priorities = level_priorities(goals, balance)
-        check_solver(options.solver, chains, len(self.priorities))
+        self.levelled = len(self.priorities) > 1 or balance is not None
+        check_solver(options.solver, chains, self.levelled)
         stacked = stack_chains(skeleton, chains)
         if balance is not None:  # the centre of mass needs every bone posed
             stacked = stacked._replace(active=np.arange(skeleton.num_bones))
@@ -104,6 +108,7 @@ class PreparedSolve:
         )
         self.limit_code = LIMIT_CODES[options.limits]
         self._bones = SkeletonArrays(*skeleton.bone_arrays)
+        size = max(float(skeleton.length.sum()), 1.0)
         self._settings = SolveSettings(
             SOLVERS[options.solver],
             self.limit_code,
@@ -113,8 +118,8 @@ class PreparedSolve:
             int(options.restarts),
             float(options.damping),
             options.on_failure == "keep",
-            EXACT_FRACTION * max(float(skeleton.length.sum()), 1.0),
-            LONGEST_FRACTION * max(float(skeleton.length.sum()), 1.0),
+            EXACT_FRACTION * size,
+            LONGEST_FRACTION * size,
         )
         limits_of_dofs = self.stacked.limits
         if self.limit_code == LIMITS_OFF:
@@ -189,7 +194,7 @@ class PreparedSolve:
         )
         if self._entry is not None:
             return bool(self._entry(*arguments))
-        kernel = solve_levels_kernel if self.levels.count > 1 else solve_kernel
+        kernel = solve_levels_kernel if self.levelled else solve_kernel
         if self._dispatched:  # a second call: take the entry point (a look-up of some 50 us)
             compiled = kernel.overloads
             if len(compiled) == 1:  # one typing of these bundles
@@ -267,22 +272,16 @@ def limits_in_unit(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper limits, shape (D,), of some dofs in degrees (``degrees``) or radians.
 
-    In the ASF's own unit these are the numbers it wrote (``skeleton.dof_limits``),
-    not the radian limits converted back, which can be a rounding step off
-    (90.00000000000001 for 90).
+    In the ASF's own unit these are the numbers it wrote
+    (:attr:`kinematics.Skeleton.written_limits`), not the radian limits
+    converted back.
     """
     if degrees != skeleton.degrees:
         limits = skeleton.limits[dof_bone, dof_axis]
         limits = np.degrees(limits) if degrees else limits
-        return limits[:, 0], limits[:, 1]
-    lower, upper = [], []
-    for bone, axis in zip(dof_bone.tolist(), dof_axis.tolist(), strict=True):
-        written = skeleton.dof_limits[bone]
-        listed = skeleton.dofs[bone].index(ROTATION_DOFS[axis]) if written else None
-        low, high = (-math.inf, math.inf) if listed is None else written[listed]
-        lower.append(low)
-        upper.append(high)
-    return np.array(lower, dtype=np.float64), np.array(upper, dtype=np.float64)
+    else:
+        limits = skeleton.written_limits[dof_bone, dof_axis]
+    return limits[:, 0], limits[:, 1]
 
 
 def level_priorities(goals: list[Target], balance: Balance | None) -> list[int]:
@@ -293,9 +292,10 @@ def level_priorities(goals: list[Target], balance: Balance | None) -> list[int]:
     return sorted(priorities)
 
 
-def check_solver(solver: str, chains: list[Chain], levels: int) -> None:
-    """``ValueError`` when ``solver`` cannot solve these chains in ``levels`` levels of priority."""
-    if levels > 1 and solver not in PRIORITY_SOLVERS:
+def check_solver(solver: str, chains: list[Chain], levelled: bool) -> None:
+    """``ValueError`` when ``solver`` cannot solve these chains, in levels of priority or with
+    a balance when ``levelled``."""
+    if levelled and solver not in PRIORITY_SOLVERS:
         raise ValueError(
             f"targets of several priorities, or a balance, are solved by "
             f"{' or '.join(PRIORITY_SOLVERS)}; got solver {solver!r}"
@@ -345,16 +345,20 @@ def level_arrays(
     with ``keeps`` not ``FREE``) and the balance's two; one level allocates
     no work arrays.
     """
+    count = len(priorities)
     level_of = {priority: level for level, priority in enumerate(priorities)}
     levels = np.array([level_of[goal.priority] for goal in goals], dtype=np.int64)
-    oriented = keeps != FREE
-    row_level = np.concatenate([np.repeat(levels, 3), np.repeat(levels[oriented], 3)])
     balance_level = NO_BALANCE if balance is None else level_of[balance.priority]
-    if balance is not None:
-        row_level = np.concatenate([row_level, [balance_level, balance_level]])
-    row_level = row_level.astype(np.int64)
-    count = len(priorities)
-    rows = len(row_level) if count > 1 else 0
+    if count == 1 and balance is None:  # the one-level loop: rows counted, no work arrays
+        rows = 3 * (len(goals) + int(np.count_nonzero(keeps != FREE))) + 2 * (balance is not None)
+        row_level, work = np.zeros(rows, dtype=np.int64), priority_work(0, 0)
+    else:
+        oriented = keeps != FREE
+        row_level = np.concatenate([np.repeat(levels, 3), np.repeat(levels[oriented], 3)])
+        if balance is not None:
+            row_level = np.concatenate([row_level, [balance_level, balance_level]])
+        row_level = row_level.astype(np.int64)
+        work = priority_work(len(row_level), dofs)
     bones = skeleton.num_bones if balance is not None else 0
     return LevelArrays(
         levels,
@@ -363,7 +367,7 @@ def level_arrays(
         np.zeros(count),
         np.zeros(count),
         row_level,
-        priority_work(rows, dofs if count > 1 else 0),
+        work,
         np.zeros((bones, 3)),
         np.zeros(bones),
         np.zeros(3),

@@ -36,7 +36,8 @@ POLISH_ITERATIONS = 20
 class _Scratch(NamedTuple):
     """Work arrays of one :func:`solve_kernel` call (:func:`_scratch`), D dofs, T targets, M rows.
 
-    ``axes``, ``pivots`` (D, 3) of the dofs; ``jacobian`` (M, D),
+    ``frames`` (B, 3, 3) the dofs' bones' frames (:func:`dof_axes`); ``axes``, ``pivots``
+    (D, 3) of the dofs; ``jacobian`` (M, D),
     ``displacement`` and ``residual`` (M,); ``change``, ``delta`` (D,) angle
     changes, radians; ``free`` (D,) bool; ``pointing`` (T, 3) the effector
     bones' directions; ``effector_rotations`` (T, 3, 3) for CCD; ``work`` a
@@ -46,6 +47,7 @@ class _Scratch(NamedTuple):
     a balance, its two.
     """
 
+    frames: np.ndarray
     axes: np.ndarray
     pivots: np.ndarray
     jacobian: np.ndarray
@@ -62,10 +64,12 @@ class _Scratch(NamedTuple):
 
 
 @numba.njit(cache=True)
-def _scratch(dofs, keeps, rows):
-    """The :class:`_Scratch` of a solve of ``dofs`` dofs, targets of ``keeps`` codes, ``rows``."""
+def _scratch(bones, dofs, keeps, rows):
+    """The :class:`_Scratch` of a solve of ``bones`` bones, ``dofs`` dofs, targets of ``keeps``
+    codes, ``rows`` rows."""
     targets = keeps.shape[0]
     return _Scratch(
+        np.empty((bones, 3, 3)),
         np.empty((dofs, 3)),
         np.empty((dofs, 3)),
         np.empty((rows, dofs)),
@@ -169,7 +173,8 @@ def solve_levels_kernel(
     state,
     budget,
 ):
-    """:func:`solve_kernel` of targets in several levels of strict priority (``levels.count`` > 1).
+    """:func:`solve_kernel` in levels of strict priority: several (``levels.count`` > 1) or a
+    balance.
 
     The same loop, compiled apart with its levelled steps (:func:`_levelled_update`),
     level errors and polish, so that the one-level loop carries none of them.
@@ -209,7 +214,7 @@ def _solve(
         state.scores,
     )
     dofs = theta.shape[0]
-    scratch = _scratch(dofs, goal.keeps, levels.row_level.shape[0])
+    scratch = _scratch(angles.shape[0], dofs, goal.keeps, levels.row_level.shape[0])
     posture = (translation, stretch)
     if counters[FINISHED]:
         return True
@@ -395,8 +400,9 @@ def _update(angles, skeleton, stacked, goal, lower, upper, settings, state, scra
     step = settings.step
     theta, pose = state.theta, state.pose
     dof_axes(
-        angles, skeleton, pose, stacked.dof_bone, stacked.dof_axis, scratch.axes, scratch.pivots
-    )
+        angles, skeleton, pose, stacked.dof_bone, stacked.dof_axis, scratch.frames, scratch.axes,
+        scratch.pivots,
+    )  # fmt: skip
     if settings.solver == CCD:
         effector_rotations, effectors, keeps = (
             scratch.effector_rotations,
@@ -483,8 +489,8 @@ def _levelled_update(
     times theirs.
     """
     dof_axes(
-        angles, skeleton, state.pose, stacked.dof_bone, stacked.dof_axis, scratch.axes,
-        scratch.pivots,
+        angles, skeleton, state.pose, stacked.dof_bone, stacked.dof_axis, scratch.frames,
+        scratch.axes, scratch.pivots,
     )  # fmt: skip
     _stack_rows(stacked, goal, step, state, scratch)
     balance = levels.balance

@@ -133,6 +133,21 @@ def test_reachable_targets_converge_and_balance_keeps_the_centre_of_mass(subject
     assert converged >= 0.95 * len(frames)
 
 
+def test_a_balance_at_the_targets_priority_is_solved_with_them(subject):
+    """One level of a target and the balance together still counts the balance's rows."""
+    skeleton, motion, size = subject
+    posture = start_posture(skeleton, motion, 400)
+    hand = k.Chain(skeleton, "root", "lhand", translate=True)
+    target = k.Target(hand_far(skeleton, posture, 0.3), priority=1)
+    result = k.solve_ik(skeleton, posture, [(hand, target)], balance=k.Balance(priority=1))
+    assert result.converged and list(result.priorities) == [1]
+    assert result.position_errors[0] <= k.IKOptions().epsilon
+    moved = k.center_of_mass(skeleton, result.posture) - k.center_of_mass(skeleton, posture)
+    assert np.hypot(moved[0], moved[2]) <= 1e-3 * size
+    with pytest.raises(ValueError, match="solved by pinv or dls"):
+        k.solve_ik(skeleton, posture, [(hand, target)], solver="transpose", balance=k.Balance())
+
+
 def test_a_crouch_moves_the_hips_down_and_bends_the_knees(subject):
     skeleton, motion, size = subject
     posture = start_posture(skeleton, motion, 0)
