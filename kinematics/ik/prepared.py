@@ -14,7 +14,7 @@ import numpy as np
 from ..core.fk_kernel import PoseArrays, SkeletonArrays, pose_bones
 from ..core.skeleton import Skeleton
 from ..core.validation import DofArrays
-from .balance import NO_BALANCE, Balance, balance_arrays
+from .balance import NO_BALANCE, Balance, BalanceArrays, balance_arrays
 from .chain import Chain, stack_chains
 from .codes import FREE, KEEP_CODES, LIMIT_CODES, LIMITS_OFF, SLIDE, SOLVERS
 from .compiled.bundles import (
@@ -28,7 +28,8 @@ from .compiled.bundles import (
     solve_state,
 )
 from .compiled.kernel import solve_kernel, solve_levels_kernel
-from .compiled.priority import priority_work
+from .compiled.linalg import Workspace
+from .compiled.priority import PriorityWork, priority_work
 from .options import IKOptions
 from .target import Target, rotation_weight
 
@@ -134,10 +135,10 @@ class PreparedSolve:
         self._scale = 1.0
         self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
         self._entry, self._dispatched = None, False
-        slides = stacked.slides
-        self._turns = stacked.dof_bone[slides:] * 3 + stacked.dof_axis[slides:]
+        slides, flat = stacked.slides, stacked.dof_bone * 3 + stacked.dof_axis
+        self._turns = flat[slides:]
         """Flat indices into (B, 3) angles of the rotational dofs."""
-        self._moves = stacked.dof_bone[:slides] * 3 + stacked.dof_axis[:slides] - SLIDE
+        self._moves = flat[:slides] - SLIDE
         """Flat indices into (B, 3) translations of the root's translation dofs."""
 
     def aim(self, points: np.ndarray) -> None:
@@ -346,19 +347,17 @@ def level_arrays(
     no work arrays.
     """
     count = len(priorities)
+    if count == 1 and balance is None:
+        rows = 3 * (len(goals) + int(np.count_nonzero(keeps != FREE)))
+        return _one_level(len(goals), rows)
     level_of = {priority: level for level, priority in enumerate(priorities)}
     levels = np.array([level_of[goal.priority] for goal in goals], dtype=np.int64)
     balance_level = NO_BALANCE if balance is None else level_of[balance.priority]
-    if count == 1 and balance is None:  # the one-level loop: rows counted, no work arrays
-        rows = 3 * (len(goals) + int(np.count_nonzero(keeps != FREE))) + 2 * (balance is not None)
-        row_level, work = np.zeros(rows, dtype=np.int64), priority_work(0, 0)
-    else:
-        oriented = keeps != FREE
-        row_level = np.concatenate([np.repeat(levels, 3), np.repeat(levels[oriented], 3)])
-        if balance is not None:
-            row_level = np.concatenate([row_level, [balance_level, balance_level]])
-        row_level = row_level.astype(np.int64)
-        work = priority_work(len(row_level), dofs)
+    oriented = keeps != FREE
+    row_level = np.concatenate([np.repeat(levels, 3), np.repeat(levels[oriented], 3)])
+    if balance is not None:
+        row_level = np.concatenate([row_level, [balance_level, balance_level]])
+    row_level = row_level.astype(np.int64)
     bones = skeleton.num_bones if balance is not None else 0
     return LevelArrays(
         levels,
@@ -367,10 +366,33 @@ def level_arrays(
         np.zeros(count),
         np.zeros(count),
         row_level,
-        work,
+        priority_work(len(row_level), dofs),
         np.zeros((bones, 3)),
         np.zeros(bones),
         np.zeros(3),
+    )
+
+
+def _one_level(targets: int, rows: int) -> LevelArrays:
+    """The :class:`LevelArrays` of T ``targets`` in one level, no balance, M ``rows``.
+
+    The one-level loop reads only the count of rows, so the rest are empty
+    arrays of the right kinds (empty: nothing can be written into them).
+    """
+    empty, empty_2d, empty_3d = np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0, 0))
+    no_index = np.zeros(0, dtype=np.int64)
+    solve = Workspace(empty_3d, empty_2d, empty_2d, no_index)
+    return LevelArrays(
+        np.zeros(targets, dtype=np.int64),
+        1,
+        BalanceArrays(NO_BALANCE, empty, empty, empty, no_index),
+        np.zeros(1),
+        np.zeros(1),
+        np.zeros(rows, dtype=np.int64),
+        PriorityWork(empty_2d, empty_2d, no_index, solve),
+        empty_2d,
+        empty,
+        empty,
     )
 
 
