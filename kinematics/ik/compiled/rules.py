@@ -427,7 +427,7 @@ def clamp_and_resolve(
     last call took out, and gets this call's.
 
     A dof on its limit that the step keeps pushing out costs a solve every
-    iteration. So when up to :data:`:data:`HELD_LIMIT`` dofs were
+    iteration. So when up to :data:`HELD_LIMIT` dofs were
     held, ``pinv`` and ``dls`` (with more than three rows) factor the
     matrix of the others once and solve every pass that leaves them all
     free from that factor (:func:`held_update`): the
