@@ -25,6 +25,8 @@ from .compiled.bundles import (
     LevelArrays,
     SolveSettings,
     TargetArrays,
+    plain_levels,
+    plain_state,
     solve_state,
 )
 from .compiled.kernel import solve_kernel, solve_levels_kernel
@@ -135,6 +137,11 @@ class PreparedSolve:
         self._scale = 1.0
         self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
         self._entry, self._dispatched = None, False
+        self._bundles = (
+            tuple(self._bones), tuple(stacked), tuple(self.goal), plain_levels(self.levels),
+            self._lower, self._upper, tuple(self._settings), plain_state(self.state),
+        )  # fmt: skip
+        """The kernel's arguments but the pose and the budget, as it takes them (plain tuples)."""
         slides, flat = stacked.slides, stacked.dof_bone * 3 + stacked.dof_axis
         self._turns = flat[slides:]
         """Flat indices into (B, 3) angles of the rotational dofs."""
@@ -175,24 +182,13 @@ class PreparedSolve:
         """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over.
 
         The first calls go through numba's dispatcher, which types the
-        arguments (about 8 us for these bundles); from the third on, calls of
+        arguments (about 5 us for these bundles); from the third on, calls of
         this solve (a drag's) go to the compiled entry point it chose, with
         the same types.
         """
         arguments = (
-            self.angles,
-            self._translation,
-            self._stretch,
-            self._bones,
-            self.stacked,
-            self.goal,
-            self.levels,
-            self._lower,
-            self._upper,
-            self._settings,
-            self.state,
-            max(int(iterations), 1),
-        )
+            self.angles, self._translation, self._stretch, *self._bundles, max(int(iterations), 1)
+        )  # fmt: skip
         if self._entry is not None:
             return bool(self._entry(*arguments))
         kernel = solve_levels_kernel if self.levelled else solve_kernel

@@ -4,17 +4,23 @@
 (:class:`TargetArrays`), the options (:class:`SolveSettings`) and what a
 solve keeps between its calls (:class:`SolveState`), besides the skeleton's
 and the chains' bundles (:class:`kinematics.core.fk_kernel.SkeletonArrays`,
-:class:`kinematics.ik.chain.StackedChains`).
+:class:`kinematics.ik.chain.StackedChains`). It takes them as plain tuples,
+which numba's dispatcher types faster (:func:`plain_levels`,
+:func:`plain_state`), and names them again inside (:func:`named_levels`,
+:func:`named_state`).
 """
 
 from __future__ import annotations
 
 from typing import NamedTuple
 
+import numba
 import numpy as np
 
-from ...core.fk_kernel import PoseArrays
+from ...core.fk_kernel import PoseArrays, SkeletonArrays
 from ..balance import BalanceArrays
+from ..chain import StackedChains
+from .linalg import Workspace
 from .priority import PriorityWork
 
 STARTED = 0
@@ -192,3 +198,53 @@ class LevelArrays(NamedTuple):
     moment: np.ndarray
     mass: np.ndarray
     centre: np.ndarray
+
+
+def plain_state(state: SolveState) -> tuple:
+    """``state`` as the kernels' entry points take it: a plain tuple, its pose one too.
+
+    numba's dispatcher types plain tuples of arrays in a third of the time of
+    named ones; :func:`named_state` names them again in compiled code.
+    """
+    return (*state[:6], tuple(state.pose), *state[7:])
+
+
+@numba.njit(cache=True, inline="always")
+def named_state(state):
+    """The :class:`SolveState` of a :func:`plain_state` tuple."""
+    return SolveState(
+        state[0], state[1], state[2], state[3], state[4], state[5], PoseArrays(*state[6]),
+        state[7], state[8], state[9],
+    )  # fmt: skip
+
+
+def plain_levels(levels: LevelArrays) -> tuple:
+    """``levels`` as a plain tuple, its nested bundles too (as :func:`plain_state`)."""
+    work = levels.work
+    return (
+        *levels[:2], tuple(levels.balance), *levels[3:6], (*work[:3], tuple(work.solve)),
+        *levels[7:],
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def named_levels(levels):
+    """The :class:`LevelArrays` of a :func:`plain_levels` tuple."""
+    work = levels[6]
+    return LevelArrays(
+        levels[0], levels[1], BalanceArrays(*levels[2]), levels[3], levels[4], levels[5],
+        PriorityWork(work[0], work[1], work[2], Workspace(*work[3])), levels[7], levels[8],
+        levels[9],
+    )  # fmt: skip
+
+
+@numba.njit(cache=True, inline="always")
+def named(skeleton, stacked, goal, levels, settings, state):
+    """The bundles of the kernels' plain arguments, named: ``tuple(bundle)`` of a
+    :class:`kinematics.core.fk_kernel.SkeletonArrays`, :class:`kinematics.ik.chain.StackedChains`,
+    :class:`TargetArrays` and :class:`SolveSettings`, and :func:`plain_levels` and
+    :func:`plain_state`."""
+    return (
+        SkeletonArrays(*skeleton), StackedChains(*stacked), TargetArrays(*goal),
+        named_levels(levels), SolveSettings(*settings), named_state(state),
+    )  # fmt: skip

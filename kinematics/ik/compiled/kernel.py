@@ -21,6 +21,7 @@ from ..codes import CCD, FREE, LIMITS_CLAMP, LIMITS_RESOLVE, SLIDE
 from ..jacobian import dof_axes, orientation_rows, stack_jacobian
 from ..target import orientation_error
 from .bundles import BEST, DESCENT, ERROR, FINISHED, ITERATIONS, RESTARTED, RESUMED, STARTED
+from .bundles import named as named_bundles
 from .ccd import ccd_sweep
 from .linalg import Workspace, workspace
 from .priority import closer_levels, levelled_step
@@ -151,7 +152,13 @@ def solve_kernel(
     ``KEEP_MARGIN * epsilon``: so a solve started from its own kept result
     returns it unchanged instead of wandering through poses of practically
     equal error (no jitter in a viewer).
+
+    The bundles come as plain tuples, which numba's dispatcher types faster,
+    and are named again here (:func:`kinematics.ik.compiled.bundles.named`).
     """
+    skeleton, stacked, goal, levels, settings, state = named_bundles(
+        skeleton, stacked, goal, levels, settings, state
+    )
     return _solve(
         angles, translation, stretch, skeleton, stacked, goal, levels, lower, upper, settings,
         state, budget, False,
@@ -179,6 +186,9 @@ def solve_levels_kernel(
     The same loop, compiled apart with its levelled steps (:func:`_levelled_update`),
     level errors and polish, so that the one-level loop carries none of them.
     """
+    skeleton, stacked, goal, levels, settings, state = named_bundles(
+        skeleton, stacked, goal, levels, settings, state
+    )
     return _solve(
         angles, translation, stretch, skeleton, stacked, goal, levels, lower, upper, settings,
         state, budget, True,
