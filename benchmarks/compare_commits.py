@@ -7,6 +7,10 @@ numba's cache). Every figure of a line is the median over the rounds; a line
 whose words are the same in both outputs is printed with the baseline's
 figures, this checkout's and the ratio of the first figure (this / baseline).
 
+With ``--here``, this checkout's copy of each script runs on both trees (a
+script the baseline lacks, written against what both trees have, as
+``bench_ik_calls.py``).
+
 Run: ``.venv/bin/python benchmarks/compare_commits.py --baseline COMMIT bench_ik.py bench_edit.py``.
 Prints medians; asserts nothing.
 """
@@ -17,6 +21,7 @@ import argparse
 import io
 import os
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -81,12 +86,17 @@ def main() -> int:
     parser.add_argument("--baseline", required=True, help="the commit to compare against")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--repeats", type=int, default=None, help="passed to each script")
+    parser.add_argument(
+        "--here", action="store_true", help="run this checkout's copy of each script on both"
+    )
     options = parser.parse_args()
     arguments = [] if options.repeats is None else ["--repeats", str(options.repeats)]
     with tempfile.TemporaryDirectory() as temporary:
         baseline = extract(options.baseline, Path(temporary))
         trees = {"baseline": baseline, "this": ROOT}
         for script in options.scripts:
+            if options.here:
+                shutil.copy(ROOT / "benchmarks" / script, baseline / "benchmarks" / script)
             outputs = {name: [] for name in trees}
             for round_ in range(options.rounds + 1):
                 for name, tree in trees.items():

@@ -290,6 +290,11 @@ class Skeleton:
         return table
 
     @cached_property
+    def total_length(self) -> float:
+        """The total length of the bones, file length units."""
+        return float(self.length.sum())
+
+    @cached_property
     def bone_arrays(self) -> tuple[np.ndarray, ...]:
         """The bone arrays the compiled kernels take, in their argument order.
 

@@ -51,8 +51,10 @@ def skeleton_size(skeleton: Skeleton, values: DofArrays) -> float:
     stretches and translations (the root's position among them): no
     effector lies farther from the origin.
     """
-    return float(
-        skeleton.length.sum() + np.abs(values.stretch).sum() + np.abs(values.translation).sum()
+    return (
+        skeleton.total_length
+        + float(np.abs(values.stretch).sum())
+        + float(np.abs(values.translation).sum())
     )
 
 

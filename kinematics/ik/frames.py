@@ -391,7 +391,7 @@ class _FrameRange:
         self._motion, self._values, self._first = motion, values, first
         translation, stretch = values.translation[rows], values.stretch[rows]
         self._finite = np.isfinite(translation).all(axis=(1, 2)) & np.isfinite(stretch).all(axis=1)
-        size = skeleton.length.sum() + np.abs(stretch).sum(axis=1)
+        size = skeleton.total_length + np.abs(stretch).sum(axis=1)
         size = size + np.abs(translation).sum(axis=(1, 2))
         # A margin below the bound keeps rounding from deciding a target on it.
         self._reach = TARGET_RANGE * np.maximum(size, 1.0) * (1.0 - 1e-9)

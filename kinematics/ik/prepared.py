@@ -110,8 +110,7 @@ class PreparedSolve:
             skeleton, goals, self.goal.keeps, len(stacked.dof_bone), balance, self.priorities
         )
         self.limit_code = LIMIT_CODES[options.limits]
-        self._bones = SkeletonArrays(*skeleton.bone_arrays)
-        size = max(float(skeleton.length.sum()), 1.0)
+        size = max(skeleton.total_length, 1.0)
         self._settings = SolveSettings(
             SOLVERS[options.solver],
             self.limit_code,
@@ -137,8 +136,9 @@ class PreparedSolve:
         self._scale = 1.0
         self._unit_limits: dict[bool, tuple[np.ndarray, np.ndarray]] = {}
         self._entry, self._dispatched = None, False
+        levels = ONE_LEVEL_ARGUMENT if self.levels is ONE_LEVEL else plain_levels(self.levels)
         self._bundles = (
-            tuple(self._bones), tuple(stacked), tuple(self.goal), plain_levels(self.levels),
+            skeleton.bone_arrays, tuple(stacked), tuple(self.goal), levels,
             self._lower, self._upper, tuple(self._settings), plain_state(self.state),
         )  # fmt: skip
         """The kernel's arguments but the pose and the budget, as it takes them (plain tuples)."""
@@ -176,7 +176,7 @@ class PreparedSolve:
         if self.balance is not None and self.balance.point is None:
             self.levels.balance.point[:] = np.nan  # the kernel takes the start's centre of mass
         self._translation, self._stretch, self._scale = translation, stretch, scale
-        self.start_theta[:] = self._dofs(self.angles, translation)
+        self._dofs(self.angles, translation, self.start_theta)
 
     def advance(self, iterations: int) -> bool:
         """Run at most ``iterations`` more iterations (>= 1); returns whether the solve is over.
@@ -204,11 +204,12 @@ class PreparedSolve:
         """The translation dofs (B, 3) of the current pose, file length units."""
         return self._translation
 
-    def _dofs(self, angles: np.ndarray, translation: np.ndarray) -> np.ndarray:
-        """The stacked dofs (D,) of ``angles`` (B, 3) and ``translation`` (B, 3)."""
-        if not self.stacked.slides:
-            return angles.take(self._turns)
-        return np.concatenate([translation.take(self._moves), angles.take(self._turns)])
+    def _dofs(self, angles: np.ndarray, translation: np.ndarray, out: np.ndarray) -> None:
+        """The stacked dofs (D,) of ``angles`` (B, 3) and ``translation`` (B, 3), into ``out``."""
+        slides = self.stacked.slides
+        angles.take(self._turns, out=out[slides:])
+        if slides:
+            translation.take(self._moves, out=out[:slides])
 
     @property
     def converged(self) -> bool:
@@ -339,13 +340,12 @@ def level_arrays(
     """The kernel's :class:`LevelArrays` of targets (codes ``keeps`` (T,)) in ``priorities``.
 
     The rows are the targets' position rows, their orientation rows (of those
-    with ``keeps`` not ``FREE``) and the balance's two; one level allocates
-    no work arrays.
+    with ``keeps`` not ``FREE``) and the balance's two; one level and no
+    balance is :data:`ONE_LEVEL`.
     """
     count = len(priorities)
     if count == 1 and balance is None:
-        rows = 3 * (len(goals) + int(np.count_nonzero(keeps != FREE)))
-        return _one_level(len(goals), rows)
+        return ONE_LEVEL
     level_of = {priority: level for level, priority in enumerate(priorities)}
     levels = np.array([level_of[goal.priority] for goal in goals], dtype=np.int64)
     balance_level = NO_BALANCE if balance is None else level_of[balance.priority]
@@ -369,27 +369,23 @@ def level_arrays(
     )
 
 
-def _one_level(targets: int, rows: int) -> LevelArrays:
-    """The :class:`LevelArrays` of T ``targets`` in one level, no balance, M ``rows``.
-
-    The one-level loop reads only the count of rows, so the rest are empty
-    arrays of the right kinds (empty: nothing can be written into them).
-    """
+def _one_level() -> LevelArrays:
+    """The :class:`LevelArrays` of a solve of one level and no balance: ``count`` 1, the rest
+    empty and read-only (the one-level loop reads none of it)."""
     empty, empty_2d, empty_3d = np.zeros(0), np.zeros((0, 0)), np.zeros((0, 0, 0))
     no_index = np.zeros(0, dtype=np.int64)
+    for array in (empty, empty_2d, empty_3d, no_index):
+        array.flags.writeable = False
     solve = Workspace(empty_3d, empty_2d, empty_2d, no_index)
-    return LevelArrays(
-        np.zeros(targets, dtype=np.int64),
-        1,
-        BalanceArrays(NO_BALANCE, empty, empty, empty, no_index),
-        np.zeros(1),
-        np.zeros(1),
-        np.zeros(rows, dtype=np.int64),
-        PriorityWork(empty_2d, empty_2d, no_index, solve),
-        empty_2d,
-        empty,
-        empty,
-    )
+    balance = BalanceArrays(NO_BALANCE, empty, empty, empty, no_index)
+    work = PriorityWork(empty_2d, empty_2d, no_index, solve)
+    return LevelArrays(no_index, 1, balance, empty, empty, no_index, work, empty_2d, empty, empty)
+
+
+ONE_LEVEL = _one_level()
+"""The :class:`LevelArrays` of every solve of one level and no balance (nothing in it changes)."""
+ONE_LEVEL_ARGUMENT = plain_levels(ONE_LEVEL)
+""":data:`ONE_LEVEL` as the kernel takes it."""
 
 
 def effector_points(

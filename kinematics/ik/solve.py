@@ -394,8 +394,11 @@ class IKSolve:
         if levels.count == 1 and (prepared.converged or self.options.on_failure == "keep"):
             return np.array([prepared.error])  # the error of the pose returned
         angles = np.nan_to_num(np.radians(orientation_errors)) * angle_scale
-        errors = np.zeros(levels.count)
-        np.maximum.at(errors, levels.levels, np.maximum(position_errors, angles))
+        worst, errors = np.maximum(position_errors, angles), np.zeros(levels.count)
+        if levels.count == 1:
+            errors[0] = worst.max()
+        else:
+            np.maximum.at(errors, levels.levels, worst)
         balance = levels.balance
         if balance.level != NO_BALANCE:
             distance = balance_error(self._skeleton, posture, balance)

@@ -65,10 +65,12 @@ class _Scratch(NamedTuple):
 
 
 @numba.njit(cache=True)
-def _scratch(bones, dofs, keeps, rows):
+def _scratch(bones, dofs, keeps, balance):
     """The :class:`_Scratch` of a solve of ``bones`` bones, ``dofs`` dofs, targets of ``keeps``
-    codes, ``rows`` rows."""
-    targets = keeps.shape[0]
+    codes, with a ``balance`` (bool) or not."""
+    targets, rows = keeps.shape[0], 2 if balance else 0
+    for keep in keeps:
+        rows += 3 if keep == FREE else 6
     return _Scratch(
         np.empty((bones, 3, 3)),
         np.empty((dofs, 3)),
@@ -216,15 +218,10 @@ def _solve(
     ``levelled`` is a constant at each of the two call sites, so that the
     compiler drops the other kind's branches from each loop.
     """
-    theta, best_theta, errors, counters, scores = (
-        state.theta,
-        state.best_theta,
-        state.errors,
-        state.counters,
-        state.scores,
-    )
+    theta, best_theta, errors = state.theta, state.best_theta, state.errors
+    counters, scores = state.counters, state.scores
     dofs = theta.shape[0]
-    scratch = _scratch(angles.shape[0], dofs, goal.keeps, levels.row_level.shape[0])
+    scratch = _scratch(angles.shape[0], dofs, goal.keeps, levels.balance.level != NO_BALANCE)
     posture = (translation, stretch)
     if counters[FINISHED]:
         return True

@@ -381,7 +381,7 @@ def sdls_update(jacobian, free, displacement, matrices, vectors, per_dof, column
         out[columns[a]] = per_dof[TOTAL, a] * scale
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def jacobian_update(
     solver, jacobian, free, displacement, damping, matrices, vectors, per_dof, columns, out
 ) -> None:
