@@ -195,7 +195,7 @@ def read_pins(path: str | Path, skeleton: Skeleton, motion: Motion) -> dict[str,
     document, lines = _document(path, motion)
     pins: dict[str, PinPlace] = {}
     for index, (bone, held) in enumerate(
-        _items(path, document, lines, "pins", lambda item: _pin(item, skeleton))
+        _items(path, document, lines, "pins", lambda item: read_pin(item, skeleton))
     ):
         if bone in pins:
             raise FormatError(path, lines.get(("pins", index)), f"pin {index + 1}: {bone} again")
@@ -328,7 +328,15 @@ def _lock(item, skeleton: Skeleton, motion: Motion) -> Lock:
     return Lock(item["bone"], first, last, _vector(item["pin"], "pin"))
 
 
-def _pin(item, skeleton: Skeleton) -> tuple[str, PinPlace]:
+def read_pin(item, skeleton: Skeleton) -> tuple[str, PinPlace]:
+    """The bone and place of one element of a ``"pins"`` list, as JSON gave it.
+
+    Raises
+    ------
+    ValueError
+        What is wrong with it: a field missing or unknown, an unknown bone,
+        a position not of 3 finite numbers, a rotation not a rotation matrix.
+    """
     item = _fields(item, {"bone", "position", "rotation"})
     if item["bone"] not in skeleton.bone_names:
         raise ValueError(f"unknown bone {_brief(item['bone'])}")

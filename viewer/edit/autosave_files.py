@@ -11,7 +11,12 @@ file for a BVH skeleton; AMC, exact, for a glTF one) with its keys and locks in 
      "motions": [{"name": "walk.amc", "path": "/home/me/walk/walk.amc", "modified": true,
                   "file": "motion0-17d5c1e.amc", "frame_rate": 120.0}],
      "targets": [{"chain": "lhumerus:lhand", "reference": "character", "orientation": "free",
-                  "position": [1.5, 16.0, 7.25], "rotation": null}]}
+                  "position": [1.5, 16.0, 7.25], "rotation": null}],
+     "pins": [{"bone": "rfoot", "position": [-1.5, 0.9, 2.0],
+               "rotation": [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}]}
+
+The pins are written as a sidecar writes them (:mod:`kinematics.edit.sidecar`);
+an autosave without ``"pins"`` (from before pins were kept) has none.
 
 Every file is written atomically (:mod:`kinematics.formats.atomic`), the
 motion files under names new to each write and ``autosave.json`` last, and
@@ -32,7 +37,7 @@ import numpy as np
 
 from kinematics import Chain, Skeleton, read_amc, read_bvh
 from kinematics.edit.edits import Edits
-from kinematics.edit.sidecar import read_sidecar, sidecar_path, write_sidecar
+from kinematics.edit.sidecar import read_pin, read_sidecar, sidecar_path, write_sidecar
 from kinematics.formats.atomic import atomic_write_text
 from kinematics.formats.dispatch import AMC_SUFFIX, BVH_SUFFIX, write_motion
 from kinematics.formats.errors import FormatError
@@ -87,6 +92,14 @@ def write_autosave(folder: Path, snapshot: Snapshot, skeleton: Skeleton) -> None
         }
         for target in snapshot.targets
     ]
+    pins = [
+        {
+            "bone": bone,
+            "position": _numbers(held.position),
+            "rotation": [_numbers(row) for row in held.rotation],
+        }
+        for bone, held in snapshot.pins.items()
+    ]
     manifest = {
         "format": FORMAT,
         "version": VERSION,
@@ -98,6 +111,7 @@ def write_autosave(folder: Path, snapshot: Snapshot, skeleton: Skeleton) -> None
         "frame": snapshot.frame,
         "motions": motions,
         "targets": targets,
+        "pins": pins,
     }
     atomic_write_text(folder / MANIFEST, json.dumps(manifest, indent=1) + "\n")
     keep = {MANIFEST, *(path.name for path in written)}
@@ -167,6 +181,12 @@ def _snapshot(folder: Path, manifest, files: tuple[str, ...], skeleton: Skeleton
     _expect(source in ("asf", "bvh", "gltf"), f"source {source!r}")
     motions = tuple(_motion(folder, item, source, skeleton) for item in manifest["motions"])
     targets = tuple(_target(item, skeleton) for item in manifest["targets"])
+    pins, items = {}, manifest.get("pins", [])
+    _expect(isinstance(items, list), "pins: a list")
+    for item in items:
+        bone, held = read_pin(item, skeleton)
+        _expect(bone not in pins, f"pin of {bone} twice")
+        pins[bone] = held
     selected, frame, written = manifest["selected"], manifest["frame"], manifest["written"]
     _expect(isinstance(selected, int) and isinstance(frame, int), "selected and frame: numbers")
     _expect(isinstance(written, (int, float)) and math.isfinite(written), "written: a time")
@@ -179,6 +199,7 @@ def _snapshot(folder: Path, manifest, files: tuple[str, ...], skeleton: Skeleton
         selected,
         frame,
         float(written),
+        pins,
     )
 
 

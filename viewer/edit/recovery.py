@@ -2,7 +2,7 @@
 
 The window calls :func:`poll_autosave` on every turn of its loop: when the
 session's edits (the motions' documents and whether they are saved, the IK
-targets) differ from what was last kept, and at least
+targets, the pins) differ from what was last kept, and at least
 :data:`~viewer.model.autosave.INTERVAL` seconds after the last autosave,
 a snapshot is taken (references to the immutable motions and edits, copies
 of the few target arrays) and written on a worker thread
@@ -11,8 +11,8 @@ clean quit removes the autosave (:func:`end_autosave`); a killed or crashed
 viewer leaves it, and the next start with the same files offers it back
 (:func:`start_autosave`, the prompt of :func:`viewer.ui.ik_panel.recovery_prompt`).
 
-Recovering puts the motions' documents back, marked unsaved, and the IK
-targets with the frame shown; the undo history starts from the recovered
+Recovering puts the motions' documents back, marked unsaved, the IK
+targets with the frame shown, and the pins; the undo history starts from the recovered
 session (nothing before it can be undone, and undoing later edits back to it
 still leaves the motions unsaved).
 """
@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from kinematics import Chain
+from kinematics.edit.sidecar import PinPlace
 from kinematics.formats.errors import failure_text
 from kinematics.ik.reference import character_frame, to_character
 
@@ -40,6 +41,7 @@ from ..model.autosave import (
     autosave_folder,
 )
 from ..model.ik_session import TARGET_COLORS, IKTarget
+from ..model.posing import IKPin, body_chain
 from ..model.scene import LoadedMotion
 from ..model.state import ViewerState
 from .autosave_files import MANIFEST, has_autosave, read_autosave, remove_autosave, write_autosave
@@ -52,7 +54,7 @@ MARK_DIGITS = 9
 
 def take_snapshot(state: ViewerState) -> Snapshot:
     """The session of ``state`` as an autosave keeps it (the scene must be loaded)."""
-    scene = state.scene
+    scene, pins = state.scene, state.ik.posing.pins
     motions = tuple(
         MotionSnapshot(loaded.name, loaded.path, loaded.modified, loaded.base, loaded.edits)
         for loaded in scene.motions
@@ -76,6 +78,7 @@ def take_snapshot(state: ViewerState) -> Snapshot:
         min(state.motion_index, max(len(motions) - 1, 0)),
         state.playback.frame,
         time.time(),
+        {held.bone: PinPlace(held.position.copy(), held.rotation.copy()) for held in pins},
     )
 
 
@@ -109,7 +112,12 @@ def session_marks(state: ViewerState) -> tuple:
         (loaded.name, loaded.path, id(loaded.base), id(loaded.edits), loaded.modified)
         for loaded in state.scene.motions
     )
-    return motions, tuple(target_mark(target) for target in state.ik.targets)
+    targets = tuple(target_mark(target) for target in state.ik.targets)
+    pins = tuple(
+        (held.bone, held.position.tobytes(), held.rotation.tobytes())
+        for held in state.ik.posing.pins
+    )
+    return motions, targets, pins
 
 
 def start_autosave(
@@ -166,7 +174,7 @@ def poll_autosave(state: ViewerState, now: float | None = None) -> bool:
     if marks == auto.marks:
         return False
     auto.kept, auto.marks, auto.kept_at = take_snapshot(state), marks, now
-    if not auto.kept.holds_edits():  # everything saved and no targets: nothing to recover
+    if not auto.kept.holds_edits():  # all saved, no targets or pins: nothing to recover
         remove_autosave(auto.folder)
         return True
     job = AutosaveJob(auto.kept)
@@ -221,7 +229,8 @@ def answer_recovery(state: ViewerState, answer: str) -> None:
 
 
 def recover(state: ViewerState, snapshot: Snapshot) -> None:
-    """Put the session of ``snapshot`` back: its motions marked unsaved, the targets, the frame.
+    """Put the session of ``snapshot`` back: its motions marked unsaved, the targets, the pins,
+    the frame.
 
     An edited motion replaces the document of the motion of the same name
     and file, or joins the scene (a motion opened during that session). The
@@ -244,10 +253,16 @@ def recover(state: ViewerState, snapshot: Snapshot) -> None:
         state.select(index)
     state.playback.seek(snapshot.frame, state.num_frames())
     recover_targets(state, snapshot.targets)
+    skeleton = scene.skeleton
+    state.ik.posing.pins = [
+        IKPin(body_chain(skeleton, bone), held.position.copy(), held.rotation.copy())
+        for bone, held in snapshot.pins.items()
+    ]
     state.history.clear()  # also leaves the recovered motions unsaved until saved
-    count = len(snapshot.targets)
+    count, pinned = len(snapshot.targets), len(snapshot.pins)
     said = [", ".join(names)] if names else []
     said += [f"{count} IK target{'s' * (count != 1)}"] if count else []
+    said += [f"{pinned} pin{'s' * (pinned != 1)}"] if pinned else []
     state.report(f"recovered {' and '.join(said)} from {when(snapshot.written)}", place="edit")
 
 
@@ -341,5 +356,7 @@ def offer_text(state: ViewerState, snapshot: Snapshot) -> str:
     if snapshot.targets:
         chains = ", ".join(f"{t.chain} ({t.reference})" for t in snapshot.targets)
         lines.append(f"  IK targets: {chains}")
+    if snapshot.pins:
+        lines.append(f"  pins: {', '.join(snapshot.pins)}")
     lines.append("Recover them (unsaved), or discard them?")
     return "\n".join(lines)

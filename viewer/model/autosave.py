@@ -1,7 +1,7 @@
 """The autosave of the session's edits, as data: where it lives, what it holds, the offer. No GL.
 
 While the window is open, the edited motions (their base and keys and
-locks), the IK targets and the frame shown are kept in the user's state
+locks), the IK targets, the pins and the frame shown are kept in the user's state
 folder, ``$XDG_STATE_HOME/kinematics-viewer/`` (``~/.local/state/kinematics-viewer/``
 by default), in one folder per set of files the viewer was started with
 (:func:`autosave_folder`). A viewer killed or crashed leaves it behind, and
@@ -23,6 +23,7 @@ import numpy as np
 
 from kinematics import Motion
 from kinematics.edit.edits import Edits
+from kinematics.edit.sidecar import PinPlace
 
 APP_FOLDER = "kinematics-viewer"
 """The viewer's folder in the user's state folder."""
@@ -112,7 +113,7 @@ class TargetSnapshot:
 
 @dataclass(frozen=True, eq=False)
 class Snapshot:
-    """What an autosave holds: the scene's motions, the IK targets and the frame shown.
+    """What an autosave holds: the scene's motions, the IK targets, the pins and the frame shown.
 
     Attributes
     ----------
@@ -130,6 +131,8 @@ class Snapshot:
         The frame shown, 0-based (where the targets' positions are).
     written : float
         When it was taken, seconds since the epoch.
+    pins : dict of str to PinPlace
+        The pinned bones by name, in the order pinned, and where each is held.
     """
 
     files: tuple[str, ...]
@@ -140,6 +143,7 @@ class Snapshot:
     selected: int = 0
     frame: int = 0
     written: float = 0.0
+    pins: Mapping[str, PinPlace] = field(default_factory=dict)
 
     @property
     def edited(self) -> tuple[MotionSnapshot, ...]:
@@ -147,8 +151,8 @@ class Snapshot:
         return tuple(motion for motion in self.motions if motion.modified)
 
     def holds_edits(self) -> bool:
-        """Whether there is anything to recover: an unsaved motion or an IK target."""
-        return bool(self.edited or self.targets)
+        """Whether there is anything to recover: an unsaved motion, an IK target or a pin."""
+        return bool(self.edited or self.targets or self.pins)
 
 
 @dataclass(frozen=True, eq=False)

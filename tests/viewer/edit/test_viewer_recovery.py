@@ -20,7 +20,7 @@ from viewer.app import initial_state
 from viewer.edit import autosave_files
 from viewer.edit.autosave_files import MANIFEST, read_autosave, write_autosave
 from viewer.edit.bake_save import save_selected
-from viewer.edit.commands import add_target, set_orientation
+from viewer.edit.commands import add_target, remove_pin, set_orientation, toggle_pin
 from viewer.edit.motion_document import commit, commit_motion, key_pose
 from viewer.edit.recovery import (
     answer_recovery,
@@ -238,7 +238,16 @@ def binary(folder: Path) -> None:
     (folder / MANIFEST).write_bytes(b"\xff\xfe\x00garbage")
 
 
-@pytest.mark.parametrize("damage", [damage_manifest, damage_motion, not_an_autosave, binary])
+def bad_pin(folder: Path) -> None:
+    manifest = json.loads((folder / MANIFEST).read_text())
+    turned = [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]  # not a rotation
+    manifest["pins"] = [{"bone": "lfoot", "position": [0.0, 1.0, 2.0], "rotation": turned}]
+    (folder / MANIFEST).write_text(json.dumps(manifest))
+
+
+@pytest.mark.parametrize(
+    "damage", [damage_manifest, damage_motion, not_an_autosave, binary, bad_pin]
+)
 def test_an_autosave_that_cannot_be_read_is_reported_in_one_line(home, files, damage):
     state = session(files)
     assert key_pose(state)
@@ -320,3 +329,44 @@ def test_saving_everything_leaves_nothing_to_recover(home, files):
     assert save_selected(state)
     keep(state, 2000.0)
     assert not state.autosave.folder.exists()
+
+
+def test_pins_come_back_and_a_pin_alone_is_kept(home, files):
+    state = session(files)
+    folder = state.autosave.folder
+    toggle_pin(state, "lfoot")
+    toggle_pin(state, "rfoot")
+    assert keep(state), "pins alone are worth recovering"
+    pins = [held.copy() for held in state.ik.posing.pins]
+    written = json.loads((folder / MANIFEST).read_text())["pins"]
+    assert [item["bone"] for item in written] == ["lfoot", "rfoot"]
+
+    again = session(files)
+    assert "  pins: lfoot, rfoot" in again.autosave.offer.text
+    assert again.ik.posing.pins == []
+    answer_recovery(again, "recover")
+    assert "2 pins" in again.message
+    recovered = again.ik.posing.pins
+    assert [held.bone for held in recovered] == ["lfoot", "rfoot"]
+    for mine, theirs in zip(recovered, pins, strict=True):
+        assert mine.same(theirs), "the very same floats"
+        assert mine.chain.translate and mine.chain.base == "root"
+    assert [chain.effector for chain, _ in again.ik.posing.goals()] == ["lfoot", "rfoot"]
+
+    state.ik.posing.pins[0].position = state.ik.posing.pins[0].position + 0.5
+    assert keep(state, 2000.0), "a moved pin is a change"
+    remove_pin(state, 1)
+    remove_pin(state, 0)
+    assert keep(state, 3000.0) and not folder.exists(), "nothing left to recover"
+
+
+def test_an_autosave_from_before_pins_has_none(home, files):
+    state = session(files)
+    assert key_pose(state)
+    keep(state)
+    folder = state.autosave.folder
+    manifest = json.loads((folder / MANIFEST).read_text())
+    assert manifest.pop("pins") == []
+    (folder / MANIFEST).write_text(json.dumps(manifest))
+    snapshot = read_autosave(folder, state.autosave.files, state.scene.skeleton)
+    assert snapshot.pins == {} and len(snapshot.edited) == 1

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from test_viewer_drag import ASSETS, CHAIN, SIZE, grab, latest, settled, steady_widget
+from test_viewer_posing_window import PIN_RGB, screenshot, share
 from xwindow import PATIENCE, after_frames, click, launch_viewer, wait_for, xdotool
 
 AUTOSAVE_PATIENCE = 10.0
@@ -22,9 +23,11 @@ AUTOSAVE_PATIENCE = 10.0
 
 
 def launch(display: str, folder: Path, run: str, ready=settled):
-    """Start the viewer, paused with the chain, on ``folder``'s copies of the bundled files."""
+    """Start the viewer, paused with the chain, on ``folder``'s copies of the bundled files
+    (F12 saves ``folder/RUN.png``)."""
     trace = folder / f"{run}.trace.jsonl"
     command = ["--paused", "--size", f"{SIZE[0]}x{SIZE[1]}", "--chain", CHAIN]
+    command += ["--screenshot", str(folder / f"{run}.png")]
     command += [str(folder / "skeleton.asf"), str(folder / "walk.amc")]
     env = {"XDG_STATE_HOME": str(folder / "state")}
     process, window = launch_viewer(display, trace, command, folder, ready, env)
@@ -36,17 +39,16 @@ def copies(tmp_path: Path) -> None:
         shutil.copy(ASSETS / name, tmp_path / name)
 
 
-def autosave_with_key(tmp_path: Path) -> Path:
-    """The autosave's manifest once it holds the edited walk (fails after a few seconds)."""
+def autosave_with(tmp_path: Path, holds, what: str) -> Path:
+    """The autosave's manifest once ``holds(manifest)`` (fails after a few seconds)."""
 
     def kept():
         for manifest in (tmp_path / "state" / "kinematics-viewer").glob("*/autosave.json"):
             try:
-                motions = json.loads(manifest.read_text())["motions"]
+                if holds(json.loads(manifest.read_text())):
+                    return manifest
             except (OSError, ValueError):
                 continue
-            if motions and motions[0].get("file"):
-                return manifest
         return None
 
     deadline = time.monotonic() + AUTOSAVE_PATIENCE
@@ -54,7 +56,14 @@ def autosave_with_key(tmp_path: Path) -> Path:
         if found := kept():
             return found
         time.sleep(0.1)
-    pytest.fail(f"no autosave of the key within {AUTOSAVE_PATIENCE} s")
+    pytest.fail(f"no autosave of {what} within {AUTOSAVE_PATIENCE} s")
+
+
+def autosave_with_key(tmp_path: Path) -> Path:
+    """The autosave's manifest once it holds the edited walk."""
+    return autosave_with(
+        tmp_path, lambda kept: kept["motions"] and kept["motions"][0].get("file"), "the key"
+    )
 
 
 def prompted(records: list[dict]) -> bool:
@@ -120,3 +129,34 @@ def test_discard_removes_the_autosave(display, tmp_path, viewer_process):
     xdotool(display, "key", "Escape")
     assert again.wait(timeout=PATIENCE) == 0, again.stderr.read()
     assert not manifest.parent.exists()
+
+
+def test_a_killed_viewer_gives_its_pins_back(display, tmp_path, viewer_process):
+    copies(tmp_path)
+    process, trace, window = launch(display, tmp_path, "first")
+    viewer_process.append(process)
+    head = latest(trace)["posing"]["joints_screen"]["head"]
+    xdotool(display, "mousemove", "--window", window, *(str(round(v)) for v in head))
+    after_frames(trace, lambda r: r["posing"]["hovered"] == "head", "the head hovered")
+    xdotool(display, "key", "p")
+    pinned = after_frames(trace, lambda r: len(r["posing"]["pins"]) == 1, "the head pinned")
+    manifest = autosave_with(tmp_path, lambda kept: kept.get("pins"), "the pin")
+    assert [pin["bone"] for pin in json.loads(manifest.read_text())["pins"]] == ["head"]
+    process.kill()
+    process.wait(timeout=PATIENCE)
+
+    again, trace, window = launch(display, tmp_path, "second", prompted)
+    viewer_process.append(again)
+    offered = latest(trace)
+    assert "pins: head" in offered["prompt"] and offered["posing"]["pins"] == []
+    click(display, window, steady_widget(trace, "recover"))
+    back = after_frames(trace, lambda r: r["prompt"] is None, "the prompt answered")
+    assert [pin["bone"] for pin in back["posing"]["pins"]] == ["head"]
+    assert back["posing"]["pins"][0]["position"] == pinned["posing"]["pins"][0]["position"]
+    assert back["edit"]["undo"] == [] and back["unsaved"] == []
+    xdotool(display, "mousemove", "--window", window, "5", "5")  # the cursor's ring off it
+    image = screenshot(display, trace, tmp_path / "second.png")
+    assert share(image, back["posing"]["pins"][0]["screen"], PIN_RGB) > 0.5, "its square drawn"
+    xdotool(display, "key", "Escape")
+    assert again.wait(timeout=PATIENCE) == 0, again.stderr.read()
+    assert not manifest.parent.exists(), "a clean quit leaves no autosave"
