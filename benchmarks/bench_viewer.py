@@ -19,7 +19,9 @@ folder and run with the same Python), at 1280x720 with the IK panel open
 - playing the walk (paused off): the same CPU measure and the frame rate.
 
 ``--baseline COMMIT`` compares with another commit, ``--rounds N`` runs both
-viewers N times alternately and takes each figure's median.
+viewers N times alternately (the first one first in every other round) and
+takes each figure's median; each round's dragging median is listed too, as
+the spread between processes on a shared machine can be larger than a difference.
 
 Needs Xvfb, xdotool and git. Run: ``.venv/bin/python benchmarks/bench_viewer.py``.
 Prints medians; asserts nothing.
@@ -310,7 +312,8 @@ def main() -> None:
             runs = {"this checkout": ROOT, f"baseline {options.baseline}": old}
             rounds = {name: [] for name in runs}
             for round_ in range(options.rounds):
-                for name, source in runs.items():
+                order = list(runs.items())
+                for name, source in order[::-1] if round_ % 2 else order:
                     (folder / f"{name} {round_}").mkdir()
                     rounds[name].append(measure(f":{number}", source, folder / f"{name} {round_}"))
             results = {name: median_figures(figures) for name, figures in rounds.items()}
@@ -368,6 +371,10 @@ def main() -> None:
             figure = value(results[name])
             cells.append(f"{cell(figure):>20}")
         print(f"{label:<58}" + "".join(cells))
+    print("dragging: each round's median frame time, ms, sorted")
+    for name in names:
+        each = sorted(figures["drag"]["median_ms"] for figures in rounds[name])
+        print(f"  {name}: {', '.join(f'{value:.1f}' for value in each)}")
 
 
 def cell(figure: float | None) -> str:

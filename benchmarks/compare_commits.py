@@ -2,10 +2,11 @@
 
 Each script named runs from this checkout and from the tree of ``--baseline``
 (extracted with ``git archive``; each tree runs its own copy of the script),
-alternately, ``--rounds`` times after one warm-up round of each (which fills
-numba's cache). Every figure of a line is the median over the rounds; a line
-whose words are the same in both outputs is printed with the baseline's
-figures, this checkout's and the ratio of the first figure (this / baseline).
+alternately (the baseline first in every other round), ``--rounds`` times
+after one warm-up round of each (which fills numba's cache). Every figure
+of a line is the median over the rounds; a line whose words are the same
+in both outputs is printed with the baseline's figures, this checkout's
+and the ratio of the first figure (this / baseline).
 
 With ``--here``, this checkout's copy of each script runs on both trees (a
 script the baseline lacks, written against what both trees have, as
@@ -99,7 +100,8 @@ def main() -> int:
                 shutil.copy(ROOT / "benchmarks" / script, baseline / "benchmarks" / script)
             outputs = {name: [] for name in trees}
             for round_ in range(options.rounds + 1):
-                for name, tree in trees.items():
+                order = list(trees.items())
+                for name, tree in order[::-1] if round_ % 2 else order:
                     lines = run(tree, script, arguments)
                     if round_:  # the first round warms up
                         outputs[name].append(lines)
