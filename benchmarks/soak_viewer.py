@@ -461,6 +461,27 @@ class Soak:
         shown = tuple(glfw.get_window_size(self.window.window))
         self.check("resize", shown == self.size, f"the window is {shown}, not {self.size}")
 
+    def empty_point(self) -> tuple[int, int]:
+        """A point of the 3D view with the cursor moved onto it and no target or joint under it:
+        a press there orbits (on a joint it would pose the body)."""
+        from imgui_bundle import imgui
+
+        controls, width, height = self.state.ik_controls, self.size[0], self.size[1]
+
+        def at(point: tuple[int, int]) -> bool:
+            mouse = imgui.get_io().mouse_pos
+            return (round(mouse.x), round(mouse.y)) == point
+
+        for share in (0.5, 0.3, 0.7, 0.2, 0.8):
+            point = (width // 2, round(height * share))
+            xdotool(self.display, "mousemove", "--window", self.window_id, *map(str, point))
+            # ImGui takes queued input one event per frame: the hover is judged once it has this.
+            self.frames_until(lambda p=point: at(p))
+            self.frames(1)
+            if controls.hovered is None and controls.hovered_joint is None:
+                break
+        return point
+
     def real_input(self) -> None:
         """Space twice, F12 and a mouse drag on the 3D view (orbit), through the X server."""
         state, display, window = self.state, self.display, self.window_id
@@ -476,9 +497,7 @@ class Soak:
             toggled = self.frames_until(lambda p=playing: state.playback.playing != p)
             self.check("xdotool", toggled, "space did not toggle play")
         yaw = state.camera.yaw
-        centre_x, centre_y = self.size[0] // 2, self.size[1] // 2
-        xdotool(display, "mousemove", "--window", window, str(centre_x), str(centre_y))
-        self.frames(1)
+        centre_x, centre_y = self.empty_point()
         xdotool(display, "mousedown", "1")
         self.frames(1)
         for step in range(1, 6):
