@@ -29,7 +29,7 @@ from kinematics.edit.warp import DisplacementKeys, apply_keys, key_from_posture
 from kinematics.formats.errors import failure_text
 
 from ..model.edit_controls import LockJob
-from ..model.posing import IKPin, body_chain
+from ..model.posing import IKPin
 from ..model.scene import LoadedMotion
 from ..model.state import ViewerState
 from .undo import record_motion
@@ -287,4 +287,4 @@ def sidecar_pins(loaded: LoadedMotion, skeleton: Skeleton) -> list[IKPin]:
         pins = read_pins(path, skeleton, loaded.motion)
     except Exception:  # reported by restore_sidecar
         return []
-    return [IKPin(body_chain(skeleton, bone), *place) for bone, place in pins.items()]
+    return [IKPin.kept(skeleton, bone, place) for bone, place in pins.items()]

@@ -27,7 +27,6 @@ from pathlib import Path
 import numpy as np
 
 from kinematics import Chain
-from kinematics.edit.sidecar import PinPlace
 from kinematics.formats.errors import failure_text
 from kinematics.ik.reference import character_frame, to_character
 
@@ -41,7 +40,7 @@ from ..model.autosave import (
     autosave_folder,
 )
 from ..model.ik_session import TARGET_COLORS, IKTarget
-from ..model.posing import IKPin, body_chain
+from ..model.posing import IKPin
 from ..model.scene import LoadedMotion
 from ..model.state import ViewerState
 from .autosave_files import MANIFEST, has_autosave, read_autosave, remove_autosave, write_autosave
@@ -78,7 +77,7 @@ def take_snapshot(state: ViewerState) -> Snapshot:
         min(state.motion_index, max(len(motions) - 1, 0)),
         state.playback.frame,
         time.time(),
-        {held.bone: PinPlace(held.position.copy(), held.rotation.copy()) for held in pins},
+        {held.bone: held.place() for held in pins},
     )
 
 
@@ -255,8 +254,7 @@ def recover(state: ViewerState, snapshot: Snapshot) -> None:
     recover_targets(state, snapshot.targets)
     skeleton = scene.skeleton
     state.ik.posing.pins = [
-        IKPin(body_chain(skeleton, bone), held.position.copy(), held.rotation.copy())
-        for bone, held in snapshot.pins.items()
+        IKPin.kept(skeleton, bone, place) for bone, place in snapshot.pins.items()
     ]
     state.history.clear()  # also leaves the recovered motions unsaved until saved
     count, pinned = len(snapshot.targets), len(snapshot.pins)

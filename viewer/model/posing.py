@@ -40,6 +40,7 @@ from kinematics import (
     segment_masses,
 )
 from kinematics.edit.contacts import default_feet
+from kinematics.edit.sidecar import PinPlace
 
 PIN_PRIORITY = 0
 """The priority of every pin: first, never given up for another goal."""
@@ -124,10 +125,19 @@ class IKPin:
         held = pin(skeleton, posture, bone)
         return cls(body_chain(skeleton, bone), held.position.copy(), held.rotation.copy())
 
+    @classmethod
+    def kept(cls, skeleton: Skeleton, bone: str, place: PinPlace) -> IKPin:
+        """The pin of ``bone`` as a sidecar or an autosave kept it (its own arrays)."""
+        return cls(body_chain(skeleton, bone), place.position.copy(), place.rotation.copy())
+
     @property
     def bone(self) -> str:
         """The pinned bone's name."""
         return self.chain.effector
+
+    def place(self) -> PinPlace:
+        """Where the pin holds its bone, as a sidecar or an autosave keeps it (copies)."""
+        return PinPlace(self.position.copy(), self.rotation.copy())
 
     def copy(self) -> IKPin:
         """A pin with its own arrays (the chain is shared)."""
